@@ -1,0 +1,1 @@
+"""Analyses of ships and trials: frequency responses, spectra, describing functions, scores."""

@@ -1,0 +1,1 @@
+"""Protocols, trial logs, catalogue, replay and virtual-helmsman runs."""

@@ -1,0 +1,1 @@
+"""The pygame helm-and-compass station (the only package that imports pygame)."""
