@@ -53,6 +53,37 @@ def cmd_ships(args) -> int:
     return 0
 
 
+def cmd_disturbance(args) -> int:
+    from analysis.disturbance_report import plot_disturbance, summarize_disturbance
+    from sim.presets import load_ship
+    from sim.sea import load_sea
+
+    ship, sea = load_ship(args.ship), load_sea(args.sea)
+    if not args.duration > 0:
+        raise ValueError(f"--duration must be > 0 s, got {args.duration!r}")
+    summary = summarize_disturbance(ship, sea, args.duration, args.dt, args.seed)
+    d = summary.to_dict()
+    if args.plot:
+        d["plot"] = str(plot_disturbance(summary, args.plot))
+    if args.json:
+        _print_json(d)
+        return 0
+    print(f"{ship.name} in sea state '{sea.name}' ({sea.description})")
+    print(f"  yaw-rate disturbance rms  {d['rms_degps']:.4f} deg/s over {args.duration:g} s "
+          f"(target {d['target_rms_degps']:.4f}: wind {d['target_rms_wind_degps']:.4f}, "
+          f"waves {d['target_rms_wave_degps']:.4f})")
+    fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
+    print(f"  spectrum peaks            wind {fmt(d['peak_wind_radps'])} rad/s, "
+          f"waves {fmt(d['peak_wave_radps'])} rad/s")
+    lo, hi = d["band95_radps"]
+    print(f"  95% of power              {fmt(lo)} - {fmt(hi)} rad/s")
+    print(f"  apparent wind             {d['apparent_wind_mps']:.2f} m/s from "
+          f"{d['apparent_wind_dir_deg']:.1f} deg; f(gamma_A) {d['equivalent_rudder_f_deg']:.3f} deg")
+    if args.plot:
+        print(f"  plot                      {d['plot']}")
+    return 0
+
+
 # ----------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -70,6 +101,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="upper end of the helmsman's band for theta_c, rad/s (default 0.4)")
     s.add_argument("--json", action="store_true", help="print JSON instead of a table")
     s.set_defaults(func=cmd_ships)
+
+    d = sub.add_parser("disturbance", help="yaw-rate disturbance of a ship in a sea state",
+                       description="Target yaw-rate disturbance spectrum (4.19) of a ship in a "
+                       "sea state and a seeded time series from it: rms, peak frequencies and "
+                       "(with --plot) a PNG of the target against the Welch estimate.")
+    d.add_argument("--sea", required=True, help="sea-state name or TOML file")
+    d.add_argument("--ship", required=True, help="ship preset name or TOML file")
+    d.add_argument("--duration", type=float, default=1200.0, help="series length, s (default 1200)")
+    d.add_argument("--dt", type=float, default=0.05, help="sample interval, s (default 0.05)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    d.add_argument("--plot", metavar="FILE", help="write a PNG of the spectra")
+    d.add_argument("--json", action="store_true", help="print JSON")
+    d.set_defaults(func=cmd_disturbance)
     return p
 
 
