@@ -9,10 +9,10 @@ edge; :class:`sim.ship.ShipParams` is in SI and radians.
 from __future__ import annotations
 
 import math
-import tomllib
 from functools import lru_cache
 from pathlib import Path
 
+from .catalog_files import read_toml, resolve, tables_of
 from .ship import DEG, ShipParamError, ShipParams, alpha_from_loop_width
 
 __all__ = [
@@ -122,17 +122,8 @@ def _alpha(where: str, num: dict, K: float) -> float:
 
 def ships_from_toml(path: Path) -> list[ShipParams]:
     """All ships of a TOML file in the preset schema."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ShipParamError(f"ship file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ShipParamError(f"ship file {str(path)!r} is not valid TOML: {exc}") from None
-    tables = data.get("ship")
-    if not isinstance(tables, list) or not tables:
-        raise ShipParamError(f"ship file {str(path)!r} has no [[ship]] table")
-    return [ship_from_table(t, origin=str(path)) for t in tables]
+    return tables_of(path, "ship", "ship", ShipParamError,
+                     lambda t, origin: ship_from_table(t, origin=origin))
 
 
 @lru_cache(maxsize=1)
@@ -155,34 +146,12 @@ def load_ship(ref: str | Path) -> ShipParams:
 
     Raises ShipParamError for an unknown name (listing the known ones) or a bad file.
     """
-    ref_str = str(ref)
-    by_name = {s.name: s for s in _shipped()}
-    if ref_str in by_name:
-        return by_name[ref_str]
-    path_part, _, wanted = ref_str.partition("#")
-    if path_part.endswith(".toml") or Path(path_part).is_file():
-        ships = ships_from_toml(Path(path_part))
-        if wanted:
-            for s in ships:
-                if s.name == wanted:
-                    return s
-            raise ShipParamError(
-                f"ship {wanted!r} not in {path_part!r}; it holds {[s.name for s in ships]}"
-            )
-        if len(ships) > 1:
-            raise ShipParamError(
-                f"{path_part!r} holds several ships {[s.name for s in ships]}; use PATH#NAME"
-            )
-        return ships[0]
-    raise ShipParamError(
-        f"unknown ship {ref_str!r}; known presets: {', '.join(by_name)} "
-        "(or give a TOML file path)"
-    )
+    return resolve(ref, _shipped(), ships_from_toml, "ship", ShipParamError)
 
 
 def steering_gears() -> list[dict]:
     """The steering gears of Table 2.1: number, kind, TE (s), rate_max (rad/s)."""
-    data = tomllib.loads(PRESET_FILE.read_text(encoding="utf-8"))
+    data = read_toml(PRESET_FILE, "ship", ShipParamError)
     return [
         {"number": g["number"], "kind": g["kind"], "TE": float(g["TE"]),
          "rate_max": float(g["rate_max_degps"]) * DEG}

@@ -9,11 +9,11 @@ documented at the top of the shipped file. Degrees live only in the file; the
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
 
+from .catalog_files import read_toml, resolve, tables_of
 from .ship import DEG
 from .spectra import SpectrumError
 
@@ -141,21 +141,10 @@ def sea_from_table(t: dict, origin: str = "sea table") -> SeaState:
         raise SeaStateError(f"{origin}: {exc}") from None
 
 
-def _read_toml(path: Path) -> dict:
-    try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SeaStateError(f"sea-state file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SeaStateError(f"sea-state file {str(path)!r} is not valid TOML: {exc}") from None
-
-
 def seas_from_toml(path: Path) -> list[SeaState]:
-    data = _read_toml(path)
-    tables = data.get("sea")
-    if not isinstance(tables, list) or not tables:
-        raise SeaStateError(f"sea-state file {str(path)!r} has no [[sea]] table")
-    return [sea_from_table(t, origin=str(path)) for t in tables]
+    """All sea states of a TOML file in the shipped schema."""
+    return tables_of(path, "sea", "sea-state", SeaStateError,
+                     lambda t, origin: sea_from_table(t, origin=origin))
 
 
 @lru_cache(maxsize=1)
@@ -170,28 +159,12 @@ def sea_names() -> list[str]:
 
 def load_sea(ref: str | Path) -> SeaState:
     """Resolve a sea-state name, a TOML path or ``PATH#NAME``."""
-    ref_str = str(ref)
-    by_name = {s.name: s for s in _shipped()}
-    if ref_str in by_name:
-        return by_name[ref_str]
-    path_part, _, wanted = ref_str.partition("#")
-    if path_part.endswith(".toml") or Path(path_part).is_file():
-        seas = seas_from_toml(Path(path_part))
-        if wanted:
-            match = [s for s in seas if s.name == wanted]
-            if not match:
-                raise SeaStateError(f"sea state {wanted!r} not in {path_part!r}")
-            return match[0]
-        if len(seas) > 1:
-            raise SeaStateError(f"{path_part!r} holds several sea states; use PATH#NAME")
-        return seas[0]
-    raise SeaStateError(
-        f"unknown sea state {ref_str!r}; known: {', '.join(by_name)} (or give a TOML file path)")
+    return resolve(ref, _shipped(), seas_from_toml, "sea state", SeaStateError)
 
 
 @lru_cache(maxsize=1)
 def _table_4_2() -> tuple[tuple[str, float, float], ...]:
-    rows = _read_toml(SEA_FILE).get("equivalent_rudder", [])
+    rows = read_toml(SEA_FILE, "sea-state", SeaStateError).get("equivalent_rudder", [])
     return tuple((r["series"], float(r["gamma_T_deg"]), float(r["f_deg"])) for r in rows)
 
 
