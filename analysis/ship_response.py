@@ -1,4 +1,5 @@
-"""Linear responses of ship + steering gear + compass, and the phase compensation angle.
+"""Ship + steering gear + compass as python-control transfer functions, and the
+per-ship summary (indices, loop width, theta_c) that ``main.py ships`` prints.
 
 Transfer functions (Hasegawa 1982, ch. 2.2)::
 
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from sim.frequency import HELMSMAN_BAND, PhaseCompensation, phase_compensation, plant_phase
 from sim.ship import DEG, ShipParams, loop_width
 
 __all__ = [
@@ -30,10 +32,6 @@ __all__ = [
     "phase_compensation",
     "ship_summary",
 ]
-
-HELMSMAN_BAND = 0.4
-"""Upper end (rad/s) of the band where a helmsman can supply lead (ch. 2.6 (2))."""
-
 
 def ship_tf(ship: ShipParams) -> control.TransferFunction:
     """G_S(s) of (2.1), heading over rudder, with the compass integrator."""
@@ -50,59 +48,6 @@ def gear_tf(ship: ShipParams) -> control.TransferFunction:
 def plant_tf(ship: ShipParams) -> control.TransferFunction:
     """G_G G_S: heading over commanded rudder."""
     return gear_tf(ship) * ship_tf(ship)
-
-
-def plant_phase(ship: ShipParams, omega, *, gear: bool = True) -> np.ndarray:
-    """Continuous (unwrapped) phase of G_G G_S (or G_S alone) in rad at ``omega`` rad/s.
-
-    Summed factor by factor, so that it is continuous from omega -> 0, where an
-    unstable ship (K < 0, T1 < 0) starts at -270 deg and a stable one at -90 deg.
-    """
-    w = np.asarray(omega, dtype=float)
-    phase = (0.0 if ship.K > 0 else -np.pi) - np.pi / 2
-    phase = phase + np.arctan(w * ship.T3) - np.arctan(w * ship.T1) - np.arctan(w * ship.T2)
-    if gear:
-        phase = phase - np.arctan(w * ship.TE_eff)
-    return phase
-
-
-@dataclass(frozen=True)
-class PhaseCompensation:
-    """theta_c (rad) and the frequency (rad/s) where the plant's phase peaks."""
-
-    theta_c: float
-    omega: float
-
-    def to_dict(self) -> dict:
-        return {"theta_c_deg": self.theta_c / DEG, "omega_theta_c": self.omega}
-
-
-def phase_compensation(
-    ship: ShipParams, band: float = HELMSMAN_BAND, *, n: int = 4000, gear: bool = True
-) -> PhaseCompensation:
-    """Phase compensation angle theta_c over 0 < omega <= ``band`` (ch. 2.4.1).
-
-    The maximum of the continuous phase of G_G G_S is searched on a log grid from
-    band/1000 to band and refined by a bounded scalar search around the best point.
-    """
-    from scipy.optimize import minimize_scalar
-
-    if not band > 0:
-        raise ValueError(f"helmsman band must be > 0 rad/s, got {band!r}")
-    grid = np.logspace(np.log10(band) - 3, np.log10(band), n)
-    ph = plant_phase(ship, grid, gear=gear)
-    k = int(np.argmax(ph))
-    w_best, ph_best = grid[k], ph[k]
-    if 0 < k < n - 1:
-        res = minimize_scalar(
-            lambda w: -plant_phase(ship, w, gear=gear),
-            bounds=(grid[k - 1], grid[k + 1]),
-            method="bounded",
-            options={"xatol": 1e-10},
-        )
-        if -res.fun > ph_best:
-            w_best, ph_best = float(res.x), float(-res.fun)
-    return PhaseCompensation(theta_c=float(ph_best + np.pi), omega=float(w_best))
 
 
 def ship_summary(ship: ShipParams, band: float = HELMSMAN_BAND) -> dict:

@@ -3,7 +3,8 @@ import control
 import numpy as np
 import pytest
 
-from analysis.ship_response import phase_compensation, plant_phase, plant_tf
+from analysis.ship_response import plant_tf
+from sim.frequency import phase_compensation, plant_phase, plant_response
 from sim.presets import load_ship
 from sim.ship import DEG
 
@@ -56,3 +57,11 @@ def test_faster_gear_reduces_required_lead():
     full = phase_compensation(load_ship("D5-5")).theta_c
     fast = phase_compensation(load_ship("D5-5'")).theta_c
     assert 0.4 < fast / full < 0.6
+
+
+@pytest.mark.parametrize("name", ["E10-10", "S10-0"])
+def test_numpy_plant_response_matches_python_control(name):
+    ship = load_ship(name)
+    w = np.logspace(-3, 1, 50)
+    ref = np.array([control.evalfr(plant_tf(ship), 1j * x) for x in w])
+    np.testing.assert_allclose(plant_response(ship, w), ref, rtol=1e-12)

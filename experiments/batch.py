@@ -1,0 +1,108 @@
+"""Many virtual trials in parallel: local processes or a Dask cluster.
+
+Every task is one trial spec run by :func:`experiments.runner.run_trial` into the
+same study folder layout and catalogue as a single run; a failing trial is reported
+and the others go on. Rerunning skips trials already complete (resume after a kill).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+
+from .progress import Progress
+from .protocol import Study
+from .runner import run_trial
+from .trial_spec import TrialSpec
+
+__all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dict", "SINGLE_THREAD_ENV"]
+
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""Environment for worker processes: one BLAS thread each. Without it the workers'
+BLAS thread pools oversubscribe the cores (measured here: 2 workers gave 1.5x
+instead of 2x). Pass it to Dask workers too (``LocalCluster(env=...)``)."""
+
+
+@contextmanager
+def _env(values: dict):
+    """Set environment variables not already set, for child processes started inside."""
+    added = {k: v for k, v in values.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
+def participant_ids(n: int) -> list[str]:
+    """P001, P002, ... (n >= 1)."""
+    if not isinstance(n, int) or n < 1:
+        raise ValueError(f"--participants must be a whole number >= 1, got {n!r}")
+    return [f"P{i:03d}" for i in range(1, n + 1)]
+
+
+def batch_specs(study: Study, participants: list[str], operator: dict | None = None) -> list[TrialSpec]:
+    specs = []
+    for p in participants:
+        for s in study.trials_for(p):
+            specs.append(s if operator is None else replace(s, operator=dict(operator)))
+    return specs
+
+
+def run_spec_dict(spec_dict: dict, study_dir: str) -> dict:
+    """Worker entry point (picklable): run one trial, never raise."""
+    try:
+        return run_trial(TrialSpec.from_dict(spec_dict), Path(study_dir))
+    except Exception as exc:  # reported per trial; the batch goes on
+        return {"key": spec_dict.get("participant", "?") + "/" + spec_dict.get("trial", "?"),
+                "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+
+
+def run_batch(specs: list[TrialSpec], study_dir: Path, workers: int = 1,
+              scheduler: str | None = None, progress: bool = True) -> list[dict]:
+    """Run ``specs`` with ``workers`` local processes, or on the Dask scheduler at
+    ``scheduler`` (an address such as tcp://127.0.0.1:8786, or a Client/LocalCluster
+    object). Returns the per-trial summaries in completion order."""
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"--workers must be a whole number >= 1, got {workers!r}")
+    study_dir = Path(study_dir)
+    study_dir.mkdir(parents=True, exist_ok=True)
+    dicts = [s.to_dict() for s in specs]
+    bar = Progress(len(dicts)) if progress else None
+    results = []
+
+    def done(r):
+        results.append(r)
+        if bar:
+            bar.advance(r.get("status") == "complete")
+
+    if scheduler is not None:
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
+
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        try:
+            futures = client.map(run_spec_dict, dicts, study_dir=str(study_dir), pure=False)
+            for fut in dask_completed(futures):
+                done(fut.result())
+        finally:
+            if client is not scheduler:
+                client.close()
+    elif workers == 1:
+        for d in dicts:
+            done(run_spec_dict(d, str(study_dir)))
+    else:
+        ctx = multiprocessing.get_context("spawn")   # fresh interpreters see the env
+        with _env(SINGLE_THREAD_ENV), ProcessPoolExecutor(max_workers=workers,
+                                                          mp_context=ctx) as pool:
+            futs = [pool.submit(run_spec_dict, d, str(study_dir)) for d in dicts]
+            for f in as_completed(futs):
+                done(f.result())
+    if bar:
+        bar.close()
+    return results

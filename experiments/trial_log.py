@@ -1,0 +1,300 @@
+"""Crash-safe trial logs: one folder per trial with ``samples.csv`` and ``trial.json``.
+
+Layout of a trial folder::
+
+    trial.json          sidecar: everything needed to reproduce the trial, and its status
+    samples.csv.part    samples while the trial runs (appended, fsynced >= every 0.5 s)
+    samples.csv         the same file after finalising (renamed atomically)
+
+Row k of the CSV is the state at t_k = k dt and the inputs held over
+[t_k, t_k+1): the helm command and the disturbance. Columns (units in the names)
+are :data:`COLUMNS`; ``*_rad`` / ``*_radps`` columns hold the exact SI values the
+simulation used (written with ``repr``, so they read back bit for bit) and are what
+replay feeds back; the degree columns are for people. ``yaw_rate_degps`` is the
+rate a rate-of-turn indicator shows (ship rate plus the output disturbance).
+``heading_error_deg`` is ordered course minus heading (Fig. 2.7). ``event`` holds
+tokens such as ``pause``, ``resume``, ``device_lost``, ``device_restored``
+(``|``-separated) on the row where they happened; ``wall_s`` is wall-clock seconds
+since the trial started (NaN for headless runs, which keeps their logs
+bit-identical).
+
+Status in the sidecar: ``running`` while writing, then ``complete`` or
+``aborted``. A reader that finds ``running`` but no live writer reports
+``incomplete``. Sidecar writes are atomic (temporary file, fsync, rename).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import socket
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import pandas as pd
+
+from sim.controllers import wrap_angle
+
+__all__ = [
+    "COLUMNS",
+    "TrialLogError",
+    "TrialLogWriter",
+    "TrialLog",
+    "read_trial",
+    "read_sidecar",
+    "write_json_atomic",
+    "SIDECAR",
+    "SAMPLES",
+]
+
+COLUMNS = (
+    "t_s", "heading_deg", "course_deg", "heading_error_deg", "yaw_rate_degps",
+    "helm_cmd_deg", "rudder_deg", "disturbance_degps", "device_raw", "wall_s", "event",
+    "heading_rad", "helm_cmd_rad", "disturbance_radps",
+)
+SIDECAR = "trial.json"
+SAMPLES = "samples.csv"
+PART = SAMPLES + ".part"
+FORMAT_VERSION = 1
+# pandas >= 3 parses repr() floats exactly by default (and deprecates the option);
+# older pandas needs the round-trip parser for bit-exact reads.
+_EXACT_FLOATS = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+
+
+class TrialLogError(ValueError):
+    """A trial log is missing, corrupt, truncated beyond repair, or unwritable."""
+
+
+def utc_now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def write_json_atomic(path: Path, obj: dict) -> None:
+    """Write JSON to ``path`` atomically: temporary file, fsync, rename, fsync dir."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump(obj, fh, indent=2, allow_nan=True)
+        fh.write("\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, str):
+        return v
+    return repr(float(v))
+
+
+class TrialLogWriter:
+    """Append samples to a trial folder, crash-safe.
+
+    Parameters
+    ----------
+    folder : Path
+        The trial folder; created. An existing ``samples.csv`` there is refused.
+    metadata : dict
+        Sidecar content (spec, ship, seeds, participant, ...); ``status``,
+        ``start_utc``, ``pid``, ``host`` and ``format_version`` are added.
+    sync_interval_s : float
+        Longest wall-clock time between fsyncs of the samples file.
+    clock : callable
+        Monotonic clock for the sync interval (injectable for tests).
+    """
+
+    def __init__(self, folder: Path, metadata: dict, sync_interval_s: float = 0.5,
+                 clock=time.monotonic):
+        self.folder = Path(folder)
+        self.meta = dict(metadata)
+        self.sync_interval_s = sync_interval_s
+        self.clock = clock
+        self._fh = None
+        self._pending: list[str] = []
+        self._events: list[str] = []
+        self.n_samples = 0
+        self.closed = False
+
+    # ---------------------------------------------------------------- lifecycle
+    def open(self) -> "TrialLogWriter":
+        """Create the folder, write the sidecar (status running) and the CSV header.
+        Fails fast (TrialLogError) on an unwritable path or an existing log."""
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            if (self.folder / SAMPLES).exists():
+                raise TrialLogError(f"{self.folder}: a finished log is already there")
+            self.meta.update(status="running", start_utc=utc_now(), pid=os.getpid(),
+                             host=socket.gethostname(), format_version=FORMAT_VERSION,
+                             columns=list(COLUMNS))
+            write_json_atomic(self.folder / SIDECAR, self.meta)
+            self._fh = open(self.folder / PART, "w", encoding="utf-8", newline="\n")
+            self._fh.write(",".join(COLUMNS) + "\n")
+            self._sync()
+        except OSError as exc:
+            raise TrialLogError(f"cannot write trial log in {str(self.folder)!r}: {exc}") from None
+        return self
+
+    def __enter__(self) -> "TrialLogWriter":
+        return self.open() if self._fh is None else self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if not self.closed:
+            self.close("aborted" if exc_type else "complete",
+                       error=f"{exc_type.__name__}: {exc}" if exc_type else None)
+
+    # ------------------------------------------------------------------ writing
+    def event(self, token: str) -> None:
+        """Attach an event token to the next sample row (and the sidecar's list)."""
+        if not token.replace("_", "").isalnum():
+            raise ValueError(f"event token must be alphanumeric/underscore, got {token!r}")
+        self._events.append(token)
+
+    def write(self, t, heading, course, rate, helm_cmd, rudder, disturbance,
+              device_raw=math.nan, wall_s=math.nan) -> None:
+        """One sample: SI inputs (rad, rad/s, s); degrees are derived here."""
+        d = 180.0 / math.pi
+        err = wrap_angle(course - heading)
+        ev = "|".join(self._events)
+        if self._events:
+            self.meta.setdefault("events", []).extend({"t_s": t, "event": e} for e in self._events)
+            self._events = []
+        row = (t, heading * d, course * d, err * d, rate * d, helm_cmd * d, rudder * d,
+               disturbance * d, device_raw, wall_s, ev, heading, helm_cmd, disturbance)
+        self._pending.append(",".join(_fmt(v) for v in row))
+        self.n_samples += 1
+        if self.clock() - self._last_sync >= self.sync_interval_s:
+            self._sync()
+
+    def _sync(self) -> None:
+        if self._pending:
+            self._fh.write("\n".join(self._pending) + "\n")
+            self._pending = []
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self._last_sync = self.clock()
+
+    def close(self, status: str = "complete", **extra) -> dict:
+        """Flush and finalise: rename the samples file, then write the sidecar with
+        ``status`` ('complete' or 'aborted') and ``extra`` fields. Returns the sidecar."""
+        if status not in ("complete", "aborted"):
+            raise ValueError(f"status must be 'complete' or 'aborted', got {status!r}")
+        if self.closed:
+            return self.meta
+        self._sync()
+        self._fh.close()
+        os.replace(self.folder / PART, self.folder / SAMPLES)
+        _fsync_dir(self.folder)
+        self.meta.update({k: v for k, v in extra.items() if v is not None})
+        self.meta.update(status=status, n_samples=self.n_samples, end_utc=utc_now())
+        write_json_atomic(self.folder / SIDECAR, self.meta)
+        self.closed = True
+        return self.meta
+
+
+# --------------------------------------------------------------------- reading
+@dataclass
+class TrialLog:
+    """A trial read back: samples, sidecar, status and what the reader had to repair."""
+
+    folder: Path
+    frame: pd.DataFrame
+    meta: dict
+    status: str
+    warnings: list[str] = field(default_factory=list)
+
+
+def _pid_alive(pid) -> bool:
+    try:
+        os.kill(int(pid), 0)
+    except (OSError, ValueError, TypeError):
+        return False
+    return True
+
+
+def read_sidecar(folder: Path) -> dict:
+    """The sidecar of a trial folder; TrialLogError if missing or not JSON."""
+    path = Path(folder) / SIDECAR
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise TrialLogError(f"{path}: no sidecar (is this a trial folder?)") from None
+    except json.JSONDecodeError as exc:
+        raise TrialLogError(f"{path}: sidecar is not valid JSON ({exc})") from None
+
+
+def effective_status(folder: Path, meta: dict) -> str:
+    """complete / aborted as recorded; running only while the writer lives, else incomplete."""
+    status = meta.get("status", "incomplete")
+    if status == "running":
+        same_host = meta.get("host") == socket.gethostname()
+        alive = same_host and _pid_alive(meta.get("pid")) and (Path(folder) / PART).exists()
+        return "running" if alive else "incomplete"
+    return status
+
+
+def read_trial(folder: Path) -> TrialLog:
+    """Read a trial folder into a DataFrame (exact floats) plus its sidecar.
+
+    A truncated last line (a crash mid-write) is dropped and reported in
+    ``warnings``; a malformed row elsewhere raises TrialLogError naming the file and
+    line.
+    """
+    folder = Path(folder)
+    meta = read_sidecar(folder)
+    status = effective_status(folder, meta)
+    path = folder / SAMPLES
+    if not path.exists():
+        path = folder / PART
+    if not path.exists():
+        raise TrialLogError(f"{folder}: no {SAMPLES} (status {status})")
+    text = path.read_text(encoding="utf-8", errors="replace")
+    warnings = []
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    elif lines:
+        warnings.append(f"{path}: line {len(lines)} is truncated (no end of line); dropped")
+        lines.pop()
+    if not lines:
+        raise TrialLogError(f"{path}: empty file (no header)")
+    header = lines[0].split(",")
+    if tuple(header) != COLUMNS:
+        raise TrialLogError(f"{path}: line 1: unexpected header {header[:4]}...")
+    for n, line in enumerate(lines[1:], start=2):
+        if line.count(",") != len(COLUMNS) - 1:
+            if n == len(lines) and status != "complete":
+                warnings.append(f"{path}: line {n} is incomplete; dropped")
+                lines = lines[:-1]
+                break
+            raise TrialLogError(f"{path}: line {n}: expected {len(COLUMNS)} fields, "
+                                f"got {line.count(',') + 1}")
+    frame = pd.read_csv(io.StringIO("\n".join(lines) + "\n"), **_EXACT_FLOATS,
+                        dtype={"event": str}, keep_default_na=False,
+                        na_values={c: ["nan", "NaN"] for c in COLUMNS if c != "event"})
+    numeric = [c for c in COLUMNS if c != "event"]
+    for c in numeric:
+        if frame[c].dtype.kind != "f":
+            coerced = pd.to_numeric(frame[c], errors="coerce")
+            bad = (coerced.isna() & ~frame[c].astype(str).isin(["nan", "NaN"])).to_numpy()
+            if bad.any():
+                row = int(bad.nonzero()[0][0])
+                raise TrialLogError(f"{path}: line {row + 2}: column {c!r} has non-numeric "
+                                    f"value {frame[c].iloc[row]!r}")
+            frame[c] = coerced.astype(float)
+    return TrialLog(folder, frame, meta, status, warnings)

@@ -1,0 +1,312 @@
+"""Helm controllers: virtual helmsmen and the PD autopilot, behind one interface.
+
+Every controller - a model or the human at the pygame helm - is an object with
+``reset(rng)`` and ``command(obs) -> delta*`` called once per simulation step, so
+a trial runs identically with a human or a model.
+
+Sign convention (Fig. 2.7 of the seed): the heading error is
+``e = ordered course - heading`` (wrapped to [-pi, pi)), and the helmsman's
+describing function G_H maps e to the commanded rudder, delta* = G_H e + n
+(n: remnant). With this convention a PD helmsman is delta* = Kp (e + TD de/dt) =
+Kp (e - TD r) on a constant course, which is the seed's autopilot
+Kp (1 + TD s) of Appendix IV and ch. 4.2, and the identification (2.6)
+G_H = Phi_i,delta* / Phi_i,e gives G_H itself.
+
+Controllers:
+
+- :class:`PDAutopilot` - delta* = Kp (e - TD r_obs) (Appendix IV, (4.1)).
+- :class:`PDHelmsman` - the same law with a reaction delay and a remnant.
+- :class:`McRuerHelmsman` - delta* = Kp (1 + TL s)/(1 + TI s) e^(-tau s) /
+  (1 + TN s) e + n: lead-lag equalisation, reaction delay tau, neuromuscular lag
+  TN, remnant n = first-order filtered white noise of set rms.
+
+``r_obs`` is the yaw rate a rate-of-turn indicator shows (ship rate plus the output
+disturbance). The linear parts are discretised by Tustin's rule at the trial's dt;
+:meth:`describing_function` returns the continuous-time G_H(j omega) they
+approximate (the delay is a whole number of steps).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .frequency import phase_compensation, plant_response
+from .ship import DEG, ShipParams
+
+__all__ = [
+    "Observation",
+    "wrap_angle",
+    "PDAutopilot",
+    "PDHelmsman",
+    "McRuerHelmsman",
+    "tune_lead",
+    "make_operator",
+    "OPERATOR_KINDS",
+    "ControllerError",
+]
+
+
+class ControllerError(ValueError):
+    """A controller parameter is out of range or unknown."""
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to [-pi, pi) (rad)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a helmsman sees at a step. Angles in rad, rates in rad/s, time in s."""
+
+    t: float
+    heading: float
+    course: float
+    rate: float
+    rudder: float
+
+    @property
+    def error(self) -> float:
+        """Heading error e = ordered course - heading, wrapped (rad) (Fig. 2.7)."""
+        return wrap_angle(self.course - self.heading)
+
+
+def _check(name: str, value: float, ok: bool, rule: str) -> float:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and ok):
+        raise ControllerError(f"controller parameter {name} {rule}, got {value!r}")
+    return float(value)
+
+
+class _Remnant:
+    """First-order filtered white noise with stationary rms ``rms`` (rad) and corner
+    ``omega`` (rad/s): n_k+1 = a n_k + b w_k, a = exp(-omega dt), b = rms sqrt(1-a^2)."""
+
+    def __init__(self, rms: float, omega: float, dt: float):
+        self.rms = _check("remnant_rms", rms, rms >= 0, "must be >= 0 rad")
+        _check("remnant_omega", omega, omega > 0, "must be > 0 rad/s")
+        self.a = math.exp(-omega * dt)
+        self.b = rms * math.sqrt(1 - self.a**2)
+        self.rng = None
+        self.value = 0.0
+
+    def reset(self, rng: np.random.Generator | None):
+        self.rng = rng
+        self._buf, self._i = np.empty(0), 0
+        self.value = 0.0
+        if self.rms > 0:
+            if rng is None:
+                raise ControllerError("a helmsman with a remnant needs a random generator")
+            self.value = self.rms * float(rng.standard_normal())
+
+    def step(self) -> float:
+        if self.rms == 0:
+            return 0.0
+        if self._i >= self._buf.size:
+            self._buf, self._i = self.rng.standard_normal(4096), 0
+        self.value = self.a * self.value + self.b * float(self._buf[self._i])
+        self._i += 1
+        return self.value
+
+
+class _Delay:
+    """Pure delay of n whole steps on a scalar signal (ring buffer)."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.reset()
+
+    def reset(self):
+        self.buf = [0.0] * max(self.n, 1)
+        self.i = 0
+
+    def __call__(self, x: float) -> float:
+        if self.n == 0:
+            return x
+        y = self.buf[self.i]
+        self.buf[self.i] = x
+        self.i = (self.i + 1) % self.n
+        return y
+
+
+class PDAutopilot:
+    """PD autopilot delta* = Kp (e - TD r_obs) of Appendix IV (Kp in rad/rad, TD in s)."""
+
+    kind = "autopilot"
+
+    def __init__(self, Kp: float, TD: float, dt: float = 0.05):
+        self.Kp = _check("Kp", Kp, Kp > 0, "must be > 0")
+        self.TD = _check("TD", TD, TD >= 0, "must be >= 0 s")
+        self.dt = dt
+        self.raw = float("nan")
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        pass
+
+    def command(self, obs: Observation) -> float:
+        return self.Kp * (obs.error - self.TD * obs.rate)
+
+    def describing_function(self, omega) -> np.ndarray:
+        """G_H(j omega) = Kp (1 + j omega TD)."""
+        return self.Kp * (1 + 1j * np.asarray(omega, float) * self.TD)
+
+    def params(self) -> dict:
+        return {"kind": self.kind, "Kp": self.Kp, "TD": self.TD}
+
+
+class PDHelmsman(PDAutopilot):
+    """PD helmsman: the autopilot law seen after a reaction delay ``tau`` (s), plus a
+    remnant of rms ``remnant_rms`` (rad) low-passed at ``remnant_omega`` (rad/s)."""
+
+    kind = "pd"
+
+    def __init__(self, Kp: float, TD: float, dt: float = 0.05, tau: float = 0.3,
+                 remnant_rms: float = 0.0, remnant_omega: float = 2.0):
+        super().__init__(Kp, TD, dt)
+        self.tau = _check("tau", tau, tau >= 0, "must be >= 0 s")
+        self._delay = _Delay(int(round(tau / dt)))
+        self._remnant = _Remnant(remnant_rms, remnant_omega, dt)
+        self.remnant_omega = remnant_omega
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        self._delay.reset()
+        self._remnant.reset(rng)
+
+    def command(self, obs: Observation) -> float:
+        return self._delay(self.Kp * (obs.error - self.TD * obs.rate)) + self._remnant.step()
+
+    def describing_function(self, omega) -> np.ndarray:
+        w = np.asarray(omega, float)
+        n = self._delay.n
+        return super().describing_function(w) * np.exp(-1j * w * n * self.dt)
+
+    def params(self) -> dict:
+        return {**super().params(), "tau": self.tau, "remnant_rms": self._remnant.rms,
+                "remnant_omega": self.remnant_omega}
+
+
+class McRuerHelmsman:
+    """McRuer-type operator Kp (1 + TL s)/(1 + TI s) e^(-tau s)/(1 + TN s) + remnant.
+
+    Parameters are SI: Kp rad/rad, TL, TI, tau, TN in s, remnant_rms in rad,
+    remnant_omega in rad/s. The rational part is discretised by Tustin's rule.
+    """
+
+    kind = "mcruer"
+
+    def __init__(self, Kp: float, TL: float, TI: float = 1.0, tau: float = 0.3,
+                 TN: float = 0.2, dt: float = 0.05, remnant_rms: float = 0.0,
+                 remnant_omega: float = 2.0):
+        self.Kp = _check("Kp", Kp, Kp > 0, "must be > 0")
+        self.TL = _check("TL", TL, TL >= 0, "must be >= 0 s")
+        self.TI = _check("TI", TI, TI > 0, "must be > 0 s")
+        self.tau = _check("tau", tau, tau >= 0, "must be >= 0 s")
+        self.TN = _check("TN", TN, TN > 0, "must be > 0 s")
+        self.dt = dt
+        self.remnant_omega = remnant_omega
+        self.raw = float("nan")
+        self._delay = _Delay(int(round(tau / dt)))
+        self._remnant = _Remnant(remnant_rms, remnant_omega, dt)
+        self._ss = self._tustin()
+        self.reset(None) if remnant_rms == 0 else None
+
+    def _tustin(self):
+        from scipy.signal import cont2discrete, tf2ss
+
+        num = self.Kp * np.array([self.TL, 1.0])
+        den = np.polymul([self.TI, 1.0], [self.TN, 1.0])
+        A, B, C, D = tf2ss(num, den)
+        Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, D), self.dt, method="bilinear")
+        return ([[float(v) for v in row] for row in Ad], [float(v) for v in Bd[:, 0]],
+                [float(v) for v in Cd[0]], float(Dd[0, 0]))
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        self._x = [0.0, 0.0]
+        self._delay.reset()
+        self._remnant.reset(rng)
+
+    def command(self, obs: Observation) -> float:
+        (a11, a12), (a21, a22) = self._ss[0]
+        b1, b2 = self._ss[1]
+        c1, c2 = self._ss[2]
+        d = self._ss[3]
+        u = self._delay(obs.error)
+        x1, x2 = self._x
+        y = c1 * x1 + c2 * x2 + d * u
+        self._x = [a11 * x1 + a12 * x2 + b1 * u, a21 * x1 + a22 * x2 + b2 * u]
+        return y + self._remnant.step()
+
+    def describing_function(self, omega) -> np.ndarray:
+        """Continuous G_H(j omega) with the delay rounded to whole steps."""
+        s = 1j * np.asarray(omega, float)
+        n = self._delay.n
+        return (self.Kp * (1 + self.TL * s) / ((1 + self.TI * s) * (1 + self.TN * s))
+                * np.exp(-s * n * self.dt))
+
+    def params(self) -> dict:
+        return {"kind": self.kind, "Kp": self.Kp, "TL": self.TL, "TI": self.TI,
+                "tau": self.tau, "TN": self.TN, "remnant_rms": self._remnant.rms,
+                "remnant_omega": self.remnant_omega}
+
+
+def tune_lead(ship: ShipParams, margin_deg: float = 30.0, extra_lag_rad=lambda w: 0.0,
+              band: tuple[float, float] = (0.05, 0.4)) -> tuple[float, float, float]:
+    """Gains that put the crossover where the ship needs the least lead (ch. 2.3.2).
+
+    The crossover omega_c is the frequency of theta_c (clipped to ``band``, rad/s);
+    the lead at omega_c is the ship's required lead plus ``margin_deg`` plus
+    ``extra_lag_rad(omega_c)`` (the helmsman's own delay and lags), at least 0 (a
+    course-stable ship may need none: TD = 0), and Kp makes the loop gain 1 there. Returns (Kp, TD, omega_c) with TD = tan(lead)/omega_c.
+    """
+    pc = phase_compensation(ship)
+    w = min(max(pc.omega, band[0]), band[1])
+    plant = plant_response(ship, w)
+    need = -(np.angle(plant) + math.pi)  # lead needed for -180 deg at w
+    need = float(np.angle(np.exp(1j * need)))
+    lead = max(0.0, need + margin_deg * DEG + float(extra_lag_rad(w)))
+    if lead >= 85 * DEG:
+        raise ControllerError(
+            f"ship {ship.name!r} needs {lead / DEG:.0f} deg of lead at {w:.3f} rad/s; "
+            "no PD helmsman can supply that")
+    TD = math.tan(lead) / w
+    Kp = 1.0 / (abs(plant) * math.hypot(1.0, w * TD))
+    return Kp, TD, w
+
+
+OPERATOR_KINDS = ("pd", "mcruer", "autopilot")
+
+
+def make_operator(kind: str, ship: ShipParams, dt: float = 0.05, **params):
+    """A controller of ``kind`` with ``params`` (SI); gains missing are tuned by
+    :func:`tune_lead` for ``ship``. Known kinds: pd, mcruer, autopilot."""
+    if kind not in OPERATOR_KINDS:
+        raise ControllerError(f"unknown operator {kind!r}; known: {', '.join(OPERATOR_KINDS)}")
+    allowed = {"autopilot": {"Kp", "TD"},
+               "pd": {"Kp", "TD", "tau", "remnant_rms", "remnant_omega", "margin_deg"},
+               "mcruer": {"Kp", "TL", "TI", "tau", "TN", "remnant_rms", "remnant_omega",
+                          "margin_deg"}}[kind]
+    unknown = set(params) - allowed
+    if unknown:
+        raise ControllerError(f"operator {kind!r}: unknown parameter(s) {sorted(unknown)}; "
+                              f"known: {sorted(allowed)}")
+    margin = params.pop("margin_deg", 30.0)
+    if kind == "autopilot":
+        if not {"Kp", "TD"} <= set(params):
+            Kp, TD, _ = tune_lead(ship, margin)
+            params = {"Kp": Kp, "TD": TD, **params}
+        return PDAutopilot(dt=dt, **params)
+    tau = params.get("tau", 0.3)
+    if kind == "pd":
+        if not {"Kp", "TD"} <= set(params):
+            Kp, TD, _ = tune_lead(ship, margin, lambda w: w * tau)
+            params = {"Kp": Kp, "TD": TD, **params}
+        return PDHelmsman(dt=dt, **params)
+    TI, TN = params.get("TI", 1.0), params.get("TN", 0.2)
+    if not {"Kp", "TL"} <= set(params):
+        lag = lambda w: w * tau + math.atan(w * TI) + math.atan(w * TN)  # noqa: E731
+        Kp_pd, TD, w = tune_lead(ship, margin, lag)
+        gain_lag = math.hypot(1, w * TI) * math.hypot(1, w * TN)
+        params = {"Kp": Kp_pd * gain_lag, "TL": TD, **params}
+    return McRuerHelmsman(dt=dt, **params)

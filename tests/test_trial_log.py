@@ -1,0 +1,149 @@
+"""Crash-safe trial logs: exact round trip, truncation, corruption, status."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from experiments.trial_log import (COLUMNS, PART, SAMPLES, SIDECAR, TrialLogError,
+                                   TrialLogWriter, read_trial)
+
+
+def write_log(folder, n=50, seed=0, close="complete"):
+    rng = np.random.default_rng(seed)
+    data = rng.normal(size=(n, 7)) * [1, 0.1, 0.1, 0.01, 0.3, 0.2, 0.003]
+    w = TrialLogWriter(folder, {"spec": {"trial": "x"}}).open()
+    for k, row in enumerate(data):
+        if k == 3:
+            w.event("pause")
+            w.event("resume")
+        w.write(k * 0.05, *row[1:], device_raw=row[0])
+    if close:
+        w.close(close)
+    return data, w
+
+
+def test_round_trip_is_exact(tmp_path):
+    data, _ = write_log(tmp_path / "t")
+    log = read_trial(tmp_path / "t")
+    assert log.status == "complete" and not log.warnings
+    f = log.frame
+    assert list(f.columns) == list(COLUMNS)
+    assert np.array_equal(f["heading_rad"].to_numpy(), data[:, 1])
+    assert np.array_equal(f["helm_cmd_rad"].to_numpy(), data[:, 4])
+    assert np.array_equal(f["disturbance_radps"].to_numpy(), data[:, 6])
+    assert np.array_equal(f["device_raw"].to_numpy(), data[:, 0])
+    assert f["heading_deg"].to_numpy() == pytest.approx(np.degrees(data[:, 1]), rel=1e-15)
+    assert f["event"].iloc[3] == "pause|resume" and f["event"].iloc[4] == ""
+    assert math.isnan(f["wall_s"].iloc[0])
+    assert not (tmp_path / "t" / PART).exists()
+    meta = json.loads((tmp_path / "t" / SIDECAR).read_text())
+    assert meta["status"] == "complete" and meta["n_samples"] == 50
+    assert [e["event"] for e in meta["events"]] == ["pause", "resume"]
+
+
+def test_aborted_status_kept(tmp_path):
+    write_log(tmp_path / "t", close="aborted")
+    assert read_trial(tmp_path / "t").status == "aborted"
+
+
+def test_truncated_last_line_is_dropped_and_reported(tmp_path):
+    write_log(tmp_path / "t", n=20)
+    p = tmp_path / "t" / SAMPLES
+    text = p.read_text()
+    p.write_text(text[: len(text) - 25])             # cut into the last row
+    log = read_trial(tmp_path / "t")
+    assert len(log.frame) == 19
+    assert any("line 21" in w and "truncated" in w for w in log.warnings)
+
+
+def test_corrupt_value_names_file_and_line(tmp_path):
+    write_log(tmp_path / "t", n=20)
+    p = tmp_path / "t" / SAMPLES
+    lines = p.read_text().split("\n")
+    fields = lines[7].split(",")
+    fields[1] = "oops"
+    lines[7] = ",".join(fields)
+    p.write_text("\n".join(lines))
+    with pytest.raises(TrialLogError, match=r"samples.csv: line 8: column 'heading_deg'"):
+        read_trial(tmp_path / "t")
+
+
+def test_missing_field_in_middle_row(tmp_path):
+    write_log(tmp_path / "t", n=20)
+    p = tmp_path / "t" / SAMPLES
+    lines = p.read_text().split("\n")
+    lines[5] = lines[5].rsplit(",", 2)[0]
+    p.write_text("\n".join(lines))
+    with pytest.raises(TrialLogError, match="line 6: expected 14 fields"):
+        read_trial(tmp_path / "t")
+
+
+def test_dead_writer_is_incomplete(tmp_path):
+    _, w = write_log(tmp_path / "t", close=None)
+    w._sync()
+    meta = json.loads((tmp_path / "t" / SIDECAR).read_text())
+    meta["pid"] = 2**22 + 12345                   # no such process
+    (tmp_path / "t" / SIDECAR).write_text(json.dumps(meta))
+    log = read_trial(tmp_path / "t")
+    assert log.status == "incomplete" and len(log.frame) == 50
+
+
+def test_unwritable_path_fails_fast(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(TrialLogError, match="cannot write"):
+        TrialLogWriter(blocker / "trial", {}).open()
+
+
+def test_existing_log_is_not_overwritten(tmp_path):
+    write_log(tmp_path / "t")
+    before = (tmp_path / "t" / SAMPLES).read_bytes()
+    with pytest.raises(TrialLogError, match="already"):
+        TrialLogWriter(tmp_path / "t", {}).open()
+    assert (tmp_path / "t" / SAMPLES).read_bytes() == before
+
+
+WRITER = r"""
+import sys, time
+from experiments.trial_log import TrialLogWriter
+folder, start_file = sys.argv[1], sys.argv[2]
+w = TrialLogWriter(folder, {"spec": {}}).open()
+t0 = time.monotonic()
+open(start_file, "w").write("started")
+k = 0
+while True:                                  # 20 samples per second of wall time, t_s = elapsed
+    t = time.monotonic() - t0
+    w.write(t, 0.1, 0.0, 0.0, 0.01, 0.0, 0.0)
+    k += 1
+    time.sleep(max(0.0, t0 + k * 0.05 - time.monotonic()))
+"""
+
+
+def test_kill_9_keeps_every_sample_older_than_one_second(tmp_path):
+    folder, start = tmp_path / "t", tmp_path / "started"
+    proc = subprocess.Popen([sys.executable, "-c", WRITER, str(folder), str(start)],
+                            cwd=os.getcwd())
+    try:
+        deadline = time.monotonic() + 30
+        while not start.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        t_start = time.monotonic()
+        time.sleep(3.3)
+        elapsed = time.monotonic() - t_start
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    log = read_trial(folder)
+    assert log.status == "incomplete"
+    t = log.frame["t_s"].to_numpy()
+    must_have = elapsed - 1.0
+    assert t.max() >= must_have - 0.05, (t.max(), elapsed)
+    assert np.all(np.diff(t) > 0) and t[0] < 0.1     # nothing missing in between
