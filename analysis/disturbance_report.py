@@ -12,6 +12,7 @@ from sim.disturbance import DisturbanceSpectrum, random_phase_series, yaw_distur
 from sim.sea import SeaState
 from sim.ship import DEG, ShipParams
 
+from .plotting import pyplot, save_figure
 from .spectral import psd
 
 __all__ = ["DisturbanceSummary", "summarize_disturbance", "plot_disturbance"]
@@ -61,14 +62,9 @@ def summarize_disturbance(ship: ShipParams, sea: SeaState, duration_s: float = 1
 
 def plot_disturbance(summary: DisturbanceSummary, path: Path) -> Path:
     """PNG: target spectrum (wind, wave, total) and the Welch estimate of the series."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     s = summary.spectrum
     scale = 1 / DEG**2  # (deg/s)^2 s
-    fig, ax = plt.subplots(figsize=(8, 4.8), dpi=110)
+    fig, ax = pyplot().subplots(figsize=(8, 4.8), dpi=110)
     m = s.omega > 0
     ax.loglog(s.omega[m], s.total[m] * scale, color="k", lw=2, label="target (4.19)")
     if np.any(s.wind > 0):
@@ -89,9 +85,4 @@ def plot_disturbance(summary: DisturbanceSummary, path: Path) -> Path:
                  f"(target {d['target_rms_degps']:.3f})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

@@ -13,20 +13,22 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-__all__ = ["SpectralError", "psd", "band_powers", "compare_band_powers", "default_nperseg"]
+__all__ = ["SpectralError", "psd", "band_powers", "compare_band_powers", "default_nperseg",
+           "CrossSpectra", "cross_spectra", "blackman_tukey", "welch_dof"]
 
 
 class SpectralError(ValueError):
     """A series cannot be estimated as asked (too short, constant, non-finite)."""
 
 
-def default_nperseg(n: int, dt: float, target_s: float = 200.0, min_segments: int = 4) -> int:
-    """Segment length: about ``target_s`` seconds, but at least ``min_segments``
-    half-overlapping segments in the record; a power of two for the FFT."""
-    want = int(target_s / dt)
-    cap = max(16, 2 * n // (min_segments + 1))
-    seg = min(want, cap)
-    return int(2 ** np.floor(np.log2(max(seg, 16))))
+def default_nperseg(n: int, dt: float, target_s: float = 200.0) -> int:
+    """Welch segment length: the largest power of two not above ``target_s`` seconds
+    (rounded to the nearest power of two) nor half the record (so that 50%-overlapped
+    segments give at least three averages). 10-minute windows at 20 Hz get 4096
+    samples (205 s, resolution 0.031 rad/s, four segments)."""
+    want = 2 ** int(np.round(np.log2(max(target_s / dt, 16))))
+    cap = 2 ** int(np.floor(np.log2(max(n // 2, 16))))
+    return int(min(want, cap))
 
 
 def _check(x: np.ndarray, name: str, nperseg: int) -> np.ndarray:
@@ -90,3 +92,120 @@ def compare_band_powers(omega_est, S_est, omega_tgt, S_tgt, band: tuple[float, f
     edges[0], edges[-1] = max(lo - guard, 0.0), hi + guard
     return BandComparison(edges, band_powers(np.asarray(omega_tgt), np.asarray(S_tgt), edges),
                           band_powers(np.asarray(omega_est), np.asarray(S_est), edges))
+
+
+def welch_dof(n_segments: int, overlap: float = 0.5) -> float:
+    """Equivalent number of independent averages of a Hann-window Welch estimate.
+
+    Welch (1967): for 50% overlap the correlation between neighbouring segments'
+    periodograms is c^2 = 0.167^2 ... the variance ratio is 1 + 2 c^2 (1 - 1/K);
+    other overlaps are treated as independent segments.
+    """
+    if n_segments < 2 or abs(overlap - 0.5) > 1e-9:
+        return float(n_segments)
+    c2 = 0.167**2
+    return n_segments / (1 + 2 * c2 * (1 - 1 / n_segments))
+
+
+@dataclass(frozen=True)
+class CrossSpectra:
+    """Auto- and cross-spectra of several signals from one set of segment FFTs.
+
+    ``S[(a, b)]`` is S_ab(omega) = E[conj(A) B] (scipy.signal.csd's convention), one-sided
+    in omega (rad/s); ``n_segments`` averaged segments, ``nperseg`` samples each.
+    """
+
+    omega: np.ndarray
+    S: dict
+    n_segments: int
+    nperseg: int
+    overlap: float
+
+    def __call__(self, a: str, b: str) -> np.ndarray:
+        return self.S[(a, b)]
+
+    def coherence(self, a: str, b: str) -> np.ndarray:
+        """Magnitude-squared coherence |S_ab|^2 / (S_aa S_bb)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = np.abs(self.S[(a, b)]) ** 2 / (self.S[(a, a)].real * self.S[(b, b)].real)
+        return np.nan_to_num(g, nan=0.0)
+
+    @property
+    def dof(self) -> float:
+        return welch_dof(self.n_segments, self.overlap)
+
+
+def cross_spectra(signals: dict, dt: float, nperseg: int | None = None, window: str = "hann",
+                  overlap: float = 0.5, method: str = "welch", NW: float = 2.0) -> CrossSpectra:
+    """Auto- and cross-spectra of every pair of ``signals`` (name -> 1-D array).
+
+    ``method="welch"``: each signal is segmented, detrended (mean), windowed and
+    transformed once; all pair products are averaged from those FFTs (equal to
+    scipy.signal.csd / welch with the same keywords). ``method="multitaper"``: the
+    whole record is tapered by the K = 2 NW - 1 DPSS tapers
+    (scipy.signal.windows.dpss) and the K products averaged: full-record resolution
+    (half-bandwidth NW / T) with little leakage, which keeps the low-frequency end of
+    a 5-20 minute record usable; ``n_segments`` is then K.
+    """
+    names = list(signals)
+    n = min(np.asarray(v).size for v in signals.values())
+    if method == "multitaper":
+        nperseg = n
+    elif method == "welch":
+        nperseg = nperseg or default_nperseg(n, dt)
+    else:
+        raise SpectralError(f"method must be 'welch' or 'multitaper', got {method!r}")
+    X = np.vstack([_check(np.asarray(signals[k], float)[:n], k, nperseg) for k in names])
+    if method == "multitaper":
+        K = max(1, int(2 * NW) - 1)
+        win = signal.windows.dpss(n, NW, K)                       # (K, n), unit energy
+        segs = (X - X.mean(axis=-1, keepdims=True))[:, None, :]
+        F = np.fft.rfft(segs * win[None, :, :], axis=-1)
+        n_seg, overlap, scale = K, 0.0, dt
+    else:
+        step = nperseg - int(overlap * nperseg)
+        n_seg = 1 + (n - nperseg) // step
+        win = signal.get_window(window, nperseg)
+        idx = np.arange(nperseg)[None, :] + step * np.arange(n_seg)[:, None]
+        segs = X[:, idx]                                          # (signals, segments, nperseg)
+        segs = segs - segs.mean(axis=-1, keepdims=True)
+        F = np.fft.rfft(segs * win, axis=-1)
+        scale = dt / np.sum(win**2)
+    one_sided = np.full(F.shape[-1], 2.0)
+    one_sided[0] = 1.0
+    if nperseg % 2 == 0:
+        one_sided[-1] = 1.0
+    S = {}
+    for a_i, a in enumerate(names):
+        for b_i, b in enumerate(names):
+            if b_i < a_i:
+                S[(a, b)] = np.conj(S[(b, a)])
+                continue
+            prod = np.mean(np.conj(F[a_i]) * F[b_i], axis=0) * scale * one_sided / (2 * np.pi)
+            S[(a, b)] = prod.real if a == b else prod
+    omega = 2 * np.pi * np.fft.rfftfreq(nperseg, dt)
+    return CrossSpectra(omega, S, int(n_seg), int(nperseg), overlap)
+
+
+def blackman_tukey(x, y, dt: float, max_lag_s: float, n_omega: int = 512):
+    """Blackman-Tukey cross-spectrum S_xy(omega), one-sided in omega (rad/s).
+
+    The biased cross-correlation R_xy(tau) = E[x(t) y(t + tau)] up to |tau| = max_lag_s
+    is tapered by a Hann lag window and Fourier transformed:
+    S_xy(omega) = (1/pi) sum_tau w(tau) R_xy(tau) e^{-j omega tau} dt (the seed's method,
+    ch. 2.3.2). Returns (omega, S_xy) on ``n_omega`` frequencies up to Nyquist.
+    """
+    x = np.asarray(x, float) - np.mean(x)
+    y = np.asarray(y, float) - np.mean(y)
+    n = min(x.size, y.size)
+    M = int(round(max_lag_s / dt))
+    if not 1 <= M < n:
+        raise SpectralError(f"max lag {max_lag_s} s needs 1 <= lag samples < {n}, got {M}")
+    full = signal.correlate(y[:n], x[:n], mode="full", method="fft") / n   # lag k: sum x(t) y(t+k)
+    mid = n - 1
+    lags = np.arange(-M, M + 1)
+    R = full[mid + lags]
+    w = 0.5 * (1 + np.cos(np.pi * lags / (M + 1)))
+    omega = np.linspace(0.0, np.pi / dt, n_omega)
+    S = (w * R) @ np.exp(-1j * np.outer(lags * dt, omega)) * dt / np.pi
+    return omega, (S.real if x is y else S)

@@ -13,24 +13,15 @@ from experiments.batch import SINGLE_THREAD_ENV, batch_specs, participant_ids, r
 from experiments.protocol import load_protocol
 from experiments.runner import run_trial
 
-PROTOCOL = """[study]
-name = "bench"
-[[block]]
-name = "main"
-[[block.trial]]
-name = "A10-10"
-ship = "A10-10"
-sea = "heavy"
-duration_s = 600.0
-run_in_s = 60.0
-"""
+
+from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 
 
 def main():
     n = int(os.environ.get("BENCH_BATCH_TRIALS", "200"))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        (tmp / "p.toml").write_text(PROTOCOL)
+        (tmp / "p.toml").write_text(PROTOCOL.format(duration=600.0))
         specs = batch_specs(load_protocol(tmp / "p.toml"), participant_ids(n))
         t0 = time.perf_counter()
         for s in specs:

@@ -26,6 +26,7 @@ and 4.1 (the nondimensional rate r' = r L/V measured in degrees).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields, replace
 
 __all__ = [
@@ -93,7 +94,7 @@ class ShipParams:
         numeric = [f.name for f in fields(self) if f.name not in ("name", "note", "pumps")]
         for field_name in numeric:
             value = getattr(self, field_name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise ShipParamError(
                     f"ship {self.name!r}: field {field_name!r} must be a number, got {value!r}"
                 )
@@ -188,7 +189,7 @@ class ShipParams:
         L = 100 m and V = L / L_over_V. Table 4.2 gives E-series L and V that
         differ slightly from the L/V of the name; the name's L/V is used here.
         """
-        if not (isinstance(L_over_V, (int, float)) and math.isfinite(L_over_V) and L_over_V > 0):
+        if not (isinstance(L_over_V, numbers.Real) and math.isfinite(L_over_V) and L_over_V > 0):
             raise ShipParamError(f"ship {name!r}: field 'L_over_V' must be > 0 s, got {L_over_V!r}")
         if L is None:
             L = 100.0 if V is None else V * L_over_V

@@ -1,0 +1,97 @@
+"""HTML reports: one page per trial and one per study, with PNG figures beside them."""
+
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+from .figures import plot_learning_curves, plot_study_scores, trial_figures
+from .scores import learning_curves
+from .trial_analysis import TrialAnalysis
+
+__all__ = ["write_trial_report", "write_study_report"]
+
+_CSS = ("body{font-family:sans-serif;max-width:980px;margin:2em auto;color:#222}"
+        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
+        "text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}img{max-width:100%}"
+        ".note{color:#8a4b00}")
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return html.escape(str(v))
+
+
+def _page(title: str, body: str) -> str:
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
+            f"</title><style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>{body}"
+            "</body></html>\n")
+
+
+KEY_ROWS = (("ship", "ship"), ("sea state", "sea"), ("theta_c (deg)", "theta_c_deg"),
+            ("omega at theta_c (rad/s)", "omega_theta_c"), ("crossover (rad/s)", "crossover_rad_s"),
+            ("phase margin (deg)", "phase_margin_deg"), ("helmsman lead (deg)", "helmsman_lead_deg"),
+            ("crossover at least-lead frequency", "crossover_at_min_lead"),
+            ("rms heading error (deg)", "rms_heading_deg"), ("rms rudder (deg)", "rms_rudder_deg"),
+            ("mean coherence i-delta*", "coherence_mean"), ("remnant share of delta* power", "remnant_share"),
+            ("VAF (multisine)", "vaf"))
+
+
+def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
+    """``folder/index.html`` with the trial's numbers, notes and four figures."""
+    folder = Path(folder)
+    figs = trial_figures(a, folder)
+    d = a.to_dict(arrays=False)
+    rows = "".join(f"<tr><th class='l'>{k}</th><td>{_fmt(d.get(v))}</td></tr>" for k, v in KEY_ROWS)
+    sc = "".join(f"<tr><th class='l'>{html.escape(k)}</th><td>{_fmt(v)}</td></tr>"
+                 for k, v in d["scores"].items())
+    fit = ""
+    if d.get("mcruer_fit"):
+        f = d["mcruer_fit"]
+        fit = "<h2>McRuer fit</h2><table>" + "".join(
+            f"<tr><th class='l'>{k}</th><td>{_fmt(v)} &plusmn; {_fmt(f['std'][k])}</td></tr>"
+            for k, v in f["params"].items()) + "</table>"
+    notes = "".join(f"<li class='note'>{html.escape(n)}</li>" for n in d["notes"]) or "<li>none</li>"
+    imgs = "".join(f"<h2>{html.escape(k)}</h2><img src='{p.name}' alt='{html.escape(k)}'>"
+                   for k, p in figs.items())
+    body = (f"<p>log: <code>{html.escape(a.key)}</code>, status {_fmt(d['status'])}</p>"
+            f"<table>{rows}</table><h2>scores</h2><table>{sc}</table>{fit}"
+            f"<h2>notes</h2><ul>{notes}</ul>{imgs}")
+    path = folder / "index.html"
+    path.write_text(_page(f"Trial {d['trial']} ({d['participant']})", body), encoding="utf-8")
+    return path
+
+
+def write_study_report(analyses: list[TrialAnalysis], trial_pages: list[Path], folder: Path,
+                       title: str = "Study") -> Path:
+    """``folder/index.html``: a table of every trial, scores against theta_c, learning curves."""
+    import pandas as pd
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = [a.to_dict(arrays=False) for a in analyses]
+    plot_study_scores([r for r in rows if r["rms_heading_deg"] is not None], folder / "scores.png")
+    table = pd.DataFrame(rows)
+    curves = learning_curves(table) if {"participant", "sequence"} <= set(table) else pd.DataFrame()
+    extra = ""
+    if not curves.empty and len(curves.index) > 1:
+        plot_learning_curves(curves, folder / "learning.png")
+        extra = "<h2>learning curves</h2><img src='learning.png' alt='learning curves'>"
+    cols = ("participant", "sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s",
+            "phase_margin_deg", "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg",
+            "coherence_mean")
+    head = "".join(f"<th>{c}</th>" for c in cols)
+    body_rows = ""
+    for r, page in zip(rows, trial_pages):
+        link = os.path.relpath(page, folder)
+        cells = "".join(f"<td>{_fmt(r.get(c))}</td>" for c in cols[1:])
+        body_rows += f"<tr><td class='l'><a href='{html.escape(link)}'>{_fmt(r['participant'])}</a></td>{cells}</tr>"
+    body = (f"<p>{len(rows)} trials</p><table><tr>{head}</tr>{body_rows}</table>"
+            "<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>" + extra)
+    path = folder / "index.html"
+    path.write_text(_page(title, body), encoding="utf-8")
+    return path

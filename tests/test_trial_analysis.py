@@ -1,0 +1,134 @@
+"""Whole-trial analysis, the analyze CLI, reports, the catalogue and the chart."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.chart import difficulty_grid, k_nd_for_width
+from analysis.scores import course_keeping_scores, rudder_reversals
+from analysis.trial_analysis import analyze_trial
+from experiments.catalogue import Catalogue
+from helpers import run_cli
+from sim.frequency import phase_compensation
+from sim.presets import load_ship
+from sim.ship import DEG
+
+REQUIRED = ("trial", "ship", "theta_c_deg", "omega_theta_c", "crossover_rad_s",
+            "phase_margin_deg", "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg",
+            "coherence_mean", "omega", "gain_db", "phase_deg", "coherence")
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    p = run_cli("run", "--headless", "--out", out)
+    assert p.returncode == 0, p.stderr
+    assert "report:" in p.stdout
+    return out
+
+
+def test_make_run_job_ends_with_a_report(study):
+    report = study / "report" / "index.html"
+    assert report.exists()
+    html = report.read_text()
+    assert "A10-10" in html and "scores.png" in html
+    pages = list((study / "report").glob("*/index.html"))
+    assert len(pages) == 2
+    for page in pages:
+        for png in ("time.png", "spectra.png", "describing_function.png", "open_loop.png"):
+            f = page.parent / png
+            assert f.read_bytes()[:4] == b"\x89PNG" and png in page.read_text()
+
+
+def test_analyze_json_fields_and_catalogue_scores(study):
+    p = run_cli("analyze", study, "--json")
+    assert p.returncode == 0, p.stderr
+    rows = {r["trial"]: r for r in json.loads(p.stdout)}
+    main = rows["A10-10"]
+    assert all(k in main for k in REQUIRED)
+    assert len(main["omega"]) == len(main["gain_db"]) == len(main["phase_deg"]) > 10
+    assert main["theta_c_deg"] == pytest.approx(phase_compensation(load_ship("A10-10")).theta_c / DEG)
+    assert 0.1 < main["crossover_rad_s"] < 0.2 and 15 < main["phase_margin_deg"] < 45
+    with Catalogue(study) as cat:
+        df = cat.frame()
+    row = df[df.trial == "A10-10"].iloc[0]
+    assert row.rms_heading_deg == pytest.approx(main["rms_heading_deg"])
+    assert row.crossover_rad_s == pytest.approx(main["crossover_rad_s"])
+    listed = run_cli("trials", "list", study)
+    assert f"{main['rms_heading_deg']:.4f}"[:5] in listed.stdout
+
+
+def test_short_practice_trial_reports_what_is_missing(study):
+    p = run_cli("analyze", study / "virtual-1" / "01-practice-practice", "--json")
+    r = json.loads(p.stdout)[0]
+    assert r["rms_heading_deg"] is not None
+    assert any("crossover" in n or "fit" in n for n in r["notes"])
+
+
+def test_calm_trial_scores_but_no_describing_function(tmp_path):
+    p = run_cli("simulate", "--ship", "A10-10", "--sea", "calm", "--duration", 300, "--out",
+                tmp_path)
+    assert p.returncode == 0, p.stderr
+    a = run_cli("analyze", tmp_path, "--json")
+    assert a.returncode == 0
+    r = json.loads(a.stdout)[0]
+    assert r["rms_heading_deg"] is not None and r["crossover_rad_s"] is None
+    assert any("calm sea" in n for n in r["notes"])
+
+
+def test_nan_samples_are_reported_rest_still_analysed(study, tmp_path):
+    from experiments.trial_log import read_trial
+
+    log = read_trial(study / "virtual-1" / "02-main-A10-10")
+    f = log.frame.copy()
+    f.loc[3000, "heading_error_deg"] = np.nan
+    a = analyze_trial(f, log.meta).to_dict()
+    assert a["rms_heading_deg"] is not None and a["crossover_rad_s"] is None
+    assert any("NaN" in n for n in a["notes"])
+
+
+def test_corrupt_log_in_a_study_does_not_stop_the_others(study, tmp_path):
+    import shutil
+
+    copy = tmp_path / "s"
+    shutil.copytree(study, copy, ignore=shutil.ignore_patterns("report"))
+    (copy / "virtual-1" / "01-practice-practice" / "trial.json").write_text("{not json")
+    p = run_cli("analyze", copy)
+    assert p.returncode == 0 and "A10-10" in p.stdout
+    assert "not valid JSON" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_scores_against_hand_computed_values():
+    import pandas as pd
+
+    t = np.arange(1200) * 0.05
+    err = 3 * np.sin(2 * np.pi * t / 20)
+    f = pd.DataFrame({"heading_error_deg": err, "rudder_deg": 5 * np.sin(2 * np.pi * t / 20),
+                      "helm_cmd_deg": np.zeros_like(t), "yaw_rate_degps": np.ones_like(t)})
+    s = course_keeping_scores(f, 0.05, tolerance_deg=2.0)
+    assert s.rms_heading_deg == pytest.approx(3 / np.sqrt(2), rel=1e-3)
+    assert s.rudder_reversals_per_min == pytest.approx(rudder_reversals(f.rudder_deg) / 1.0)
+    assert rudder_reversals(f.rudder_deg) == 6          # 3 periods of 20 s in 60 s
+    frac = np.mean(np.abs(err) > 2)
+    assert s.fraction_outside_tolerance == pytest.approx(frac)
+    assert s.rms_yaw_rate_degps == 1.0
+
+
+def test_chart_relation_and_contours():
+    for w, k in zip((5, 10, 15, 20, 25), (-2.24, -1.30, -0.93, -0.73, -0.60)):
+        assert k_nd_for_width(w) == pytest.approx(k)
+    g = difficulty_grid(L_over_V=[5, 10, 25, 50], widths=[5, 10, 25])
+    # the D-series ships of Table 2.3 lie on this chart (same T2', T3', TE)
+    for name, (a, b) in {"D5-10": (1, 0), "D10-25": (2, 1), "D50-5": (0, 3)}.items():
+        assert g.theta_c_deg[a, b] == pytest.approx(phase_compensation(load_ship(name)).theta_c / DEG,
+                                                    abs=0.3)
+    assert np.all(np.diff(-g.theta_c_deg, axis=0) > 0)   # wider loop, more lead
+    assert np.all(np.diff(-g.theta_c_deg, axis=1) < 0)   # longer L/V, less lead
+
+
+def test_chart_cli(tmp_path):
+    p = run_cli("chart", "limits", "--out", tmp_path / "c.png", "--ship", "E10-10")
+    assert p.returncode == 0 and (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+    bad = run_cli("chart", "limits", "--out", tmp_path / "c.png", "--T2", "-1")
+    assert bad.returncode == 2 and "T2" in bad.stderr
