@@ -246,18 +246,69 @@ def cmd_chart(args) -> int:
     return 0
 
 
+def _display_available() -> bool:
+    import os
+
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and \
+        os.environ.get("SDL_VIDEODRIVER", "") not in ("dummy", "offscreen")
+
+
+def cmd_trial(args) -> int:
+    """The pygame helm station (or its screenshots)."""
+    import os
+    from pathlib import Path
+
+    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+
+    study = load_protocol(args.protocol or DEFAULT_PROTOCOL())
+    if args.screenshots:
+        if not _display_available():
+            os.environ["SDL_VIDEODRIVER"] = "dummy"
+        from ui.screenshots import render_screens
+
+        paths = render_screens(study, args.screenshots)
+        print(f"{len(paths)} screenshots in {args.screenshots}")
+        return 0
+    if not _display_available():
+        raise ValueError("no display: the helm station needs a screen (use `main.py run "
+                         "--headless` or `simulate` for virtual trials)")
+    w, h = (int(v) for v in args.size.lower().split("x"))
+    from ui.station import Station
+
+    out = Path(args.out or f"runs/{study.name}")
+    station = Station(study, out, participant=args.participant, size=(w, h),
+                      fullscreen=args.fullscreen, device=args.device)
+    if args.calibrate:
+        import pygame
+
+        from ui.station import calibrate
+
+        if pygame.joystick.get_count() == 0:
+            raise ValueError("--calibrate: no joystick connected")
+        calibrate(pygame.joystick.Joystick(args.device or 0))
+    results = station.run()
+    import pygame
+
+    pygame.quit()
+    for r in results:
+        print(f"{r['trial']}: {r['status']}, rms heading {r['rms_heading_deg']:.2f} deg, "
+              f"{r['late_frames']} late frames -> {r['path']}")
+    return 0
+
+
 def cmd_run(args) -> int:
     """The main job: the default protocol, at the station or headless."""
     import os
 
     from experiments.protocol import DEFAULT_PROTOCOL
 
-    has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and \
-        os.environ.get("SDL_VIDEODRIVER", "") not in ("dummy", "offscreen")
-    if has_display and not args.headless:
-        print("display found, but the pygame station is not built yet; running headless")
-    else:
-        print("no display (or --headless): running the default trial with a virtual helmsman")
+    if _display_available() and not args.headless:
+        print("display found: opening the helm station with the default protocol "
+              "(use --headless for a virtual helmsman)")
+        return cmd_trial(argparse.Namespace(protocol=None, participant=None, screenshots=None,
+                                            size="1280x800", out=args.out, fullscreen=False,
+                                            device=None, calibrate=False))
+    print("no display (or --headless): running the default trial with a virtual helmsman")
     ns = argparse.Namespace(protocol=str(DEFAULT_PROTOCOL()), participant=args.participant,
                             ship=None, sea=None,
                             operator=None, seed=None, out=args.out, json=False)
@@ -350,6 +401,21 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--operator", choices=["pd", "mcruer", "autopilot"], help="virtual helmsman")
     b.add_argument("--json", action="store_true", help="print JSON")
     b.set_defaults(func=cmd_batch)
+
+    tr = sub.add_parser("trial", help="the pygame helm station for volunteers",
+                        description="Run a protocol at the helm-and-compass station: participant "
+                        "id, instructions, practice, countdown, trials, rest, end. Keys: SPACE "
+                        "start, P pause, ESC abort (confirm), LEFT/RIGHT helm, C centre.")
+    tr.add_argument("--protocol", metavar="FILE", help="protocol TOML (default: shipped default)")
+    tr.add_argument("--participant", help="participant id (default: asked on screen)")
+    tr.add_argument("--fullscreen", action="store_true", help="full screen")
+    tr.add_argument("--size", default="1280x800", help="window size WxH (default 1280x800)")
+    tr.add_argument("--device", type=int, help="joystick index to steer with")
+    tr.add_argument("--calibrate", action="store_true", help="calibrate the joystick first")
+    tr.add_argument("--out", metavar="DIR", help="study folder (default runs/STUDY)")
+    tr.add_argument("--screenshots", metavar="DIR",
+                    help="render every screen to PNG at 1024x768 and 1920x1080 and exit")
+    tr.set_defaults(func=cmd_trial)
 
     a = sub.add_parser("analyze", help="describing function, loop measures, scores, reports",
                        description="Analyse trial logs (trial folders, or study folders holding "

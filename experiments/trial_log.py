@@ -196,6 +196,11 @@ class TrialLogWriter:
             raise ValueError(f"status must be 'complete' or 'aborted', got {status!r}")
         if self.closed:
             return self.meta
+        if self._events:   # events after the last sample (e.g. an abort) live in the sidecar
+            t_end = self.n_samples * float(self.meta.get("dt", 0.0))
+            self.meta.setdefault("events", []).extend({"t_s": t_end, "event": e}
+                                                      for e in self._events)
+            self._events = []
         self._sync()
         self._fh.close()
         os.replace(self.folder / PART, self.folder / SAMPLES)
