@@ -7,6 +7,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# sim is numpy/scipy only, with one exception: the allocation module's online QP
+# reference (quadprog).
 FORBIDDEN = {
     "sim": {"pygame", "control", "matplotlib", "pandas", "analysis", "ui", "experiments",
             "time", "random", "datetime"},
