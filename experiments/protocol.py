@@ -6,7 +6,8 @@ Schema (see ``experiments/data/default_protocol.toml`` for a commented example):
     [defaults]   any trial key, applied to every trial unless the trial sets it
     [virtual]    the virtual helmsman for headless runs: kind = pd | mcruer |
                  autopilot, and its parameters in SI (Kp, TD, TL, TI, tau, TN,
-                 remnant_rms_deg, remnant_omega)
+                 remnant_rms_deg, remnant_omega); an autopilot may add
+                 weather_adjust = deadband | backlash | dualgain, wa_width_deg, wa_low_gain
     [[block]]    name, practice (bool), order = fixed | random | latin, rest_s
     [[block.trial]]  name, ship, sea, disturbance = random | multisine | none, seed,
                  multisine_band = [lo, hi] (rad/s), multisine_lines = prime | all,
@@ -61,7 +62,7 @@ BLOCK_KEYS = {"name", "practice", "order", "rest_s", "trial"}
 TRIAL_KEYS = {"name", "ship", "sea", "disturbance", "seed", "multisine_band", "multisine_lines",
               "duration_s", "run_in_s", "course_deg", "rot_indicator", "device", "feedback"}
 VIRTUAL_KEYS = {"kind", "Kp", "TD", "TL", "TI", "tau", "TN", "remnant_rms_deg", "remnant_omega",
-                "margin_deg"}
+                "margin_deg", "weather_adjust", "wa_width_deg", "wa_low_gain"}
 TRIAL_DEFAULTS = {"sea": "calm", "disturbance": "random", "multisine_band": [0.01, 1.0],
                   "multisine_lines": "prime", "duration_s": 300.0, "run_in_s": 30.0,
                   "course_deg": 0.0, "rot_indicator": True, "device": "keyboard",
@@ -231,7 +232,11 @@ def load_protocol(path: Path | str) -> Study:
         raise ProtocolError(f"{where} [virtual]: kind must be one of {list(OPERATOR_KINDS)}, "
                             f"got {virtual.get('kind')!r}")
     for k, v in virtual.items():
-        if k != "kind":
+        if k == "weather_adjust":
+            if v not in ("deadband", "backlash", "dualgain"):
+                raise ProtocolError(f"{where} [virtual]: weather_adjust must be deadband, "
+                                    f"backlash or dualgain, got {v!r}")
+        elif k != "kind":
             _num(f"{where} [virtual]", k, v, minimum=0)
     virtual.setdefault("kind", "mcruer")
     blocks = data.get("block", [])

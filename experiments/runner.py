@@ -42,6 +42,8 @@ def operator_for(spec: TrialSpec):
     kind = params.pop("kind", "mcruer")
     if "remnant_rms_deg" in params:
         params["remnant_rms"] = params.pop("remnant_rms_deg") * DEG
+    if "wa_width_deg" in params:
+        params["wa_width"] = params.pop("wa_width_deg") * DEG
     op = make_operator(kind, spec.ship, spec.dt, **params)
     op.reset(np.random.default_rng([spec.seed, participant_number(spec.participant), 0x48454C4D]))
     return op

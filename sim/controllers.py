@@ -132,28 +132,35 @@ class _Delay:
 
 
 class PDAutopilot:
-    """PD autopilot delta* = Kp (e - TD r_obs) of Appendix IV (Kp in rad/rad, TD in s)."""
+    """PD autopilot delta* = W(Kp (e - TD r_obs)) of Appendix IV (Kp in rad/rad, TD in s),
+    with an optional weather-adjust element W (sim.weather_adjust, ch. 5)."""
 
     kind = "autopilot"
 
-    def __init__(self, Kp: float, TD: float, dt: float = 0.05):
+    def __init__(self, Kp: float, TD: float, dt: float = 0.05, weather_adjust=None):
         self.Kp = _check("Kp", Kp, Kp > 0, "must be > 0")
         self.TD = _check("TD", TD, TD >= 0, "must be >= 0 s")
         self.dt = dt
         self.raw = float("nan")
+        self.weather_adjust = weather_adjust
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
-        pass
+        if self.weather_adjust is not None:
+            self.weather_adjust.reset()
 
     def command(self, obs: Observation) -> float:
-        return self.Kp * (obs.error - self.TD * obs.rate)
+        u = self.Kp * (obs.error - self.TD * obs.rate)
+        return u if self.weather_adjust is None else float(self.weather_adjust(u))
 
     def describing_function(self, omega) -> np.ndarray:
         """G_H(j omega) = Kp (1 + j omega TD)."""
         return self.Kp * (1 + 1j * np.asarray(omega, float) * self.TD)
 
     def params(self) -> dict:
-        return {"kind": self.kind, "Kp": self.Kp, "TD": self.TD}
+        d = {"kind": self.kind, "Kp": self.Kp, "TD": self.TD}
+        if self.weather_adjust is not None:
+            d["weather_adjust"] = self.weather_adjust.params()
+        return d
 
 
 class PDHelmsman(PDAutopilot):
@@ -283,7 +290,7 @@ def make_operator(kind: str, ship: ShipParams, dt: float = 0.05, **params):
     :func:`tune_lead` for ``ship``. Known kinds: pd, mcruer, autopilot."""
     if kind not in OPERATOR_KINDS:
         raise ControllerError(f"unknown operator {kind!r}; known: {', '.join(OPERATOR_KINDS)}")
-    allowed = {"autopilot": {"Kp", "TD"},
+    allowed = {"autopilot": {"Kp", "TD", "weather_adjust", "wa_width", "wa_low_gain"},
                "pd": {"Kp", "TD", "tau", "remnant_rms", "remnant_omega", "margin_deg"},
                "mcruer": {"Kp", "TL", "TI", "tau", "TN", "remnant_rms", "remnant_omega",
                           "margin_deg"}}[kind]
@@ -296,7 +303,18 @@ def make_operator(kind: str, ship: ShipParams, dt: float = 0.05, **params):
         if not {"Kp", "TD"} <= set(params):
             Kp, TD, _ = tune_lead(ship, margin)
             params = {"Kp": Kp, "TD": TD, **params}
-        return PDAutopilot(dt=dt, **params)
+        wa_kind = params.pop("weather_adjust", None)
+        width = params.pop("wa_width", 1.0 * DEG)
+        low = params.pop("wa_low_gain", 0.1)
+        wa = None
+        if wa_kind:
+            from .weather_adjust import make_weather_adjust
+
+            try:
+                wa = make_weather_adjust(wa_kind, width, low)
+            except ValueError as exc:
+                raise ControllerError(str(exc)) from None
+        return PDAutopilot(dt=dt, weather_adjust=wa, **params)
     tau = params.get("tau", 0.3)
     if kind == "pd":
         if not {"Kp", "TD"} <= set(params):
