@@ -50,3 +50,51 @@ def simulate_oscillation(ship: ShipParams, kind: str, a: float, Kp: float, TD,
             omega[i] = 2 * np.pi / (np.mean(np.diff(z)) * dt)
     return {"TD": TD, "x0": X / a, "omega0": omega, "psi_rms_deg": np.sqrt(psi2) / DEG,
             "oscillates": X / a > 1.0 + 1e-3}
+
+
+def simulate_loop_mean_squares(ship: ShipParams, kind: str | None, a: float, Kp: float, TD: float,
+                               disturbance: np.ndarray, dt: float = 0.05, n: float = 0.1,
+                               rate_limited: bool = False) -> dict:
+    """Mean squares of psi, delta and r' = r L/V (full observed rate, as the seed's ch. 5
+    simulations use) for the PD loop with (``kind``) or without (None) a weather adjust,
+    over trials ``disturbance`` (n_trials, n_steps) of yaw-rate input (rad/s); the first
+    10% of each run is discarded. Also returns the psi history of trial 0. The gear's
+    rate limit is lifted unless ``rate_limited`` (with waves it saturates and the linear
+    reference itself stops being linear)."""
+    lin = replace(ship, alpha=0.0) if rate_limited else replace(ship, alpha=0.0, rate_max=10.0,
+                                                                  rudder_max=1.5)
+    trials, steps = disturbance.shape
+    sim = BatchSimulation(lin, trials, dt)
+    element = make_weather_adjust(kind, a, n) if kind else None
+    skip = steps // 10
+    acc = np.zeros((3, trials))
+    psi0 = np.empty(steps - skip)
+    s = sim.state
+    for k in range(steps):
+        d = disturbance[:, k]
+        rate = s.r + d
+        u = -Kp * (s.psi + TD * rate)
+        cmd = element(u) if element is not None else u
+        if k >= skip:
+            acc += np.stack([s.psi**2, s.delta**2, rate**2])
+            psi0[k - skip] = s.psi[0]
+        s = sim.step(cmd, d)
+    acc /= steps - skip
+    return {"psi2": float(acc[0].mean()), "delta2": float(acc[1].mean()),
+            "r2": float(acc[2].mean()) * ship.L_over_V**2, "psi_history": psi0}
+
+
+def interference_corrected(ms_both: float, ms_linear: float, ms_linear_at_w0: float,
+                           ms_osc: float, high_freq: float = 0.0, iterate: bool = False,
+                           tol: float = 1e-12, max_iter: int = 100) -> float:
+    """Oscillation part of a mean square with the interference term removed:
+    (5.36) x^_+0 = x_+0 - x_+ - 2 sqrt(x_+(w0) x_0), or with waves (5.40) (also subtract
+    the reduced high-frequency part ``high_freq``), iterated as (5.41) when ``iterate``
+    (the oscillation term then uses the corrected value itself)."""
+    est = ms_osc
+    for _ in range(max_iter if iterate else 1):
+        new = ms_both - ms_linear - high_freq - 2 * np.sqrt(max(ms_linear_at_w0, 0.0) * max(est, 0.0))
+        if not iterate or abs(new - est) < tol:
+            return float(new)
+        est = new
+    return float(est)

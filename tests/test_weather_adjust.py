@@ -129,3 +129,53 @@ def test_cli_oscillation_and_map(tmp_path):
     assert m.returncode == 0 and (tmp_path / "m.png").exists()
     bad = run_cli("autopilot", "oscillation", "--nonlinearity", "deadband", "--width", "0")
     assert bad.returncode == 2 and "--width" in bad.stderr
+
+
+def test_nonlinear_power_loss_prediction_against_simulation():
+    """J_NL = J_0 + J_N (5.27) against the simulated loop (E10-10, Kp = 1, dead band 1 deg,
+    standard sea; r'^2 from the full rate, as ch. 5.3). Measured: within 10% at TD = 20 and
+    50 s; at TD = 10 s the simulation is lower (the waves shrink the oscillation, the
+    dual-input effect; the seed also finds its largest error there)."""
+    from analysis.autopilot import frequency_grid, mean_squares, weights_for_ship
+    from analysis.weather_adjust import oscillation_loss, reduced_loss
+    from analysis.weather_time import simulate_loop_mean_squares
+    from sim.disturbance import random_phase_series, yaw_disturbance_spectrum
+    from sim.sea import load_sea
+
+    ship = load_ship("E10-10")
+    w = weights_for_ship(ship)
+    sp = yaw_disturbance_spectrum(ship, load_sea("standard"))
+    dist = random_phase_series(sp, 2400, 0.05, np.random.default_rng(0), n_series=2)
+    g = frequency_grid(sp, wave_cutoff=1e9)
+    gw = frequency_grid(sp, wave_cutoff=1e9, include_wind=False)
+    ww = float((gw.omega * gw.total).sum() / gw.total.sum())
+    a = 1 * DEG
+    ratio = {}
+    for TD in (10.0, 20.0, 50.0):
+        s = simulate_loop_mean_squares(ship, "deadband", a, 1.0, TD, dist)
+        J_sim = w.l1 * s["psi2"] + w.l2 * s["delta2"] + w.l3 * s["r2"]
+        osc = kochenburger("deadband", 1.0, TD, ship, a)
+        J0 = float(oscillation_loss(osc.x0, osc.omega0, osc.N0, 1.0, TD, a, ship, w))
+        psi2, d2, r2 = (float(v) for v in mean_squares(1.0, TD, ship, g))
+        d2w = float(mean_squares(1.0, TD, ship, gw)[1])
+        JN = float(reduced_loss("deadband", a, psi2, d2, r2, d2w, ww, ship, w))
+        ratio[TD] = J_sim / (J0 + JN)
+        assert JN <= w.l1 * psi2 + w.l2 * d2 + w.l3 * r2      # the weather adjust saves steering
+    assert abs(ratio[20.0] - 1) < 0.1 and abs(ratio[50.0] - 1) < 0.1
+    assert ratio[10.0] < 1
+
+
+def test_interference_term_of_5_33():
+    from analysis.weather_time import interference_corrected
+
+    t = np.linspace(0, 2000, 200001)
+    w0 = 0.05
+    A = 0.8 * np.sin(w0 * t) + 0.5 * np.sin(0.31 * t + 1)     # wind-induced motion, a line at w0
+    B = 1.2 * np.sin(w0 * t)                                   # the oscillation, in phase
+    ms = lambda x: float(np.mean(x**2))  # noqa: E731
+    corrected = interference_corrected(ms(A + B), ms(A), 0.8**2 / 2, ms(B))
+    assert corrected == pytest.approx(ms(B), rel=1e-3)
+    naive = ms(A + B) - ms(A)
+    assert naive > 1.5 * ms(B)                                  # the uncorrected estimate is inflated
+    it = interference_corrected(ms(A + B), ms(A), 0.8**2 / 2, 2 * ms(B), iterate=True)
+    assert it == pytest.approx(ms(B), rel=1e-2)
