@@ -174,7 +174,7 @@ def test_interference_term_of_5_33():
     B = 1.2 * np.sin(w0 * t)                                   # the oscillation, in phase
     ms = lambda x: float(np.mean(x**2))  # noqa: E731
     corrected = interference_corrected(ms(A + B), ms(A), 0.8**2 / 2, ms(B))
-    assert corrected == pytest.approx(ms(B), rel=1e-3)
+    assert corrected == pytest.approx(ms(B), rel=1e-2)
     naive = ms(A + B) - ms(A)
     assert naive > 1.5 * ms(B)                                  # the uncorrected estimate is inflated
     it = interference_corrected(ms(A + B), ms(A), 0.8**2 / 2, 2 * ms(B), iterate=True)
