@@ -47,6 +47,7 @@ __all__ = [
     "encounter_frequency",
     "encounter_spectrum",
     "apparent_wind",
+    "wind_coefficients",
     "wind_force_moment",
     "equivalent_rudder_coefficient",
     "equivalent_rudder",
@@ -210,6 +211,14 @@ def apparent_wind(V_mps: float, U_T_mps: float, gamma_T_rad: float) -> tuple[flo
     c = (V_mps**2 + U_A**2 - U_T_mps**2) / (2 * V_mps * U_A)
     gamma_A = math.acos(max(-1.0, min(1.0, c)))
     return U_A, math.copysign(gamma_A, gamma_T_rad) if gamma_T_rad != 0 else gamma_A
+
+
+def wind_coefficients(gamma_A_rad: float, C_Y_max: float = 0.9, C_N_max: float = 0.1
+                      ) -> tuple[float, float]:
+    """Stand-in wind coefficients for (4.12) where Isherwood's regression is not used:
+    C_Y = C_Y_max sin(gamma_A) (largest beam-on) and C_N = C_N_max sin(2 gamma_A) (zero
+    head-on, beam-on and astern). Magnitudes typical of merchant hulls; no seed basis."""
+    return C_Y_max * math.sin(gamma_A_rad), C_N_max * math.sin(2 * gamma_A_rad)
 
 
 def wind_force_moment(U_A_mps: float, C_Y: float, C_N: float, A_S_m2: float, L_m: float,

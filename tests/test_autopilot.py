@@ -92,7 +92,7 @@ def test_closed_loop_responses_match_python_control(e10):
     np.testing.assert_allclose(H_r, 1j * w * H_psi, rtol=1e-12)
 
 
-@pytest.mark.parametrize("sea", ["standard", "wind-only"])
+@pytest.mark.parametrize("sea", ["standard", "wind-only", "waves-only"])
 def test_frequency_domain_equals_time_domain(e10, sea):
     ship = e10[0]
     spectrum = yaw_disturbance_spectrum(ship, load_sea(sea))

@@ -107,3 +107,12 @@ def test_public_functions_state_units():
         obj = getattr(spectra, name)
         if callable(obj) and not isinstance(obj, type):
             assert any(u in (obj.__doc__ or "") for u in units), name
+
+
+def test_wind_force_and_moment_4_12_with_stand_in_coefficients():
+    cy, cn = spectra.wind_coefficients(90 * DEG)
+    assert cy == pytest.approx(0.9) and abs(cn) < 1e-12          # beam wind: no moment
+    Y, N = spectra.wind_force_moment(10.0, cy, 0.05, A_S_m2=400.0, L_m=100.0)
+    assert Y == pytest.approx(0.5 * 1.225 * 400 * 0.9 * 100)
+    assert N == pytest.approx(0.5 * 1.225 * 400 * 100 * 0.05 * 100)
+    assert spectra.wind_coefficients(0.0) == (0.0, 0.0)

@@ -189,3 +189,18 @@ def test_trial_without_display_is_a_clear_error():
     p = subprocess.run([sys.executable, "main.py", "trial"], cwd=ROOT, capture_output=True,
                        text=True, env=env, timeout=60)
     assert p.returncode == 2 and "no display" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_calibration_screen_records_centre_left_right(tmp_path, monkeypatch):
+    from ui.station import calibrate
+
+    pygame.display.init()
+    pygame.font.init()
+    pygame.display.set_mode((640, 480))
+    # each loop of the screen reads the axis once on SPACE and once to display it
+    joy = FakeJoystick([0.05, 0.05, -0.9, -0.9, 0.8])
+    monkeypatch.setattr(pygame.event, "get", lambda: [key(pygame.K_SPACE)])
+    cal = calibrate(joy, tmp_path / "j.json")
+    assert (cal.center, cal.left, cal.right) == (0.05, -0.9, 0.8)
+    assert load_calibration("fake wheel", tmp_path / "j.json") == cal
+    assert cal.normalise(0.8) == 1.0 and cal.normalise(-0.9) == -1.0

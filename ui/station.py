@@ -420,10 +420,12 @@ def calibrate(joystick, path: Path | None = None, clock=time.monotonic) -> Calib
     values = []
     while len(values) < 3:
         for ev in pygame.event.get():
-            if ev.type == pygame.KEYDOWN and ev.key == pygame.K_SPACE:
+            if ev.type == pygame.KEYDOWN and ev.key == pygame.K_SPACE and len(values) < 3:
                 values.append(float(joystick.get_axis(0)))
             elif ev.type == pygame.KEYDOWN and ev.key == pygame.K_ESCAPE:
                 return load_calibration(joystick.get_name(), path)
+        if len(values) == 3:
+            break
         w, h = screen.get_size()
         screen.fill(COLORS["bg"])
         text(screen, f"Calibrating {joystick.get_name()}", (w / 2, h * 0.25), int(h * 0.06), bold=True)
