@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.frequency import plant_phase, plant_response
-from sim.ship import DEG
+
 
 from .plotting import pyplot, save_figure
 from .trial_analysis import TrialAnalysis

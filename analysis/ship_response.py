@@ -15,7 +15,6 @@ must add to stabilise the loop. Negative theta_c means the controller must add
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import control
 import numpy as np

@@ -29,7 +29,6 @@ sectors. tau = 0 gives T_ex = 0.
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass
 from pathlib import Path
 

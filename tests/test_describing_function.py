@@ -6,7 +6,6 @@ import pytest
 from analysis.describing_function import (IdentificationError, estimate_describing_function,
                                           multisine_describing_function)
 from analysis.loop import crossover, loop_measures
-from analysis.spectral import cross_spectra
 from analysis_helpers import analysed, errors, synthetic_trial
 from sim.disturbance import MultisineDesign
 from sim.frequency import plant_phase, plant_response

@@ -1,6 +1,5 @@
 """Whole-trial analysis, the analyze CLI, reports, the catalogue and the chart."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest

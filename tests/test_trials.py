@@ -2,7 +2,6 @@
 batch locally and on a Dask LocalCluster."""
 import json
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -15,7 +14,7 @@ from experiments.batch import batch_specs, participant_ids, run_batch
 from experiments.catalogue import Catalogue
 from experiments.protocol import load_protocol
 from experiments.runner import TrialSession, run_trial
-from experiments.trial_log import SAMPLES, SIDECAR, TrialLogWriter, read_trial
+from experiments.trial_log import SAMPLES, read_trial
 from helpers import ROOT, run_cli, write_protocol
 
 SHORT = ('[[block.trial]]\nname = "{n}"\nship = "{s}"\nsea = "heavy"\nduration_s = {d}\n'

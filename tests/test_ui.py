@@ -14,7 +14,7 @@ from experiments.protocol import load_protocol  # noqa: E402
 from experiments.trial_log import read_trial  # noqa: E402
 from helpers import run_cli, write_protocol  # noqa: E402
 from ui.clock import FixedStepClock  # noqa: E402
-from ui.helm_input import Calibration, HumanHelm, load_calibration, save_calibration  # noqa: E402
+from ui.helm_input import Calibration, load_calibration, save_calibration  # noqa: E402
 from ui.station import Station, layout  # noqa: E402
 
 TRIALS = ('[[block.trial]]\nname = "one"\nship = "A10-10"\nsea = "heavy"\nduration_s = 20.0\n'
