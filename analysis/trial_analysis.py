@@ -16,7 +16,7 @@ import pandas as pd
 
 from sim.disturbance import MultisineDesign
 from sim.frequency import phase_compensation
-from sim.ship import DEG, ShipParams
+from sim.ship import DEG, ShipParams, loop_width
 
 from .describing_function import (DescribingFunction, IdentificationError,
                                   estimate_describing_function, multisine_describing_function)
@@ -71,7 +71,6 @@ class TrialAnalysis:
             "ship": self.ship.name,
             "sea": spec.get("sea", {}).get("name"),
             "L_over_V": self.ship.L_over_V,
-            "loop_width_deg": None,
             "status": self.meta.get("status"),
             "theta_c_deg": self.theta_c_deg,
             "omega_theta_c": self.omega_theta_c,
@@ -89,8 +88,6 @@ class TrialAnalysis:
             "mcruer_fit": self.fit.to_dict() if self.fit else None,
             "notes": list(self.notes),
         }
-        from sim.ship import loop_width
-
         d["loop_width_deg"] = loop_width(self.ship.K, self.ship.alpha) / DEG
         if arrays:
             df = self.df.to_dict() if self.df else {}

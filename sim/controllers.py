@@ -217,7 +217,9 @@ class McRuerHelmsman:
         self._delay = _Delay(int(round(tau / dt)))
         self._remnant = _Remnant(remnant_rms, remnant_omega, dt)
         self._ss = self._tustin()
-        self.reset(None) if remnant_rms == 0 else None
+        self._x = [0.0, 0.0]
+        if remnant_rms == 0:          # usable at once; with a remnant, reset(rng) first
+            self.reset(None)
 
     def _tustin(self):
         from scipy.signal import cont2discrete, tf2ss
