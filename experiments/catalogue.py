@@ -36,6 +36,21 @@ CREATE TABLE IF NOT EXISTS trials (
 )"""
 
 
+def _retry_locked(fn, seconds: float = 60.0):
+    """Call ``fn`` until it stops raising 'database is locked' (or ``seconds`` pass)."""
+    import random
+    import time
+
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            return fn()
+        except sqlite3.OperationalError as exc:
+            if "locked" not in str(exc) or time.monotonic() > deadline:
+                raise
+            time.sleep(random.uniform(0.01, 0.05))
+
+
 class Catalogue:
     """Index of a study folder's trials. Use as a context manager or call close()."""
 
@@ -45,8 +60,10 @@ class Catalogue:
         self.path = self.study_dir / CATALOGUE_FILE
         self._db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
         self._db.execute("PRAGMA busy_timeout = 60000")
-        self._db.execute("PRAGMA journal_mode = WAL")
-        self._write(_SCHEMA)
+        # switching to WAL needs an exclusive lock and does not wait on the busy
+        # handler: two processes creating the catalogue at once may see "locked"
+        _retry_locked(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
+        _retry_locked(lambda: self._write(_SCHEMA))
 
     def __enter__(self) -> "Catalogue":
         return self
