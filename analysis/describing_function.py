@@ -163,13 +163,15 @@ def _check_signals(i, e, d):
 
 def estimate_describing_function(
     i, e, d, dt: float, *, method: str = "welch", nperseg: int | None = None,
-    window: str = "hann", overlap: float = 0.5, NW: float = 2.0,
+    window: str = "hann", overlap: float = 0.75, NW: float = 2.0,
     band: tuple[float, float] = (0.05, 1.0), confidence: float = 0.95, prewhiten: bool = False,
 ) -> tuple[DescribingFunction, CrossSpectra]:
     """G_H by (2.6) from disturbance ``i``, error ``e`` and helm command ``d``.
 
     Returns the estimate and the cross-spectra it came from (for plots). Welch
-    segments default to about 200 s (see analysis.spectral.default_nperseg); the
+    segments default to about 200 s (see analysis.spectral.default_nperseg) with 75%
+    overlap (measured: halves the worst no-remnant gain error of 10-minute trials
+    next to a narrow disturbance peak, 2.3 -> 1.1 dB, against 50%); the
     first two bins above DC are not reported: the heading error's steep
     low-frequency spectrum leaks into them through the Hann main lobe (+-2 bins)
     and biases the ratio (measured: +0.9 to +1.5 dB at bin 2 on A10-10 in the heavy

@@ -94,17 +94,28 @@ def compare_band_powers(omega_est, S_est, omega_tgt, S_tgt, band: tuple[float, f
                           band_powers(np.asarray(omega_est), np.asarray(S_est), edges))
 
 
-def welch_dof(n_segments: int, overlap: float = 0.5) -> float:
-    """Equivalent number of independent averages of a Hann-window Welch estimate.
+def welch_dof(n_segments: int, overlap: float = 0.5, window: str = "hann",
+              nperseg: int = 1024) -> float:
+    """Equivalent number of independent averages of a Welch estimate (Welch 1967).
 
-    Welch (1967): for 50% overlap the correlation between neighbouring segments'
-    periodograms is c^2 = 0.167^2 ... the variance ratio is 1 + 2 c^2 (1 - 1/K);
-    other overlaps are treated as independent segments.
+    Periodograms of segments shifted by j steps are correlated by c_j^2 with
+    c_j = sum w[n] w[n + j step] / sum w^2 (computed from the window itself); the
+    variance of the average of K segments is 1 + 2 sum_j (1 - j/K) c_j^2 times that of
+    K independent ones. Hann: c = 0.167 at 50% overlap; 0.659 and 0.167 at 75%.
     """
-    if n_segments < 2 or abs(overlap - 0.5) > 1e-9:
-        return float(n_segments)
-    c2 = 0.167**2
-    return n_segments / (1 + 2 * c2 * (1 - 1 / n_segments))
+    K = int(n_segments)
+    if K < 2:
+        return float(max(K, 1))
+    w = signal.get_window(window, nperseg)
+    step = nperseg - int(overlap * nperseg)
+    ratio = 1.0
+    for j in range(1, K):
+        shift = j * step
+        if shift >= nperseg:
+            break
+        c = np.dot(w[:-shift], w[shift:]) / np.dot(w, w)
+        ratio += 2 * (1 - j / K) * c**2
+    return K / ratio
 
 
 @dataclass(frozen=True)
@@ -120,6 +131,7 @@ class CrossSpectra:
     n_segments: int
     nperseg: int
     overlap: float
+    window: str = "hann"
 
     def __call__(self, a: str, b: str) -> np.ndarray:
         return self.S[(a, b)]
@@ -132,7 +144,10 @@ class CrossSpectra:
 
     @property
     def dof(self) -> float:
-        return welch_dof(self.n_segments, self.overlap)
+        """Equivalent independent averages (tapers are orthogonal: K for multitaper)."""
+        if self.window == "dpss":
+            return float(self.n_segments)
+        return welch_dof(self.n_segments, self.overlap, self.window, self.nperseg)
 
 
 def cross_spectra(signals: dict, dt: float, nperseg: int | None = None, window: str = "hann",
@@ -184,7 +199,8 @@ def cross_spectra(signals: dict, dt: float, nperseg: int | None = None, window: 
             prod = np.mean(np.conj(F[a_i]) * F[b_i], axis=0) * scale * one_sided / (2 * np.pi)
             S[(a, b)] = prod.real if a == b else prod
     omega = 2 * np.pi * np.fft.rfftfreq(nperseg, dt)
-    return CrossSpectra(omega, S, int(n_seg), int(nperseg), overlap)
+    return CrossSpectra(omega, S, int(n_seg), int(nperseg), overlap,
+                        "dpss" if method == "multitaper" else window)
 
 
 def blackman_tukey(x, y, dt: float, max_lag_s: float, n_omega: int = 512):

@@ -35,7 +35,7 @@ class AnalysisOptions:
 
     nperseg: int | None = None
     window: str = "hann"
-    overlap: float = 0.5
+    overlap: float = 0.75
     method: str = "welch"
     band: tuple[float, float] = (0.05, 1.0)
     confidence: float = 0.95

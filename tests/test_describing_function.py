@@ -24,8 +24,9 @@ def test_fourier_method_on_a_multisine_trial_is_within_1db_10deg(tmp_path):
 
 def test_spectral_method_on_random_disturbance(tmp_path):
     """Without remnant: 20-minute trials within 1 dB / 10 deg over 0.05-0.5 rad/s; 10-minute
-    trials within 2.5 dB / 10 deg (leakage next to the heavy sea's encounter-frequency peak)."""
-    for duration, gain_tol in ((1200.0, 1.0), (600.0, 2.5)):
+    trials within 1.2 dB / 10 deg (measured worst over 20 seeds: 1.08 dB at 0.12 rad/s,
+    leakage next to the heavy sea's encounter-frequency peak; mean of the worst 0.74 dB)."""
+    for duration, gain_tol in ((1200.0, 1.0), (600.0, 1.2)):
         for seed in range(3):
             log, op, _ = synthetic_trial(tmp_path, seed=seed, duration=duration)
             df, _ = estimate_describing_function(*analysed(log), 0.05, band=(0.05, 0.5))
@@ -67,13 +68,13 @@ def test_remnant_share_matches_injected_remnant_power(tmp_path):
 
 @pytest.mark.slow
 def test_confidence_band_covers_truth_90_percent_over_50_seeds(tmp_path):
-    """95% bands, prewhitened estimate, 1 deg remnant, heavy sea on the bow (measured
-    minimum 0.94 per frequency; without prewhitening 0.88 at 0.15 rad/s)."""
+    """95% bands, default estimate (Welch, 75% overlap), 1 deg remnant, heavy sea on the
+    bow. Measured minimum per frequency 0.92 (0.94 prewhitened); with 50% overlap it
+    was 0.88 at 0.15 rad/s."""
     covered = []
     for seed in range(50):
         log, op, _ = synthetic_trial(tmp_path, sea="heavy-120", seed=seed, remnant_deg=1.0)
-        df, _ = estimate_describing_function(*analysed(log), 0.05, band=(0.05, 0.5),
-                                             prewhiten=True)
+        df, _ = estimate_describing_function(*analysed(log), 0.05, band=(0.05, 0.5))
         m = df.in_band()
         covered.append(df.covers(op.describing_function(df.omega))[m])
     rate = np.mean(covered, axis=0)
