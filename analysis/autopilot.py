@@ -111,15 +111,8 @@ def frequency_grid(spectrum: DisturbanceSpectrum, n: int = 2000, w_min: float = 
     w_max = w_max or float(spectrum.omega[-1])
     edges = np.geomspace(w_min, w_max, n + 1)
     centre = np.sqrt(edges[:-1] * edges[1:])
-    dw = spectrum.d_omega
-    cell = np.concatenate([spectrum.omega - dw / 2, [spectrum.omega[-1] + dw / 2]])
-
-    def per_bin(S):
-        c = np.concatenate([[0.0], np.cumsum(S) * dw])
-        return np.diff(np.interp(edges, cell, c))
-
-    wind = per_bin(spectrum.wind) if include_wind else np.zeros(n)
-    wave = per_bin(spectrum.wave) if include_waves else np.zeros(n)
+    wind = spectrum.band_powers(edges, "wind") if include_wind else np.zeros(n)
+    wave = spectrum.band_powers(edges, "wave") if include_waves else np.zeros(n)
     total = wind + wave
     # bins straddling the cutoff keep the share below it
     frac = np.clip((wave_cutoff - edges[:-1]) / (edges[1:] - edges[:-1]), 0.0, 1.0)

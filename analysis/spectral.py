@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from sim.disturbance import grid_band_powers
+
 __all__ = ["SpectralError", "psd", "band_powers", "compare_band_powers", "default_nperseg",
            "CrossSpectra", "cross_spectra", "blackman_tukey", "welch_dof"]
 
@@ -54,12 +56,8 @@ def psd(x, dt: float, nperseg: int | None = None, window: str = "hann",
     return 2 * np.pi * f, P / (2 * np.pi)
 
 
-def band_powers(omega: np.ndarray, S: np.ndarray, edges) -> np.ndarray:
-    """Power of a gridded one-sided density between consecutive ``edges`` (rad/s)."""
-    dw = omega[1] - omega[0]
-    c = np.concatenate([[0.0], np.cumsum(S) * dw])
-    cell = np.concatenate([omega - dw / 2, [omega[-1] + dw / 2]])
-    return np.diff(np.interp(edges, cell, c))
+band_powers = grid_band_powers
+"""Power of a gridded one-sided density between consecutive edges (rad/s)."""
 
 
 @dataclass(frozen=True)

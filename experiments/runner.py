@@ -25,7 +25,8 @@ from .protocol import participant_number
 from .trial_log import SIDECAR, TrialLogWriter, effective_status, read_sidecar
 from .trial_spec import TrialSpec, trial_disturbance
 
-__all__ = ["TrialSession", "run_trial", "operator_for", "software_version", "trial_folder"]
+__all__ = ["TrialSession", "run_trial", "operator_for", "software_version", "trial_folder",
+           "is_complete", "move_aside"]
 
 
 def software_version() -> str:
@@ -132,7 +133,14 @@ class TrialSession:
         return self.writer.close(status, **extra)
 
 
-def _move_aside(folder: Path) -> Path:
+def is_complete(folder: Path) -> bool:
+    """Whether ``folder`` holds a complete trial log."""
+    folder = Path(folder)
+    return (folder / SIDECAR).exists() and effective_status(folder, read_sidecar(folder)) == "complete"
+
+
+def move_aside(folder: Path) -> Path:
+    """Rename an unfinished trial folder to ``NAME.incomplete-N`` (kept, not deleted)."""
     n = 1
     while folder.with_name(f"{folder.name}.incomplete-{n}").exists():
         n += 1
@@ -147,14 +155,9 @@ def run_trial(spec: TrialSpec, study_dir: Path, helm=None) -> dict:
     (``skipped`` True if a complete log was already there)."""
     study_dir = Path(study_dir)
     folder = trial_folder(study_dir, spec)
-    moved = None
-    if (folder / SIDECAR).exists():
-        meta = read_sidecar(folder)
-        if effective_status(folder, meta) == "complete":
-            return {"key": spec.key, "path": str(folder), "status": "complete", "skipped": True}
-        moved = str(_move_aside(folder))
-    elif folder.exists():
-        moved = str(_move_aside(folder))
+    if is_complete(folder):
+        return {"key": spec.key, "path": str(folder), "status": "complete", "skipped": True}
+    moved = str(move_aside(folder)) if folder.exists() else None
     helm = operator_for(spec) if helm is None else helm
     session = TrialSession(spec, folder, helm).open()
     try:

@@ -44,9 +44,20 @@ __all__ = [
     "design_multisine",
     "multisine_series",
     "primes_between",
+    "grid_band_powers",
 ]
 
 _WAVE_OMEGA_MAX = 6.0   # rad/s: upper end of the fine wave-frequency grid
+
+
+def grid_band_powers(omega: np.ndarray, S: np.ndarray, edges) -> np.ndarray:
+    """Power of a density S on the uniform grid ``omega`` between consecutive ``edges``:
+    the rectangle-rule cumulative integral over the grid cells, interpolated at the
+    edges (energy-preserving, so narrow peaks keep their power)."""
+    dw = omega[1] - omega[0]
+    c = np.concatenate([[0.0], np.cumsum(S) * dw])
+    cell = np.concatenate([omega - dw / 2, [omega[-1] + dw / 2]])
+    return np.diff(np.interp(edges, cell, c))
 
 
 @dataclass(frozen=True)
@@ -71,13 +82,9 @@ class DisturbanceSpectrum:
     def d_omega(self) -> float:
         return float(self.omega[1] - self.omega[0])
 
-    def band_powers(self, edges) -> np.ndarray:
-        """Power (rad/s)^2 between consecutive ``edges`` (rad/s), energy-preserving:
-        the grid's rectangle-rule cumulative integral, interpolated at the edges."""
-        c = np.concatenate([[0.0], np.cumsum(self.total) * self.d_omega])
-        cell_edges = np.concatenate([self.omega - self.d_omega / 2,
-                                     [self.omega[-1] + self.d_omega / 2]])
-        return np.diff(np.interp(edges, cell_edges, c))
+    def band_powers(self, edges, part: str = "total") -> np.ndarray:
+        """Power (rad/s)^2 between consecutive ``edges`` (rad/s), energy-preserving."""
+        return grid_band_powers(self.omega, getattr(self, part), edges)
 
     def variance(self, part: str = "total") -> float:
         """Integral of the spectrum (rad/s)^2 by the rectangle rule on the grid."""

@@ -24,8 +24,7 @@ from pathlib import Path
 import pygame
 
 from experiments.catalogue import Catalogue
-from experiments.runner import TrialSession, trial_folder
-from experiments.trial_log import SIDECAR, effective_status, read_sidecar
+from experiments.runner import TrialSession, is_complete, move_aside, trial_folder
 from sim.ship import DEG
 
 from .clock import FixedStepClock
@@ -140,21 +139,14 @@ class Station:
         return HumanHelm(spec.dt, device, helm_max_deg=limit, joystick=joy, calibration=cal)
 
     def _skip_complete(self) -> None:
-        while self.spec is not None:
-            folder = trial_folder(self.out_dir, self.spec)
-            if (folder / SIDECAR).exists() and effective_status(folder, read_sidecar(folder)) == "complete":
-                self.index += 1
-            else:
-                return
+        while self.spec is not None and is_complete(trial_folder(self.out_dir, self.spec)):
+            self.index += 1
 
     def start_trial(self) -> None:
         spec = self.spec
         folder = trial_folder(self.out_dir, spec)
         if folder.exists():
-            n = 1
-            while folder.with_name(f"{folder.name}.incomplete-{n}").exists():
-                n += 1
-            folder.rename(folder.with_name(f"{folder.name}.incomplete-{n}"))
+            move_aside(folder)
         self.helm = self._make_helm(spec)
         self.session = TrialSession(spec, folder, self.helm, helm_info=self.helm.params(),
                                     extra_meta={"interface": "pygame station"}).open()
