@@ -58,18 +58,61 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _json_or_warnings(args, d: dict) -> bool:
+    """Print ``d`` as JSON (returns False), or its warnings to stderr (returns True:
+    the caller prints its text)."""
+    if args.json:
+        _print_json(d)
+        return False
+    for w in d.get("warnings", []):
+        print(f"warning: {w}", file=sys.stderr)
+    return True
+
+
+def cmd_replay_dp(args) -> int:
+    """``replay`` of a DP log (see experiments.dp_replay)."""
+    from experiments.dp_replay import DP_REPLAY_TOLERANCE, replay_dp_trial
+
+    if args.ship:
+        raise ValueError("--ship applies to course-keeping logs; a DP log replays on its "
+                         "recorded vessel (use --allocator/--sector to re-allocate)")
+    res = replay_dp_trial(args.logdir, args.allocator, args.sector, out_dir=args.out)
+    d = res.to_dict()
+    if _json_or_warnings(args, d):
+        via = "" if res.same_allocator else f" (recorded with {d['recorded_allocator']}, open loop)"
+        print(f"replayed {d['n_samples']} DP samples of {d['log']} (status {d['status']}) with "
+              f"allocator {d['allocator']}{via}")
+        print(f"  rms position offset {d['rms_position_offset_m']:.3f} m; max |replayed - "
+              f"recorded|: position {d['max_position_diff_m']:.3g} m, heading "
+              f"{d['max_heading_diff_deg']:.3g} deg, azimuth {d['max_azimuth_diff_deg']:.3g} deg")
+    if args.check:
+        if not res.same_allocator:
+            raise ValueError("--check compares with the recorded allocator; drop --allocator/--sector")
+        if not res.reproduced():
+            raise CheckFailed(f"replayed DP trial differs from the log (position "
+                              f"{d['max_position_diff_m']:.3g} m, heading "
+                              f"{d['max_heading_diff_deg']:.3g} deg, azimuth "
+                              f"{d['max_azimuth_diff_deg']:.3g} deg; tolerance "
+                              f"{DP_REPLAY_TOLERANCE:g})")
+        if not args.json:
+            print(f"check passed: positions, headings and azimuths reproduced within "
+                  f"{DP_REPLAY_TOLERANCE:g}")
+    return 0
+
+
 def cmd_replay(args) -> int:
     from experiments.replay import REPLAY_TOLERANCE_DEG, replay_trial
+    from experiments.trial_log import read_sidecar
     from sim.presets import load_ship
 
+    if read_sidecar(args.logdir).get("spec", {}).get("kind") == "dp":
+        return cmd_replay_dp(args)
+    if args.allocator or args.sector is not None:
+        raise ValueError("--allocator/--sector apply to DP logs; this is a course-keeping log")
     ship = load_ship(args.ship) if args.ship else None
     res = replay_trial(args.logdir, ship, out_dir=args.out)
     d = res.to_dict()
-    if args.json:
-        _print_json(d)
-    else:
-        for w in res.warnings:
-            print(f"warning: {w}", file=sys.stderr)
+    if _json_or_warnings(args, d):
         print(f"replayed {d['n_samples']} samples of {d['log']} (status {d['status']}) on "
               f"{d['ship']}" + ("" if d["ship"] == d["recorded_ship"]
                                else f" (recorded on {d['recorded_ship']})"))
@@ -91,7 +134,8 @@ def cmd_batch(args) -> int:
     from experiments.protocol import load_protocol
 
     study = load_protocol(args.protocol)
-    specs = batch_specs(study, participant_ids(args.participants), _operator_override(args))
+    specs = batch_specs(study, participant_ids(args.participants), _operator_override(args),
+                        vary_seed=args.vary_seed)
     results = run_batch(specs, args.out, workers=args.workers, scheduler=args.scheduler,
                         progress=not args.json)
     failed = [r for r in results if r["status"] != "complete"]
@@ -236,10 +280,16 @@ def register(sub) -> None:
                         description="Feed a trial log's recorded helm commands and disturbance "
                         "back through the simulation core. --check verifies the recorded "
                         "headings are reproduced (exit 1 beyond 1e-9 deg); --ship replays the "
-                        "same helm input on another ship.")
+                        "same helm input on another ship. DP logs: the recorded force commands "
+                        "and gust go back through the DP plant; --check verifies positions, "
+                        "headings and azimuths; --allocator/--sector re-allocate them.")
     rp.add_argument("logdir", help="trial folder (holding trial.json and samples.csv)")
     rp.add_argument("--check", action="store_true", help="verify the recorded headings")
-    rp.add_argument("--ship", help="replay on this ship instead")
+    rp.add_argument("--ship", help="replay on this ship instead (course keeping)")
+    rp.add_argument("--allocator", choices=["conventional", "qp", "explicit"],
+                    help="DP logs: re-allocate the recorded tau with this allocator (open loop)")
+    rp.add_argument("--sector", type=float, metavar="DEG",
+                    help="DP logs: sector half-width for --allocator (0..90 deg)")
     rp.add_argument("--out", metavar="DIR", help="also write the replayed trial into this study folder")
     rp.add_argument("--json", action="store_true", help="print JSON")
     rp.set_defaults(func=cmd_replay)
@@ -253,7 +303,10 @@ def register(sub) -> None:
     b.add_argument("--out", required=True, metavar="DIR", help="study folder")
     b.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     b.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")
-    b.add_argument("--operator", choices=["pd", "mcruer", "autopilot"], help="virtual helmsman")
+    b.add_argument("--operator", choices=["pd", "mcruer", "autopilot"],
+                   help="virtual helmsman (course-keeping trials)")
+    b.add_argument("--vary-seed", action="store_true",
+                   help="give every participant its own disturbance/gust seed per trial")
     b.add_argument("--json", action="store_true", help="print JSON")
     b.set_defaults(func=cmd_batch)
 

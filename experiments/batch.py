@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import zlib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import replace
@@ -17,7 +18,7 @@ from pathlib import Path
 from .progress import Progress
 from .protocol import Study
 from .runner import run_trial
-from .trial_spec import TrialSpec
+from .specs import spec_from_dict
 
 __all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dict", "SINGLE_THREAD_ENV"]
 
@@ -46,24 +47,33 @@ def participant_ids(n: int) -> list[str]:
     return [f"P{i:03d}" for i in range(1, n + 1)]
 
 
-def batch_specs(study: Study, participants: list[str], operator: dict | None = None) -> list[TrialSpec]:
+def batch_specs(study: Study, participants: list[str], operator: dict | None = None,
+                vary_seed: bool = False) -> list:
+    """Every participant's trials. ``operator`` replaces the virtual helmsman of the
+    course-keeping trials; ``vary_seed`` gives each participant its own disturbance
+    seed per trial (CRC32 of study, trial and participant) instead of the shared one,
+    e.g. to compare allocators over many gust realisations."""
     specs = []
     for p in participants:
         for s in study.trials_for(p):
-            specs.append(s if operator is None else replace(s, operator=dict(operator)))
+            if operator is not None and s.kind == "course":
+                s = replace(s, operator=dict(operator))
+            if vary_seed:
+                s = replace(s, seed=zlib.crc32(f"{study.name}/{s.trial}/{p}".encode()))
+            specs.append(s)
     return specs
 
 
 def run_spec_dict(spec_dict: dict, study_dir: str) -> dict:
     """Worker entry point (picklable): run one trial, never raise."""
     try:
-        return run_trial(TrialSpec.from_dict(spec_dict), Path(study_dir))
+        return run_trial(spec_from_dict(spec_dict), Path(study_dir))
     except Exception as exc:  # reported per trial; the batch goes on
         return {"key": spec_dict.get("participant", "?") + "/" + spec_dict.get("trial", "?"),
                 "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
 
 
-def run_batch(specs: list[TrialSpec], study_dir: Path, workers: int = 1,
+def run_batch(specs: list, study_dir: Path, workers: int = 1,
               scheduler: str | None = None, progress: bool = True) -> list[dict]:
     """Run ``specs`` with ``workers`` local processes, or on the Dask scheduler at
     ``scheduler`` (an address such as tcp://127.0.0.1:8786, or a Client/LocalCluster

@@ -22,18 +22,23 @@ __all__ = ["Catalogue", "CATALOGUE_FILE", "SCORE_COLUMNS"]
 
 CATALOGUE_FILE = "catalogue.sqlite"
 SCORE_COLUMNS = ("rms_heading_deg", "rms_rudder_deg", "theta_c_deg", "crossover_rad_s",
-                 "phase_margin_deg", "helmsman_lead_deg", "coherence_mean")
+                 "phase_margin_deg", "helmsman_lead_deg", "coherence_mean",
+                 # DP trials (analysis.dp_analysis)
+                 "rms_position_m", "energy_J", "slew_limit_s", "azimuth_reversals")
 _FIELDS = ("key", "study", "participant", "block", "sequence", "trial", "ship", "sea",
-           "practice", "status", "path", "start_utc", "end_utc", "n_samples")
+           "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator")
 
 _SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS trials (
     key TEXT PRIMARY KEY, study TEXT, participant TEXT, block TEXT, sequence INTEGER,
     trial TEXT, ship TEXT, sea TEXT, practice INTEGER, status TEXT, path TEXT,
-    start_utc TEXT, end_utc TEXT, n_samples INTEGER,
+    start_utc TEXT, end_utc TEXT, n_samples INTEGER, kind TEXT, allocator TEXT,
     {", ".join(f"{c} REAL" for c in SCORE_COLUMNS)},
     scores_json TEXT, updated_utc TEXT
 )"""
+# columns added after the first release; older catalogues gain them on opening
+_ADDED = {"kind": "TEXT", "allocator": "TEXT", "rms_position_m": "REAL", "energy_J": "REAL",
+          "slew_limit_s": "REAL", "azimuth_reversals": "REAL"}
 
 
 def _retry_locked(fn, seconds: float = 60.0):
@@ -64,6 +69,17 @@ class Catalogue:
         # handler: two processes creating the catalogue at once may see "locked"
         _retry_locked(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
         _retry_locked(lambda: self._write(_SCHEMA))
+        _retry_locked(self._add_missing_columns)
+
+    def _add_missing_columns(self) -> None:
+        have = {r[1] for r in self._db.execute("PRAGMA table_info(trials)")}
+        for name, sql_type in _ADDED.items():
+            if name not in have:
+                try:
+                    self._write(f"ALTER TABLE trials ADD COLUMN {name} {sql_type}")
+                except sqlite3.OperationalError as exc:   # another process added it first
+                    if "duplicate column" not in str(exc):
+                        raise
 
     def __enter__(self) -> "Catalogue":
         return self
@@ -92,12 +108,15 @@ class Catalogue:
             "key": meta.get("key") or str(trial_dir.relative_to(self.study_dir)),
             "study": spec.get("study"), "participant": spec.get("participant"),
             "block": spec.get("block"), "sequence": spec.get("sequence"),
-            "trial": spec.get("trial"), "ship": spec.get("ship", {}).get("name"),
-            "sea": spec.get("sea", {}).get("name"), "practice": int(bool(spec.get("practice"))),
+            "trial": spec.get("trial"),
+            "ship": (spec.get("ship") or spec.get("vessel") or {}).get("name"),
+            "sea": (spec.get("sea") or spec.get("weather") or {}).get("name"),
+            "practice": int(bool(spec.get("practice"))),
             "status": effective_status(trial_dir, meta),
             "path": str(trial_dir.resolve().relative_to(self.study_dir.resolve())),
             "start_utc": meta.get("start_utc"), "end_utc": meta.get("end_utc"),
-            "n_samples": meta.get("n_samples"),
+            "n_samples": meta.get("n_samples"), "kind": spec.get("kind", "course"),
+            "allocator": meta.get("allocator"),
         }
         cols = ", ".join(_FIELDS)
         marks = ", ".join("?" for _ in _FIELDS)

@@ -16,7 +16,7 @@ import numpy as np
 from sim.core import Simulation
 from sim.ship import DEG, ShipParams
 
-from .runner import TrialSession
+from .runner import TrialSession, trial_folder
 from .trial_log import TrialLog, TrialLogError, read_trial
 from .trial_spec import TrialSpec
 
@@ -101,7 +101,6 @@ def replay_trial(log_dir: Path, ship: ShipParams | None = None,
         sim.step(cmd[k], dist[k])
     if out_dir is not None:
         new = spec.with_ship(use)
-        from .runner import trial_folder
         session = TrialSession(new, trial_folder(out_dir, new), RecordedHelm(cmd),
                                helm_info={"kind": "recorded", "from": str(log.folder)},
                                extra_meta={"replay_of": str(log.folder)}, disturbance=dist).open()

@@ -11,7 +11,6 @@ and run again.
 from __future__ import annotations
 
 import math
-from importlib import metadata as importlib_metadata
 from pathlib import Path
 
 import numpy as np
@@ -21,24 +20,23 @@ from sim.core import Simulation
 from sim.ship import DEG
 
 from .catalogue import Catalogue
+from .dp_session import DPSession, dp_commander_for
 from .protocol import participant_number
-from .trial_log import SIDECAR, TrialLogWriter, effective_status, read_sidecar
+from .session_base import LoggedSession
+from .trial_log import (SIDECAR, TrialLogWriter, effective_status, read_sidecar,
+                        software_version)
 from .trial_spec import TrialSpec, trial_disturbance
 
 __all__ = ["TrialSession", "run_trial", "operator_for", "software_version", "trial_folder",
-           "is_complete", "move_aside"]
+           "is_complete", "move_aside", "session_for"]
 
 
-def software_version() -> str:
-    try:
-        return importlib_metadata.version("shiphandling")
-    except importlib_metadata.PackageNotFoundError:
-        return "unknown"
-
-
-def operator_for(spec: TrialSpec):
-    """The virtual helmsman of a spec (``spec.operator``), reset with its own seeded
-    generator (from the trial seed and the participant number)."""
+def operator_for(spec):
+    """The virtual helmsman of a course-keeping spec (``spec.operator``), reset with
+    its own seeded generator (from the trial seed and the participant number); the
+    automatic DP controller of a DP spec."""
+    if spec.kind == "dp":
+        return dp_commander_for(spec)
     params = dict(spec.operator)
     kind = params.pop("kind", "mcruer")
     if "remnant_rms_deg" in params:
@@ -50,11 +48,16 @@ def operator_for(spec: TrialSpec):
     return op
 
 
-def trial_folder(study_dir: Path, spec: TrialSpec) -> Path:
+def trial_folder(study_dir: Path, spec) -> Path:
     return Path(study_dir) / spec.key
 
 
-class TrialSession:
+def session_for(spec, folder: Path, helm, **kwargs):
+    """A TrialSession (course keeping) or DPSession (``spec.kind == 'dp'``)."""
+    return (DPSession if spec.kind == "dp" else TrialSession)(spec, folder, helm, **kwargs)
+
+
+class TrialSession(LoggedSession):
     """One trial in progress: core + disturbance + helm + crash-safe log.
 
     Parameters
@@ -94,22 +97,6 @@ class TrialSession:
         }
         self.writer = TrialLogWriter(folder, meta)
 
-    @property
-    def folder(self) -> Path:
-        return self.writer.folder
-
-    @property
-    def done(self) -> bool:
-        return self.k >= self.spec.n_steps
-
-    @property
-    def time_left_s(self) -> float:
-        return max(0.0, (self.spec.n_steps - self.k) * self.spec.dt)
-
-    def open(self) -> "TrialSession":
-        self.writer.open()
-        return self
-
     def observation(self) -> Observation:
         s = self.sim.state
         i = self.disturbance[self.k] if self.k < self.disturbance.size else 0.0
@@ -126,11 +113,6 @@ class TrialSession:
         self.k += 1
         return self.sim.step(cmd, i)
 
-    def event(self, token: str) -> None:
-        self.writer.event(token)
-
-    def finish(self, status: str = "complete", **extra) -> dict:
-        return self.writer.close(status, **extra)
 
 
 def is_complete(folder: Path) -> bool:
@@ -149,7 +131,7 @@ def move_aside(folder: Path) -> Path:
     return target
 
 
-def run_trial(spec: TrialSpec, study_dir: Path, helm=None) -> dict:
+def run_trial(spec, study_dir: Path, helm=None) -> dict:
     """Run ``spec`` headless with ``helm`` (default: its virtual helmsman) into
     ``study_dir``, record it in the catalogue, and return a summary dict
     (``skipped`` True if a complete log was already there)."""
@@ -159,7 +141,7 @@ def run_trial(spec: TrialSpec, study_dir: Path, helm=None) -> dict:
         return {"key": spec.key, "path": str(folder), "status": "complete", "skipped": True}
     moved = str(move_aside(folder)) if folder.exists() else None
     helm = operator_for(spec) if helm is None else helm
-    session = TrialSession(spec, folder, helm).open()
+    session = session_for(spec, folder, helm).open()
     try:
         while not session.done:
             session.step()

@@ -6,9 +6,14 @@ Layout of a trial folder::
     samples.csv.part    samples while the trial runs (appended, fsynced >= every 0.5 s)
     samples.csv         the same file after finalising (renamed atomically)
 
+Each kind of trial has its own column set, recorded in the sidecar's ``columns``
+and checked against the CSV header on reading; the course-keeping set is
+:data:`COLUMNS` (the DP set is in experiments.dp_session). ``event`` is the one
+text column; every other column is a number.
+
 Row k of the CSV is the state at t_k = k dt and the inputs held over
-[t_k, t_k+1): the helm command and the disturbance. Columns (units in the names)
-are :data:`COLUMNS`; ``*_rad`` / ``*_radps`` columns hold the exact SI values the
+[t_k, t_k+1): for course keeping the helm command and the disturbance. Columns
+(units in the names) are :data:`COLUMNS`; ``*_rad`` / ``*_radps`` columns hold the exact SI values the
 simulation used (written with ``repr``, so they read back bit for bit) and are what
 replay feeds back; the degree columns are for people. ``yaw_rate_degps`` is the
 rate a rate-of-turn indicator shows (ship rate plus the output disturbance).
@@ -69,6 +74,16 @@ class TrialLogError(ValueError):
     """A trial log is missing, corrupt, truncated beyond repair, or unwritable."""
 
 
+def software_version() -> str:
+    """The installed package version, recorded in every sidecar."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("shiphandling")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def utc_now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
 
@@ -117,10 +132,17 @@ class TrialLogWriter:
         Longest wall-clock time between fsyncs of the samples file.
     clock : callable
         Monotonic clock for the sync interval (injectable for tests).
+    columns : tuple of str
+        The CSV columns (default: course keeping, :data:`COLUMNS`); one must be
+        ``event``.
     """
 
     def __init__(self, folder: Path, metadata: dict, sync_interval_s: float = 0.5,
-                 clock=time.monotonic):
+                 clock=time.monotonic, columns: tuple[str, ...] = COLUMNS):
+        if "event" not in columns:
+            raise ValueError("a trial log needs an 'event' column")
+        self.columns = tuple(columns)
+        self._event_at = self.columns.index("event")
         self.folder = Path(folder)
         self.meta = dict(metadata)
         self.sync_interval_s = sync_interval_s
@@ -141,10 +163,10 @@ class TrialLogWriter:
                 raise TrialLogError(f"{self.folder}: a finished log is already there")
             self.meta.update(status="running", start_utc=utc_now(), pid=os.getpid(),
                              host=socket.gethostname(), format_version=FORMAT_VERSION,
-                             columns=list(COLUMNS))
+                             columns=list(self.columns))
             write_json_atomic(self.folder / SIDECAR, self.meta)
             self._fh = open(self.folder / PART, "w", encoding="utf-8", newline="\n")
-            self._fh.write(",".join(COLUMNS) + "\n")
+            self._fh.write(",".join(self.columns) + "\n")
             self._sync()
         except OSError as exc:
             raise TrialLogError(f"cannot write trial log in {str(self.folder)!r}: {exc}") from None
@@ -167,15 +189,24 @@ class TrialLogWriter:
 
     def write(self, t, heading, course, rate, helm_cmd, rudder, disturbance,
               device_raw=math.nan, wall_s=math.nan) -> None:
-        """One sample: SI inputs (rad, rad/s, s); degrees are derived here."""
+        """One course-keeping sample: SI inputs (rad, rad/s, s); degrees are derived here."""
         d = 180.0 / math.pi
         err = wrap_angle(course - heading)
-        ev = "|".join(self._events)
-        if self._events:
-            self.meta.setdefault("events", []).extend({"t_s": t, "event": e} for e in self._events)
-            self._events = []
         row = (t, heading * d, course * d, err * d, rate * d, helm_cmd * d, rudder * d,
-               disturbance * d, device_raw, wall_s, ev, heading, helm_cmd, disturbance)
+               disturbance * d, device_raw, wall_s, "", heading, helm_cmd, disturbance)
+        self.write_row(row)
+
+    def write_row(self, row) -> None:
+        """One sample of any kind: values in ``columns`` order (``t_s`` first); the
+        ``event`` value is replaced by the pending event tokens."""
+        if len(row) != len(self.columns):
+            raise ValueError(f"a row needs {len(self.columns)} values, got {len(row)}")
+        row = list(row)
+        row[self._event_at] = "|".join(self._events)
+        if self._events:
+            self.meta.setdefault("events", []).extend({"t_s": row[0], "event": e}
+                                                      for e in self._events)
+            self._events = []
         self._pending.append(",".join(_fmt(v) for v in row))
         self.n_samples += 1
         if self.clock() - self._last_sync >= self.sync_interval_s:
@@ -278,21 +309,23 @@ def read_trial(folder: Path) -> TrialLog:
         lines.pop()
     if not lines:
         raise TrialLogError(f"{path}: empty file (no header)")
+    columns = tuple(meta.get("columns", COLUMNS))
     header = lines[0].split(",")
-    if tuple(header) != COLUMNS:
-        raise TrialLogError(f"{path}: line 1: unexpected header {header[:4]}...")
+    if tuple(header) != columns:
+        raise TrialLogError(f"{path}: line 1: the header does not match the sidecar's columns "
+                            f"(got {header[:4]}...)")
     for n, line in enumerate(lines[1:], start=2):
-        if line.count(",") != len(COLUMNS) - 1:
+        if line.count(",") != len(columns) - 1:
             if n == len(lines) and status != "complete":
                 warnings.append(f"{path}: line {n} is incomplete; dropped")
                 lines = lines[:-1]
                 break
-            raise TrialLogError(f"{path}: line {n}: expected {len(COLUMNS)} fields, "
+            raise TrialLogError(f"{path}: line {n}: expected {len(columns)} fields, "
                                 f"got {line.count(',') + 1}")
     frame = pd.read_csv(io.StringIO("\n".join(lines) + "\n"), **_EXACT_FLOATS,
                         dtype={"event": str}, keep_default_na=False,
-                        na_values={c: ["nan", "NaN"] for c in COLUMNS if c != "event"})
-    numeric = [c for c in COLUMNS if c != "event"]
+                        na_values={c: ["nan", "NaN"] for c in columns if c != "event"})
+    numeric = [c for c in columns if c != "event"]
     for c in numeric:
         if frame[c].dtype.kind != "f":
             coerced = pd.to_numeric(frame[c], errors="coerce")

@@ -23,7 +23,8 @@ from sim.disturbance import (MultisineDesign, design_multisine, multisine_series
 from sim.sea import SeaState
 from sim.ship import DEG, ShipParams
 
-__all__ = ["TrialSpec", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES", "safe_name"]
+__all__ = ["TrialSpec", "TrialIdentity", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES",
+           "safe_name"]
 
 DISTURBANCE_KINDS = ("random", "multisine", "none")
 DEVICES = ("keyboard", "joystick", "mouse", "virtual")
@@ -34,9 +35,27 @@ def safe_name(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("_") or "trial"
 
 
+class TrialIdentity:
+    """Where a trial sits in a study, shared by every kind of trial spec (fields
+    ``participant``, ``block``, ``sequence``, ``trial``, ``duration_s``, ``dt``)."""
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration_s / self.dt))
+
+    @property
+    def folder_name(self) -> str:
+        return f"{self.sequence:02d}-{safe_name(self.block)}-{safe_name(self.trial)}"
+
+    @property
+    def key(self) -> str:
+        """Unique within a study: participant / folder name."""
+        return f"{safe_name(self.participant)}/{self.folder_name}"
+
+
 @dataclass(frozen=True)
-class TrialSpec:
-    """One trial, resolved. SI units and radians, except the names ending in _deg.
+class TrialSpec(TrialIdentity):
+    """One course-keeping trial, resolved. SI units and radians, except the names ending in _deg.
 
     ``course_schedule`` is a tuple of (t_s, course_rad) pairs, first at t = 0.
     ``sequence`` is the trial's 1-based position in the participant's session.
@@ -63,19 +82,7 @@ class TrialSpec:
     feedback: bool = False
     rest_s: float = 0.0
     operator: dict = field(default_factory=lambda: {"kind": "mcruer"})
-
-    @property
-    def n_steps(self) -> int:
-        return int(round(self.duration_s / self.dt))
-
-    @property
-    def folder_name(self) -> str:
-        return f"{self.sequence:02d}-{safe_name(self.block)}-{safe_name(self.trial)}"
-
-    @property
-    def key(self) -> str:
-        """Unique within a study: participant / folder name."""
-        return f"{safe_name(self.participant)}/{self.folder_name}"
+    kind = "course"
 
     def course_at(self, t: float) -> float:
         """Ordered course (rad) at time t (s): the last schedule entry at or before t."""
@@ -95,12 +102,14 @@ class TrialSpec:
         d["course_schedule"] = [list(p) for p in self.course_schedule]
         d["multisine_band"] = list(self.multisine_band)
         d["units"] = "SI; angles in rad except *_deg"
+        d["kind"] = self.kind
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrialSpec":
         d = dict(d)
         d.pop("units", None)
+        d.pop("kind", None)
         d["ship"] = ShipParams.from_dict(d["ship"])
         d["sea"] = SeaState(**d["sea"])
         d["course_schedule"] = tuple(tuple(float(v) for v in p) for p in d["course_schedule"])

@@ -155,9 +155,30 @@ class ThrusterLayout:
         return np.max(np.asarray(T_ex) @ self.G.T, axis=-1)
 
     def to_dict(self) -> dict:
+        """The layout in the TOML schema of :func:`load_layout` (None for no limit)."""
+        def finite(v, scale=1.0):
+            return v / scale if math.isfinite(v) else None
         return {"name": self.name, "thrusters": [
             {"name": t.name, "x": t.x, "y": t.y, "center_deg": t.center / DEG,
-             "theta_max_deg": t.theta_max / DEG} for t in self.thrusters]}
+             "theta_max_deg": t.theta_max / DEG, "thrust_max": finite(t.thrust_max),
+             "slew_rate_max_degps": finite(t.slew_rate_max, DEG),
+             "thrust_rate_max": finite(t.thrust_rate_max),
+             # the exact radians, so that a sidecar rebuilds the layout bit for bit
+             "exact_rad": [t.center, t.theta_max, t.slew_rate_max]} for t in self.thrusters]}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ThrusterLayout":
+        """Inverse of :meth:`to_dict` (also accepts the TOML tables)."""
+        out = []
+        for i, t in enumerate(d["thrusters"], start=1):
+            t = dict(t)
+            exact = t.pop("exact_rad", None)
+            thr = _thruster(t, f"layout {d.get('name', '?')!r} thruster[{i}]", i)
+            if exact is not None:
+                thr = replace(thr, center=float(exact[0]), theta_max=float(exact[1]),
+                              slew_rate_max=float(exact[2]))
+            out.append(thr)
+        return cls(tuple(out), str(d.get("name", "layout")))
 
 
 _KEYS = {"name", "x", "y", "center_deg", "theta_max_deg", "thrust_max", "slew_rate_max_degps",
@@ -175,21 +196,30 @@ def load_layout(path: Path | str | None = None) -> ThrusterLayout:
     except tomllib.TOMLDecodeError as exc:
         raise LayoutError(f"layout file {str(path)!r} is not valid TOML: {exc}") from None
     tables = data.get("thruster", [])
-    out = []
-    for i, t in enumerate(tables, start=1):
-        bad = set(t) - _KEYS
-        if bad:
-            raise LayoutError(f"{path}: thruster[{i}]: unknown key(s) {sorted(bad)}")
-        missing = {"x", "y", "center_deg"} - set(t)
-        if missing:
-            raise LayoutError(f"{path}: thruster[{i}]: missing key(s) {sorted(missing)}")
-        try:
-            out.append(Thruster(str(t.get("name", f"No. {i}")), float(t["x"]), float(t["y"]),
-                                float(t["center_deg"]) * DEG,
-                                float(t.get("theta_max_deg", 90.0)) * DEG,
-                                float(t.get("thrust_max", math.inf)),
-                                float(t.get("slew_rate_max_degps", math.inf)) * DEG,
-                                float(t.get("thrust_rate_max", math.inf))))
-        except (TypeError, ValueError) as exc:
-            raise LayoutError(f"{path}: thruster[{i}]: {exc}") from None
-    return ThrusterLayout(tuple(out), str(data.get("name", path.stem)))
+    out = tuple(_thruster(t, f"{path}: thruster[{i}]", i) for i, t in enumerate(tables, start=1))
+    return ThrusterLayout(out, str(data.get("name", path.stem)))
+
+
+def _thruster(t: dict, where: str, i: int) -> Thruster:
+    """One ``[[thruster]]`` table (degrees, None or absent = no limit) as a Thruster."""
+    bad = set(t) - _KEYS
+    if bad:
+        raise LayoutError(f"{where}: unknown key(s) {sorted(bad)}")
+    missing = {"x", "y", "center_deg"} - set(t)
+    if missing:
+        raise LayoutError(f"{where}: missing key(s) {sorted(missing)}")
+
+    def opt(key, default):
+        v = t.get(key)
+        return default if v is None else float(v)
+    try:
+        thr = Thruster(str(t.get("name", f"No. {i}")), float(t["x"]), float(t["y"]),
+                       float(t["center_deg"]) * DEG, opt("theta_max_deg", 90.0) * DEG,
+                       opt("thrust_max", math.inf), opt("slew_rate_max_degps", math.inf) * DEG,
+                       opt("thrust_rate_max", math.inf))
+    except (TypeError, ValueError) as exc:
+        raise LayoutError(f"{where}: {exc}") from None
+    for k in ("thrust_max", "slew_rate_max", "thrust_rate_max"):
+        if not getattr(thr, k) > 0:
+            raise LayoutError(f"{where}: {k} must be > 0, got {getattr(thr, k)!r}")
+    return thr

@@ -34,29 +34,86 @@ from .disturbance import DisturbanceSpectrum, random_phase_series
 from .spectra import davenport_gust_spectrum
 from .thrusters import ThrusterLayout
 
-__all__ = ["VesselParams", "Environment", "ThrusterBank", "Vessel", "wind_gust_series"]
+__all__ = ["VesselParams", "VesselError", "Environment", "ThrusterBank", "Vessel",
+           "wind_gust_series"]
+
+
+class VesselError(ValueError):
+    """Vessel parameters are invalid, or a thruster layout does not fit the vessel."""
 
 
 @dataclass(frozen=True)
 class VesselParams:
-    """Illustrative 60 m offshore vessel (SI). ``M`` and ``D`` are diagonals."""
+    """A DP vessel (SI). ``M`` and ``D`` are diagonals (see the module docstring);
+    ``tau_max`` is the largest (X, Y, N) command (N, N, N m); ``thrust_max_N`` the
+    thrust of a thruster whose layout gives none; ``force_unit_N`` the allocator unit.
+    The default is the shipped ``DP60`` (sim/data/dp_vessels.toml)."""
 
     M: tuple[float, float, float] = (4.2e6, 7.2e6, 1.35e9)
     D: tuple[float, float, float] = (4.0e4, 2.0e5, 4.0e7)
     length_m: float = 60.0
     beam_m: float = 14.0
+    tau_max: tuple[float, float, float] = (3.0e5, 3.0e5, 6.0e6)
+    thrust_max_N: float = 2.0e5
+    force_unit_N: float = 1.0e5
+    name: str = "DP60"
+    description: str = ""
 
     def __post_init__(self):
-        for name in ("M", "D"):
+        for name in ("M", "D", "tau_max"):
             vals = getattr(self, name)
-            if len(vals) != 3 or not all(math.isfinite(v) and v > 0 for v in vals):
-                raise ValueError(f"vessel {name} must be three positive finite numbers, got {vals!r}")
+            if len(vals) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+                                         for v in vals):
+                raise VesselError(f"vessel {self.name!r}: {name} must be three positive finite "
+                                  f"numbers, got {vals!r}")
+        for name in ("length_m", "beam_m", "thrust_max_N", "force_unit_N"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise VesselError(f"vessel {self.name!r}: {name} must be a positive finite "
+                                  f"number, got {v!r}")
+
+    def hull_outline(self) -> np.ndarray:
+        """Hull polygon (x forward, y starboard, m from midships): a box with a pointed
+        bow over the fore quarter, listed clockwise seen from above."""
+        L, B = self.length_m, self.beam_m
+        return np.array([[L / 2, 0.0], [L / 4, B / 2], [-L / 2, B / 2], [-L / 2, -B / 2],
+                         [L / 4, -B / 2]])
+
+    def check_layout(self, layout: ThrusterLayout) -> None:
+        """VesselError unless every thruster lies inside the hull outline."""
+        poly = self.hull_outline()
+        for t in layout.thrusters:
+            if not _inside(poly, t.x, t.y):
+                raise VesselError(
+                    f"thruster {t.name!r} of layout {layout.name!r} at x = {t.x:g} m, "
+                    f"y = {t.y:g} m lies outside the hull of vessel {self.name!r} "
+                    f"(length {self.length_m:g} m, beam {self.beam_m:g} m)")
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v)
+                for k, v in ((f, getattr(self, f)) for f in self.__dataclass_fields__)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "VesselParams":
+        d = dict(d)
+        for k in ("M", "D", "tau_max"):
+            if k in d:
+                d[k] = tuple(float(v) for v in d[k])
+        return cls(**d)
+
+
+def _inside(poly: np.ndarray, x: float, y: float) -> bool:
+    """Point in (or on) a convex polygon listed in either orientation."""
+    edges = np.roll(poly, -1, axis=0) - poly
+    rel = np.array([x, y]) - poly
+    cross = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
+    return bool(np.all(cross >= -1e-9) or np.all(cross <= 1e-9))
 
 
 @dataclass(frozen=True)
 class Environment:
     """Mean wind (m/s, from ``wind_from_deg`` true), current (m/s towards
-    ``current_to_deg``), wind drag C_w A (m^2), air density."""
+    ``current_to_deg``), wind drag C_w A (m^2), air density, gust surface drag k."""
 
     wind_mps: float = 0.0
     wind_from_deg: float = 0.0
@@ -65,6 +122,33 @@ class Environment:
     drag_area_m2: float = 600.0
     rho_air: float = 1.225
     gust_drag: float = 0.003
+    name: str = "custom"
+    description: str = ""
+
+    def __post_init__(self):
+        for k in ("wind_mps", "wind_from_deg", "current_mps", "current_to_deg", "drag_area_m2",
+                  "rho_air", "gust_drag"):
+            v = getattr(self, k)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+                raise VesselError(f"weather {self.name!r}: {k} must be a finite number, got {v!r}")
+        for k in ("wind_mps", "current_mps", "drag_area_m2", "rho_air", "gust_drag"):
+            if getattr(self, k) < 0:
+                raise VesselError(f"weather {self.name!r}: {k} must be >= 0, got {getattr(self, k)!r}")
+
+    def wind_force_earth(self, gust_mps: float) -> np.ndarray:
+        """Wind force (north, east, 0) in N for the mean wind plus gust ``gust_mps``."""
+        speed = self.wind_mps + gust_mps
+        F = 0.5 * self.rho_air * self.drag_area_m2 * speed * abs(speed)
+        towards = math.radians(self.wind_from_deg) + math.pi
+        return np.array([F * math.cos(towards), F * math.sin(towards), 0.0])
+
+    def current_earth(self) -> np.ndarray:
+        """Current velocity (north, east, 0) in m/s."""
+        c = math.radians(self.current_to_deg)
+        return np.array([self.current_mps * math.cos(c), self.current_mps * math.sin(c), 0.0])
+
+    def to_dict(self) -> dict:
+        return {f: getattr(self, f) for f in self.__dataclass_fields__}
 
 
 def wind_gust_series(env: Environment, duration_s: float, dt: float,
@@ -81,7 +165,9 @@ def wind_gust_series(env: Environment, duration_s: float, dt: float,
 
 @dataclass
 class ThrusterBank:
-    """Actual thrust and azimuth of each thruster, following commands under rate limits."""
+    """Actual thrust and azimuth of each thruster, following commands under rate limits.
+    A thruster's maximum thrust is its layout's ``thrust_max`` when finite, else
+    ``thrust_max``; its thrust rate is ``thrust_rate_max`` of that maximum per second."""
 
     layout: ThrusterLayout
     thrust_max: float = 2.0e5
@@ -96,22 +182,24 @@ class ThrusterBank:
         self.angle = np.array([t.center for t in self.layout.thrusters])
         self.at_slew_limit = np.zeros(n, bool)
         self.slew = np.array([t.slew_rate_max for t in self.layout.thrusters])
+        own = np.array([t.thrust_max for t in self.layout.thrusters])
+        self.thrust_limit = np.where(np.isfinite(own), own, self.thrust_max)
         rate = np.array([t.thrust_rate_max for t in self.layout.thrusters])
-        self.thrust_rate = np.where(np.isfinite(rate), rate * self.thrust_max, np.inf)
+        self.thrust_rate = np.where(np.isfinite(rate), rate * self.thrust_limit, np.inf)
         self.pos = np.array([[t.x, t.y] for t in self.layout.thrusters])
         self.centers = np.array([t.center for t in self.layout.thrusters])
         self.theta_max = np.array([t.theta_max for t in self.layout.thrusters])
 
     def follow(self, thrust_cmd: np.ndarray, angle_cmd: np.ndarray, dt: float) -> None:
         """Move towards the commands (thrust in N, angles in rad) for one step."""
-        cmd = np.minimum(np.asarray(thrust_cmd, float), self.thrust_max)
+        cmd = np.minimum(np.asarray(thrust_cmd, float), self.thrust_limit)
         wrap = lambda a: np.angle(np.exp(1j * a))  # noqa: E731
         rel_cur, rel_tgt = wrap(self.angle - self.centers), wrap(np.asarray(angle_cmd) - self.centers)
         inside = (np.abs(rel_cur) <= self.theta_max + 1e-9) & (np.abs(rel_tgt) <= self.theta_max + 1e-9)
         # inside its sector a thruster turns within the sector (never through the
         # forbidden side, even for a 180 deg flip); otherwise the shorter way round
         turn = np.where(inside, rel_tgt - rel_cur, wrap(rel_tgt - rel_cur))
-        turn = np.where(cmd < self.hold_fraction * self.thrust_max, 0.0, turn)
+        turn = np.where(cmd < self.hold_fraction * self.thrust_limit, 0.0, turn)
         limit = self.slew * dt
         self.at_slew_limit = np.abs(turn) > limit + 1e-12
         self.angle = self.angle + np.clip(turn, -limit, limit)
