@@ -121,10 +121,12 @@ def analyze_dp_trial(frame: pd.DataFrame, meta: dict, key: str = "",
     return DPTrialAnalysis(key, meta, frame, metrics, per, notes)
 
 
-def allocator_table(analyses: list[DPTrialAnalysis]) -> pd.DataFrame:
+def allocator_table(analyses: list[DPTrialAnalysis], practice: bool = False) -> pd.DataFrame:
     """Per allocator (and weather): number of trials and mean and standard deviation
-    of every metric of :data:`DP_METRICS`."""
-    rows = pd.DataFrame([a.to_dict() for a in analyses])
+    of every metric of :data:`DP_METRICS`; practice trials are left out unless
+    ``practice``."""
+    keep = [a for a in analyses if practice or not a.meta.get("spec", {}).get("practice")]
+    rows = pd.DataFrame([a.to_dict() for a in keep])
     if rows.empty:
         return rows
     grouped = rows.groupby(["allocator", "weather"])[list(DP_METRICS)]

@@ -6,31 +6,13 @@ import html
 import os
 from pathlib import Path
 
+from .dp_report import dp_study_section
+from .report_html import fmt as _fmt, page as _page, table
 from .figures import plot_learning_curves, plot_study_scores, trial_figures
 from .scores import learning_curves
 from .trial_analysis import TrialAnalysis
 
 __all__ = ["write_trial_report", "write_study_report"]
-
-_CSS = ("body{font-family:sans-serif;max-width:980px;margin:2em auto;color:#222}"
-        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
-        "text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}img{max-width:100%}"
-        ".note{color:#8a4b00}")
-
-
-def _fmt(v) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return html.escape(str(v))
-
-
-def _page(title: str, body: str) -> str:
-    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
-            f"</title><style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>{body}"
-            "</body></html>\n")
-
 
 KEY_ROWS = (("ship", "ship"), ("sea state", "sea"), ("theta_c (deg)", "theta_c_deg"),
             ("omega at theta_c (rad/s)", "omega_theta_c"), ("crossover (rad/s)", "crossover_rad_s"),
@@ -66,32 +48,43 @@ def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
     return path
 
 
-def write_study_report(analyses: list[TrialAnalysis], trial_pages: list[Path], folder: Path,
+def write_study_report(analyses: list, trial_pages: list[Path], folder: Path,
                        title: str = "Study") -> Path:
-    """``folder/index.html``: a table of every trial, scores against theta_c, learning curves."""
-    import pandas as pd
-
+    """``folder/index.html``: course-keeping trials (table, scores against theta_c,
+    learning curves) and DP trials (table, allocators compared)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    pairs = list(zip(analyses, trial_pages))
+    course = [(a, p) for a, p in pairs if getattr(a, "kind", "course") == "course"]
+    dp = [(a, p) for a, p in pairs if getattr(a, "kind", "course") == "dp"]
+    body = f"<p>{len(pairs)} trials</p>"
+    if course:
+        body += _course_section([a for a, _ in course], [p for _, p in course], folder)
+    if dp:
+        body += dp_study_section([a for a, _ in dp], [p for _, p in dp], folder)
+    path = folder / "index.html"
+    path.write_text(_page(title, body), encoding="utf-8")
+    return path
+
+
+def _course_section(analyses: list[TrialAnalysis], trial_pages: list[Path], folder: Path) -> str:
+    import pandas as pd
+
     rows = [a.to_dict(arrays=False) for a in analyses]
     plot_study_scores([r for r in rows if r["rms_heading_deg"] is not None], folder / "scores.png")
-    table = pd.DataFrame(rows)
-    curves = learning_curves(table) if {"participant", "sequence"} <= set(table) else pd.DataFrame()
+    frame = pd.DataFrame(rows)
+    curves = learning_curves(frame) if {"participant", "sequence"} <= set(frame) else pd.DataFrame()
     extra = ""
     if not curves.empty and len(curves.index) > 1:
         plot_learning_curves(curves, folder / "learning.png")
         extra = "<h2>learning curves</h2><img src='learning.png' alt='learning curves'>"
-    cols = ("participant", "sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s",
-            "phase_margin_deg", "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg",
-            "coherence_mean")
-    head = "".join(f"<th>{c}</th>" for c in cols)
-    body_rows = ""
+    cols = ("sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s", "phase_margin_deg",
+            "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg", "coherence_mean")
+    cells = []
     for r, page in zip(rows, trial_pages):
-        link = os.path.relpath(page, folder)
-        cells = "".join(f"<td>{_fmt(r.get(c))}</td>" for c in cols[1:])
-        body_rows += f"<tr><td class='l'><a href='{html.escape(link)}'>{_fmt(r['participant'])}</a></td>{cells}</tr>"
-    body = (f"<p>{len(rows)} trials</p><table><tr>{head}</tr>{body_rows}</table>"
-            "<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>" + extra)
-    path = folder / "index.html"
-    path.write_text(_page(title, body), encoding="utf-8")
-    return path
+        link = f"<a href='{html.escape(os.path.relpath(page, folder))}'>{_fmt(r['participant'])}</a>"
+        cells.append([link] + [r.get(c) for c in cols])
+    return (f"<h2>course-keeping trials ({len(rows)})</h2>"
+            + table(["participant", *cols], cells, raw_first=True)
+            + "<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>"
+            + extra)

@@ -58,6 +58,7 @@ class TrialAnalysis:
     loop: LoopMeasures | None = None
     fit: McRuerFit | None = None
     notes: list[str] = field(default_factory=list)
+    kind = "course"
 
     def to_dict(self, arrays: bool = True) -> dict:
         spec = self.meta.get("spec", {})

@@ -7,6 +7,34 @@ import sys
 from .common import _print_json
 
 
+def fmt(v, f=".3f") -> str:
+    return "-" if v is None else format(v, f)
+
+
+def _print_dp_line(d: dict) -> None:
+    print(f"{d['key']}: DP {d['vessel']}, {d['allocator']}, weather {d['weather']} | rms position "
+          f"{fmt(d['rms_position_m'], '.2f')} m, heading {fmt(d['rms_heading_deg'], '.2f')} deg | "
+          f"J {fmt(d['energy_J'], '.1f')}, slew limit {fmt(d['slew_limit_s'], '.1f')} s, "
+          f"{d['azimuth_reversals']} azimuth reversals, rms force error "
+          f"{fmt(d['rms_force_error_N'], '.0f')} N")
+    for n in d["notes"]:
+        print(f"    note: {n}")
+
+
+def _print_allocator_table(dp_analyses) -> None:
+    from analysis.dp_analysis import allocator_table
+
+    table = allocator_table(dp_analyses)
+    if table.empty:
+        return
+    cols = {"allocator": "allocator", "weather": "weather", "trials": "trials",
+            "rms_position_m_mean": "pos m", "rms_heading_deg_mean": "hdg deg",
+            "energy_J_mean": "J", "slew_limit_s_mean": "slew s",
+            "azimuth_reversals_mean": "reversals", "rms_force_error_N_mean": "force err N"}
+    print("allocators compared (main trials, means):")
+    print(table[list(cols)].rename(columns=cols).to_string(index=False, float_format="%.3g"))
+
+
 def cmd_analyze(args) -> int:
     from experiments.analyze import analyze_paths
 
@@ -18,7 +46,9 @@ def cmd_analyze(args) -> int:
     else:
         for a in res.analyses:
             d = a.to_dict(arrays=False)
-            fmt = lambda v, f=".3f": "-" if v is None else format(v, f)  # noqa: E731
+            if a.kind == "dp":
+                _print_dp_line(d)
+                continue
             print(f"{d['key']}: {d['ship']} theta_c {fmt(d['theta_c_deg'], '.1f')} deg | "
                   f"crossover {fmt(d['crossover_rad_s'])} rad/s, phase margin "
                   f"{fmt(d['phase_margin_deg'], '.1f')} deg, helmsman lead "
@@ -27,6 +57,7 @@ def cmd_analyze(args) -> int:
                   f" | coherence {fmt(d['coherence_mean'], '.2f')}")
             for n in d["notes"]:
                 print(f"    note: {n}")
+        _print_allocator_table([a for a in res.analyses if a.kind == "dp"])
         if res.report:
             print(f"report: {res.report}")
     if res.failures and not res.analyses:

@@ -165,6 +165,9 @@ def cmd_trials_list(args) -> int:
         print(f"warning: {p}", file=sys.stderr)
     cols = ["participant", "sequence", "block", "trial", "ship", "sea", "status", "n_samples",
             "rms_heading_deg", "path"]
+    if "kind" in df and (df["kind"] == "dp").any():   # DP trials: vessel, weather, allocator
+        cols[6:6] = ["allocator"]
+        cols[-1:-1] = ["rms_position_m", "energy_J"]
     if args.json:
         _print_json(df[cols + ["key"]].astype(object).where(df[cols + ["key"]].notna(), None)
                     .to_dict(orient="records"))

@@ -10,6 +10,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from analysis.dp_analysis import DPTrialAnalysis, analyze_dp_trial
+from analysis.dp_report import write_dp_trial_report
 from analysis.report import write_study_report, write_trial_report
 from analysis.trial_analysis import AnalysisOptions, TrialAnalysis, analyze_trial
 
@@ -44,25 +46,35 @@ def _study_of(trial: Path) -> Path | None:
 
 @dataclass
 class AnalyzeResult:
-    analyses: list[TrialAnalysis] = field(default_factory=list)
+    analyses: list[TrialAnalysis | DPTrialAnalysis] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
     report: Path | None = None
     trial_reports: list[Path] = field(default_factory=list)
 
 
-def _analyze_folder(folder: Path, options: AnalysisOptions) -> tuple[TrialAnalysis, dict, Path | None]:
+def _analyze_folder(folder: Path, options: AnalysisOptions):
+    """(analysis, sidecar, study folder) of one trial folder, of either kind."""
     log = read_trial(folder)
     study = _study_of(folder)
     key = str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
-    a = analyze_trial(log.frame, {**log.meta, "status": log.status}, key, options)
+    meta = {**log.meta, "status": log.status}
+    if meta.get("spec", {}).get("kind") == "dp":
+        a = analyze_dp_trial(log.frame, meta, key)
+    else:
+        a = analyze_trial(log.frame, meta, key, options)
     a.notes[:0] = log.warnings
     return a, log.meta, study
+
+
+def _write_page(a, report_dir: Path) -> Path:
+    writer = write_dp_trial_report if a.kind == "dp" else write_trial_report
+    return writer(a, Path(report_dir) / a.key.replace("/", "__"))
 
 
 def _report_page(folder: str, options: AnalysisOptions, report_dir: str) -> str:
     """Worker: re-analyse one trial (fast) and draw its page (the slow part)."""
     a, _, _ = _analyze_folder(Path(folder), options)
-    return str(write_trial_report(a, Path(report_dir) / a.key.replace("/", "__")))
+    return str(_write_page(a, Path(report_dir)))
 
 
 def analyze_paths(paths, report_dir: Path | None = None,
@@ -95,7 +107,6 @@ def analyze_paths(paths, report_dir: Path | None = None,
                              [str(report_dir)] * len(done))
             res.trial_reports = [Path(p) for p in pages]
     else:
-        res.trial_reports = [write_trial_report(a, Path(report_dir) / a.key.replace("/", "__"))
-                             for a in res.analyses]
+        res.trial_reports = [_write_page(a, Path(report_dir)) for a in res.analyses]
     res.report = write_study_report(res.analyses, res.trial_reports, Path(report_dir))
     return res
