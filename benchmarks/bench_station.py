@@ -14,20 +14,12 @@ import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 
 from experiments.protocol import load_protocol  # noqa: E402
+from ui.clock import FrameClock  # noqa: E402
 from ui.station import Station  # noqa: E402
 from benchmarks.common import ONE_TRIAL_PROTOCOL  # noqa: E402
 
 
 FRAMES = 3000
-
-
-class Clock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        self.t += 1 / 60
-        return self.t
 
 
 def run(blank: bool):
@@ -45,7 +37,7 @@ def run(blank: bool):
                 for k in (pygame.K_LEFT, pygame.K_RIGHT):
                     pygame.event.post(pygame.event.Event(pygame.KEYUP, key=k, mod=0, unicode=""))
 
-        st = Station(study, Path(tmp) / "s", participant="B1", size=(1920, 1080), clock=Clock(),
+        st = Station(study, Path(tmp) / "s", participant="B1", size=(1920, 1080), clock=FrameClock(),
                      script=script, fps=None)
         if blank:
             st.draw_trial = lambda: None

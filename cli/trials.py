@@ -224,8 +224,9 @@ def cmd_trial(args) -> int:
 
     pygame.quit()
     for r in results:
-        print(f"{r['trial']}: {r['status']}, rms heading {r['rms_heading_deg']:.2f} deg, "
-              f"{r['late_frames']} late frames -> {r['path']}")
+        score = (f"rms position offset {r['rms_position_m']:.2f} m" if r["kind"] == "dp"
+                 else f"rms heading {r['rms_heading_deg']:.2f} deg")
+        print(f"{r['trial']}: {r['status']}, {score}, {r['late_frames']} late frames -> {r['path']}")
     return 0
 
 
@@ -314,9 +315,11 @@ def register(sub) -> None:
     b.set_defaults(func=cmd_batch)
 
     tr = sub.add_parser("trial", help="the pygame helm station for volunteers",
-                        description="Run a protocol at the helm-and-compass station: participant "
-                        "id, instructions, practice, countdown, trials, rest, end. Keys: SPACE "
-                        "start, P pause, ESC abort (confirm), LEFT/RIGHT helm, C centre.")
+                        description="Run a protocol at the station: participant id, instructions, "
+                        "practice, countdown, trials, rest, end. Course keeping: the "
+                        "helm-and-compass screen (LEFT/RIGHT helm, C centre). DP trials: the "
+                        "plan-view DP screen (joystick X/Y/twist, or W/S A/D Q/E, X zeroes). "
+                        "SPACE start, P pause, ESC abort (confirm).")
     tr.add_argument("--protocol", metavar="FILE", help="protocol TOML (default: shipped default)")
     tr.add_argument("--participant", help="participant id (default: asked on screen)")
     tr.add_argument("--fullscreen", action="store_true", help="full screen")

@@ -13,7 +13,7 @@ from experiments.catalogue import Catalogue  # noqa: E402
 from experiments.protocol import load_protocol  # noqa: E402
 from experiments.trial_log import read_trial  # noqa: E402
 from helpers import run_cli, write_protocol  # noqa: E402
-from ui.clock import FixedStepClock  # noqa: E402
+from ui.clock import FixedStepClock, FrameClock  # noqa: E402
 from ui.helm_input import Calibration, load_calibration, save_calibration  # noqa: E402
 from ui.station import Station, layout  # noqa: E402
 
@@ -28,19 +28,10 @@ def key(k, down=True, unicode=""):
                               unicode=unicode)
 
 
-class Clock:
-    def __init__(self, fps=60.0):
-        self.t, self.step = 0.0, 1.0 / fps
-
-    def __call__(self):
-        self.t += self.step
-        return self.t
-
-
 def station(tmp_path, script, device="keyboard", participant="P001", **kw):
     study = load_protocol(write_protocol(tmp_path / "p.toml", TRIALS.format(device=device)))
     return Station(study, tmp_path / "study", participant=participant, size=(800, 600),
-                   clock=Clock(), script=script, fps=None, **kw)
+                   clock=FrameClock(), script=script, fps=None, **kw)
 
 
 def at(schedule):

@@ -9,7 +9,7 @@ that is later than ``late_factor`` x the target frame time is counted as late.
 
 from __future__ import annotations
 
-__all__ = ["FixedStepClock"]
+__all__ = ["FixedStepClock", "FrameClock"]
 
 
 class FixedStepClock:
@@ -63,3 +63,15 @@ class FixedStepClock:
         return {"frames": self.frames, "late_frames": self.late_frames,
                 "physics_steps": self.steps, "wall_s": self.wall,
                 "max_drift_s": self.max_drift}
+
+
+class FrameClock:
+    """A monotonic clock that advances one frame (1/fps s) per call: hands the
+    station an exact 60 fps without waiting (tests, benchmarks)."""
+
+    def __init__(self, fps: float = 60.0):
+        self.t, self.step = 0.0, 1.0 / fps
+
+    def __call__(self) -> float:
+        self.t += self.step
+        return self.t

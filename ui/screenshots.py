@@ -1,4 +1,5 @@
-"""Render every station screen to PNG (``main.py trial --screenshots DIR``).
+"""Render every station screen to PNG (``main.py trial --screenshots DIR``), for the
+first trial of the protocol (course keeping or DP).
 
 Runs the real Station under whatever video driver is active (dummy when there is
 no display) with a simulated clock, scripted keys and a helm input, at 1024x768
@@ -17,6 +18,10 @@ from .station import Station
 __all__ = ["render_screens", "SIZES"]
 
 SIZES = ((1024, 768), (1920, 1080))
+SCRIPTS = {  # (key, seconds held, seconds after) before the trial screenshot, per trial kind
+    "course": ((pygame.K_RIGHT, 1.2, 8.0), (pygame.K_LEFT, 0.6, 4.0)),
+    "dp": ((pygame.K_w, 0.6, 0.0), (pygame.K_d, 0.4, 0.0), (pygame.K_e, 0.3, 14.0)),
+}
 
 
 class FakeClock:
@@ -62,14 +67,11 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             st.update(0.5)
             shot("04-countdown")
             st.update(3.0)
-            st.handle(key(pygame.K_RIGHT))
-            run(1.2)
-            st.handle(pygame.event.Event(pygame.KEYUP, key=pygame.K_RIGHT, mod=0))
-            run(8)
-            st.handle(key(pygame.K_LEFT))
-            run(0.6)
-            st.handle(pygame.event.Event(pygame.KEYUP, key=pygame.K_LEFT, mod=0))
-            run(4)
+            for k, held, after in SCRIPTS[st.spec.kind if st.session is None else st.session.spec.kind]:
+                st.handle(key(k))
+                run(held)
+                st.handle(pygame.event.Event(pygame.KEYUP, key=k, mod=0))
+                run(after)
             shot("05-trial")
             st.handle(key(pygame.K_p))
             shot("06-paused")

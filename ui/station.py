@@ -1,4 +1,9 @@
-"""The helm-and-compass station: trial flow for volunteers and the real-time loop.
+"""The station: trial flow for volunteers and the real-time loop.
+
+The flow is the same for every kind of trial; what is on screen during a trial and
+which input is read come from the trial's screen (:data:`SCREENS`): the
+helm-and-compass screen for course keeping (ui.course_screen), the plan-view DP
+screen for dynamic positioning (ui.dp_screen).
 
 Flow (driven by the protocol): participant id -> instructions -> for each trial:
 ready (trial name, SPACE) -> countdown -> trial -> feedback (optional) -> rest ->
@@ -24,34 +29,21 @@ from pathlib import Path
 import pygame
 
 from experiments.catalogue import Catalogue
-from experiments.runner import TrialSession, is_complete, move_aside, trial_folder
-from sim.ship import DEG
+from experiments.runner import is_complete, move_aside, trial_folder
 
 from .clock import FixedStepClock
-from .helm_input import Calibration, HumanHelm, load_calibration, save_calibration
-from .instruments import (COLORS, draw_compass, draw_forward_view, draw_rot_indicator,
-                          draw_rudder_indicator, draw_status, draw_wheel, text)
+from .course_screen import CourseKeepingScreen, layout
+from .dp_screen import DPScreen
+from .helm_input import Calibration, load_calibration, save_calibration
+from .instruments import COLORS, text
 
-__all__ = ["Station", "layout"]
+__all__ = ["Station", "layout", "SCREENS"]
 
 COUNTDOWN_S = 3.0
 
 
-def layout(size) -> dict[str, pygame.Rect]:
-    """Rects of the trial screen for a window of ``size`` (any aspect)."""
-    w, h = size
-    status_h = max(24, int(h * 0.045))
-    view = pygame.Rect(0, 0, w, int(h * 0.42))
-    lower = pygame.Rect(0, view.bottom, w, h - view.bottom - status_h)
-    col = lower.w // 3
-    return {
-        "view": view,
-        "compass": pygame.Rect(0, lower.top, col, lower.h),
-        "rudder": pygame.Rect(col, lower.top, col, int(lower.h * 0.38)),
-        "wheel": pygame.Rect(col, lower.top + int(lower.h * 0.38), col, lower.h - int(lower.h * 0.38)),
-        "rot": pygame.Rect(2 * col + col * 0.08, lower.top + lower.h * 0.3, col * 0.84, lower.h * 0.36),
-        "status": pygame.Rect(0, h - status_h, w, status_h),
-    }
+SCREENS = {"course": CourseKeepingScreen, "dp": DPScreen}
+"""The trial screen of each kind of trial spec."""
 
 
 class Station:
@@ -98,8 +90,9 @@ class Station:
         self.typed = ""
         self.specs = [] if participant is None else study.trials_for(participant)
         self.index = 0
-        self.session: TrialSession | None = None
-        self.helm: HumanHelm | None = None
+        self.session = None
+        self.view = None          # the running trial's screen (SCREENS)
+        self.helm = None
         self.fsclock: FixedStepClock | None = None
         self.countdown = 0.0
         self.rest_left = 0.0
@@ -125,19 +118,6 @@ class Station:
             return None
         return pygame.joystick.Joystick(idx)
 
-    def _make_helm(self, spec) -> HumanHelm:
-        device = "joystick" if self.device_index is not None else spec.device
-        joy = self._open_joystick() if device == "joystick" else None
-        if device == "joystick" and joy is None:
-            self.message = "no joystick found: steering with the keyboard"
-            device = "keyboard"
-        elif device == "joystick" and joy.get_numaxes() < 1:
-            self.message = "joystick has no axes: steering with the keyboard"
-            device, joy = "keyboard", None
-        cal = load_calibration(joy.get_name(), self.calibration_path) if joy else Calibration()
-        limit = spec.ship.rudder_max / DEG
-        return HumanHelm(spec.dt, device, helm_max_deg=limit, joystick=joy, calibration=cal)
-
     def _skip_complete(self) -> None:
         while self.spec is not None and is_complete(trial_folder(self.out_dir, self.spec)):
             self.index += 1
@@ -147,15 +127,10 @@ class Station:
         folder = trial_folder(self.out_dir, spec)
         if folder.exists():
             move_aside(folder)
-        self.helm = self._make_helm(spec)
-        self.session = TrialSession(spec, folder, self.helm, helm_info=self.helm.params(),
-                                    extra_meta={"interface": "pygame station"}).open()
+        self.view = SCREENS[spec.kind](self, spec)
+        self.helm = self.view.helm
+        self.session = self.view.open_session(folder)
         self.fsclock = FixedStepClock(spec.dt, target_fps=self.fps or 60.0)
-        # scale: the first round range above a quarter of the ship's steady rate at full
-        # rudder in the linear model (fast small ships get a wider scale), deg/min
-        steady = abs(spec.ship.K) * spec.ship.rudder_max / DEG * 60.0
-        self.rot_range = next((r for r in (30.0, 60.0, 90.0, 120.0, 180.0, 300.0)
-                               if r >= steady / 4), 300.0)
         self._sq_err = [0.0, 0]
         self._max_lag = 0.0
         self.state = "running"
@@ -168,8 +143,9 @@ class Station:
             cat.record(self.session.folder, meta)
         rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else float("nan")
         self.last_feedback = rms
-        self.results.append({"trial": self.spec.trial, "status": status, "rms_heading_deg": rms,
-                             "path": str(self.session.folder), **stats})
+        score = "rms_position_m" if self.spec.kind == "dp" else "rms_heading_deg"
+        self.results.append({"trial": self.spec.trial, "kind": self.spec.kind, "status": status,
+                             score: rms, "path": str(self.session.folder), **stats})
         self.session = None
         spec = self.spec
         self.index += 1
@@ -193,9 +169,8 @@ class Station:
                 self.finish_trial("aborted")
             self.running = False
             return
-        if self.helm is not None and self.state in ("running", "paused", "device_lost"):
-            wheel = layout(self.screen.get_size())["wheel"]
-            token = self.helm.handle_event(ev, wheel)
+        if self.view is not None and self.state in ("running", "paused", "device_lost"):
+            token = self.view.handle_event(ev, self.screen.get_size())
             if token and self.session is not None:
                 self.session.event(token)
                 if token == "device_lost" and self.state == "running":
@@ -284,7 +259,7 @@ class Station:
                 self._max_lag = max(self._max_lag, lag)
                 obs = self.session.observation()
                 if obs.t >= run_in:
-                    self._sq_err[0] += (obs.error / DEG) ** 2
+                    self._sq_err[0] += self.view.error_sample(obs) ** 2
                     self._sq_err[1] += 1
                 self.session.step(wall_s=self.fsclock.wall)
             if self.session.done:
@@ -301,7 +276,7 @@ class Station:
             self.draw_trial()
             overlay = {"paused": ("PAUSED", "press P or SPACE to continue"),
                        "confirm_abort": ("Abort this trial?", "Y = abort (the log is kept)   N = continue"),
-                       "device_lost": ("Helm device disconnected",
+                       "device_lost": ("Input device disconnected",
                                        self.message or "reconnect it and press SPACE, or press K for the keyboard")}
             if st in overlay:
                 shade = pygame.Surface((w, h), pygame.SRCALPHA)
@@ -335,11 +310,11 @@ class Station:
             text(s, "press SPACE to start", (w / 2, h * 0.75), mid, COLORS["lubber"], bold=True)
         elif st == "countdown":
             text(s, f"{max(1, math.ceil(self.countdown))}", (w / 2, h / 2), int(h * 0.3), bold=True)
-            text(s, "keep the ship on the ordered course", (w / 2, h * 0.8), mid)
+            text(s, SCREENS[self.spec.kind].countdown_hint, (w / 2, h * 0.8), mid)
         elif st == "feedback":
             text(s, "Trial finished", center, big, bold=True)
-            text(s, f"your rms heading error: {self.last_feedback:.2f} deg", (w / 2, h * 0.47), mid,
-                 COLORS["lubber"])
+            label = (self.view.feedback_label if self.view else "{:.2f}").format(self.last_feedback)
+            text(s, label, (w / 2, h * 0.47), mid, COLORS["lubber"])
             text(s, "press SPACE to continue", (w / 2, h * 0.75), mid)
         elif st == "rest":
             text(s, "Rest", center, big, bold=True)
@@ -356,23 +331,7 @@ class Station:
             text(s, "press SPACE to close", (w / 2, h * 0.75), mid, COLORS["dim"])
 
     def draw_trial(self) -> None:
-        r = layout(self.screen.get_size())
-        sess = self.session
-        state = sess.sim.state
-        obs = sess.observation()
-        heading = obs.heading / DEG
-        draw_forward_view(self.screen, r["view"], heading)
-        draw_compass(self.screen, r["compass"], heading, obs.course / DEG)
-        draw_rudder_indicator(self.screen, r["rudder"], state.delta_cmd / DEG, state.delta / DEG,
-                              sess.spec.ship.rudder_max / DEG)
-        draw_wheel(self.screen, r["wheel"], self.helm.helm_deg, self.helm.helm_max)
-        if sess.spec.rot_indicator:
-            draw_rot_indicator(self.screen, r["rot"], obs.rate / DEG * 60.0, self.rot_range)
-        left = f"{sess.spec.trial}{' (practice)' if sess.spec.practice else ''} - {self.participant}"
-        mins, secs = divmod(int(sess.time_left_s), 60)
-        right = f"helm: {self.helm.device}   time left {mins}:{secs:02d}"
-        alert = "PAUSED" if self.state != "running" else ""
-        draw_status(self.screen, r["status"], left, right, alert)
+        self.view.draw(self.screen, self.session, self.state != "running", self.participant)
 
     # -------------------------------------------------------------------- loop
     def run(self, max_frames: int | None = None) -> list[dict]:

@@ -1,0 +1,220 @@
+"""DP station instruments drawn with pygame at any size: the plan view (vessel to
+scale, thrusters, target), the offset radar, the force bars and the thruster table.
+
+Plan view conventions: north up, east right, earth-fixed and centred on the target.
+A thruster's arrow points along its force direction delta_i (Ioki & Kajiwara (1):
+0 = force ahead) with a length proportional to its thrust: filled = actual, thin
+white line = the allocator's command; orange while the thruster is at its slew
+limit. A thruster's sector (centre +- theta_max) is the faint wedge behind it.
+Angles come in radians (state) and are shown in degrees.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pygame
+
+from .instruments import COLORS, text
+
+__all__ = ["draw_plan_view", "draw_offset_radar", "draw_force_bars", "draw_thruster_table",
+           "dp_layout", "DP_COLORS"]
+
+DP_COLORS = {"sea": (22, 48, 72), "grid": (40, 70, 98), "hull": (196, 200, 206),
+             "deck": (150, 156, 166), "actual": (60, 200, 110), "slew": (250, 150, 40),
+             "sector": (50, 84, 112), "target": (230, 60, 40), "trail": (120, 170, 215)}
+
+
+def dp_layout(size) -> dict[str, pygame.Rect]:
+    """Rects of the DP trial screen for a window of ``size``."""
+    w, h = size
+    status_h = max(24, int(h * 0.045))
+    body = h - status_h
+    plan_w = min(int(w * 0.6), body)
+    right = pygame.Rect(plan_w, 0, w - plan_w, body)
+    radar_h = int(body * 0.42)
+    bars_h = int(body * 0.26)
+    return {"plan": pygame.Rect(0, 0, plan_w, body),
+            "radar": pygame.Rect(right.left, 0, right.w, radar_h),
+            "bars": pygame.Rect(right.left, radar_h, right.w, bars_h),
+            "thrusters": pygame.Rect(right.left, radar_h + bars_h, right.w, body - radar_h - bars_h),
+            "status": pygame.Rect(0, h - status_h, w, status_h)}
+
+
+def _screen_dir(angle: float) -> tuple[float, float]:
+    """Screen vector of an earth direction (rad clockwise from north)."""
+    return math.sin(angle), -math.cos(angle)
+
+
+def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta, target,
+                   thrust, angle, thrust_cmd, angle_cmd, at_slew_limit, thrust_limit,
+                   trail=(), half_width_m: float = 45.0) -> None:
+    """The vessel (``hull`` polygon, body m) at ``eta`` = (north, east, psi) around the
+    ``target``; ``thrusters`` are sim.thrusters.Thruster (positions, sectors)."""
+    pygame.draw.rect(surface, DP_COLORS["sea"], rect)
+    s = min(rect.w, rect.h) / (2 * half_width_m)
+    cx, cy = rect.center
+
+    def pt(north, east):
+        return (cx + (east - target[1]) * s, cy - (north - target[0]) * s)
+
+    fs = max(11, int(rect.h * 0.022))
+    step = 10.0
+    for k in range(-int(half_width_m // step) - 1, int(half_width_m // step) + 2):
+        x, y = cx + k * step * s, cy - k * step * s
+        pygame.draw.line(surface, DP_COLORS["grid"], (x, rect.top), (x, rect.bottom), 1)
+        pygame.draw.line(surface, DP_COLORS["grid"], (rect.left, y), (rect.right, y), 1)
+    tx, ty = pt(target[0], target[1])
+    dx, dy = _screen_dir(target[2])
+    pygame.draw.line(surface, DP_COLORS["target"], (tx, ty),
+                     (tx + dx * half_width_m * 0.9 * s, ty + dy * half_width_m * 0.9 * s), 1)
+    # hull
+    n0, e0, psi = eta
+    c, sn = math.cos(psi), math.sin(psi)
+
+    def body(x, y):
+        return pt(n0 + c * x - sn * y, e0 + sn * x + c * y)
+
+    pygame.draw.polygon(surface, DP_COLORS["hull"], [body(x, y) for x, y in hull])
+    pygame.draw.polygon(surface, (90, 96, 104), [body(x, y) for x, y in hull], 2)
+    bow = max(p[0] for p in hull)
+    pygame.draw.line(surface, DP_COLORS["deck"], body(-bow, 0), body(bow * 0.9, 0), 1)
+    pygame.draw.circle(surface, (40, 40, 40), [int(v) for v in body(0, 0)], max(3, int(s * 0.6)))
+    # trail of midships and the target, on top of the hull
+    if len(trail) > 1:
+        pygame.draw.lines(surface, DP_COLORS["trail"], False, [pt(n, e) for n, e in trail], 2)
+    arm = max(8, int(s * 2.5))
+    for width, col in ((7, (20, 20, 20)), (3, DP_COLORS["target"])):
+        pygame.draw.line(surface, col, (tx - arm, ty), (tx + arm, ty), width)
+        pygame.draw.line(surface, col, (tx, ty - arm), (tx, ty + arm), width)
+    # thrusters
+    L = 2 * bow
+    for i, t in enumerate(thrusters):
+        p = body(t.x, t.y)
+        if t.theta_max < math.pi / 2 - 1e-9:
+            wedge = [p] + [(p[0] + _screen_dir(psi + a)[0] * L * 0.09 * s,
+                            p[1] + _screen_dir(psi + a)[1] * L * 0.09 * s)
+                           for a in np.linspace(t.center - t.theta_max, t.center + t.theta_max, 12)]
+            pygame.draw.polygon(surface, DP_COLORS["sector"], wedge)
+        frac = min(1.0, thrust[i] / thrust_limit[i])
+        frac_cmd = min(1.0, thrust_cmd[i] / thrust_limit[i])
+        col = DP_COLORS["slew"] if at_slew_limit[i] else DP_COLORS["actual"]
+        d = _screen_dir(psi + angle[i])
+        length = L * 0.3 * s * frac
+        tip = (p[0] + d[0] * length, p[1] + d[1] * length)
+        width = max(3, int(s * 1.2))
+        pygame.draw.line(surface, col, p, tip, width)
+        if length > 6:
+            nx, ny = -d[1], d[0]
+            head = max(6, int(s * 2.0))
+            pygame.draw.polygon(surface, col, [(tip[0] + d[0] * head, tip[1] + d[1] * head),
+                                               (tip[0] + nx * head * 0.7, tip[1] + ny * head * 0.7),
+                                               (tip[0] - nx * head * 0.7, tip[1] - ny * head * 0.7)])
+        dc = _screen_dir(psi + angle_cmd[i])
+        lc = L * 0.3 * s * frac_cmd
+        pygame.draw.line(surface, COLORS["white"], p, (p[0] + dc[0] * lc, p[1] + dc[1] * lc), 1)
+        pygame.draw.circle(surface, (30, 30, 30), [int(v) for v in p], max(4, int(s * 1.3)))
+        pygame.draw.circle(surface, col, [int(v) for v in p], max(4, int(s * 1.3)), 2)
+    # north arrow and scale bar
+    nx0, ny0 = rect.left + rect.w * 0.06, rect.top + rect.h * 0.1
+    pygame.draw.polygon(surface, COLORS["white"], [(nx0, ny0 - fs * 1.6), (nx0 - fs * 0.5, ny0),
+                                                   (nx0 + fs * 0.5, ny0)])
+    text(surface, "N", (nx0, ny0 + 2), fs, COLORS["white"], anchor="midtop", bold=True)
+    bar = 10.0 * s
+    y = rect.bottom - fs * 1.6
+    x0 = rect.left + rect.w * 0.05
+    pygame.draw.line(surface, COLORS["white"], (x0, y), (x0 + bar, y), 3)
+    text(surface, "10 m", (x0 + bar / 2, y - 4), fs, COLORS["white"], anchor="midbottom")
+
+
+def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: float,
+                      trail_offsets=()) -> None:
+    """The offset of midships from the target, magnified: rings, a dot, a trail and
+    the readouts of position and heading offset."""
+    pygame.draw.rect(surface, COLORS["panel"], rect)
+    fs = max(12, int(rect.h * 0.06))
+    R = min(rect.w * 0.55, rect.h * 0.78) / 2
+    c = (rect.left + rect.w * 0.04 + R + fs, rect.top + rect.h * 0.1 + R)
+    dist = math.hypot(offset[0], offset[1])
+    recent = max([dist] + [math.hypot(n, e) for n, e in trail_offsets])
+    rng = next((r for r in (2.0, 5.0, 10.0, 20.0, 50.0) if r >= recent * 1.1), 100.0)
+    for k in (1, 2):
+        pygame.draw.circle(surface, COLORS["dim"], [int(v) for v in c], int(R * k / 2), 1)
+    pygame.draw.line(surface, COLORS["dim"], (c[0] - R, c[1]), (c[0] + R, c[1]), 1)
+    pygame.draw.line(surface, COLORS["dim"], (c[0], c[1] - R), (c[0], c[1] + R), 1)
+    text(surface, f"{rng / 2:g} m", (c[0] + R * 0.5 * 0.72, c[1] - R * 0.5 * 0.72), fs - 2,
+         COLORS["dim"], anchor="bottomleft")
+    text(surface, f"{rng:g} m", (c[0] + R * 0.72, c[1] - R * 0.72), fs - 2, COLORS["dim"],
+         anchor="bottomleft")
+    text(surface, "N", (c[0], c[1] - R - 2), fs - 2, COLORS["dim"], anchor="midbottom")
+    k = R / rng
+    if len(trail_offsets) > 1:
+        pts = [(c[0] + max(-rng, min(rng, e)) * k, c[1] - max(-rng, min(rng, n)) * k)
+               for n, e in trail_offsets]
+        pygame.draw.lines(surface, DP_COLORS["trail"], False, pts, 2)
+    dot = (c[0] + max(-rng, min(rng, offset[1])) * k, c[1] - max(-rng, min(rng, offset[0])) * k)
+    pygame.draw.circle(surface, COLORS["lubber"], [int(v) for v in dot], max(5, int(R * 0.05)))
+    x = c[0] + R + fs * 1.5
+    col = COLORS["stbd"] if dist < 1.0 else (COLORS["lubber"] if dist < 3.0 else COLORS["port"])
+    text(surface, "POSITION OFFSET", (x, rect.top + rect.h * 0.12), fs, COLORS["dim"], anchor="topleft")
+    text(surface, f"{dist:5.2f} m", (x, rect.top + rect.h * 0.2), int(fs * 1.8), col,
+         anchor="topleft", bold=True)
+    text(surface, f"N {offset[0]:+6.2f}  E {offset[1]:+6.2f}", (x, rect.top + rect.h * 0.36), fs,
+         COLORS["white"], anchor="topleft")
+    hcol = COLORS["stbd"] if abs(heading_offset_deg) < 1 else (
+        COLORS["lubber"] if abs(heading_offset_deg) < 3 else COLORS["port"])
+    text(surface, "HEADING OFFSET", (x, rect.top + rect.h * 0.52), fs, COLORS["dim"], anchor="topleft")
+    text(surface, f"{heading_offset_deg:+5.1f}°", (x, rect.top + rect.h * 0.6), int(fs * 1.8), hcol,
+         anchor="topleft", bold=True)
+
+
+def draw_force_bars(surface, rect: pygame.Rect, tau_cmd, tau_act, tau_max, labels=None) -> None:
+    """Commanded (hollow marker) and delivered (bar) X, Y, N as fractions of tau_max."""
+    pygame.draw.rect(surface, COLORS["panel"], rect)
+    labels = labels or ("surge X", "sway Y", "yaw N")
+    fs = max(12, int(rect.h * 0.1))
+    text(surface, "FORCE: delivered (bar), commanded (marker)", (rect.left + 12, rect.top + 6), fs,
+         COLORS["dim"], anchor="topleft")
+    top = rect.top + fs * 2
+    row_h = (rect.bottom - top - 6) / 3
+    left = rect.left + rect.w * 0.22
+    width = rect.w * 0.56
+    mid = left + width / 2
+    units = ("kN", "kN", "kN m")
+    for k in range(3):
+        y = top + k * row_h + row_h * 0.2
+        hgt = row_h * 0.5
+        text(surface, labels[k], (rect.left + 12, y + hgt / 2), fs, COLORS["white"], anchor="midleft")
+        pygame.draw.rect(surface, COLORS["bg"], (left, y, width, hgt))
+        a = max(-1.0, min(1.0, tau_act[k] / tau_max[k]))
+        x = mid + a * width / 2
+        pygame.draw.rect(surface, DP_COLORS["actual"], (min(mid, x), y, abs(x - mid), hgt))
+        cm = mid + max(-1.0, min(1.0, tau_cmd[k] / tau_max[k])) * width / 2
+        pygame.draw.rect(surface, COLORS["white"], (cm - 3, y - 3, 6, hgt + 6), 2)
+        pygame.draw.line(surface, COLORS["dim"], (mid, y - 2), (mid, y + hgt + 2), 1)
+        text(surface, f"{tau_act[k] / 1e3:+7.0f} {units[k]}", (left + width + 10, y + hgt / 2),
+             fs, COLORS["white"], anchor="midleft")
+
+
+def draw_thruster_table(surface, rect: pygame.Rect, names, thrust, angle, thrust_cmd, angle_cmd,
+                        at_slew_limit, thrust_limit, allocator_label: str) -> None:
+    """One row per thruster: thrust (% of its maximum), azimuth actual and commanded, slew flag."""
+    pygame.draw.rect(surface, COLORS["panel"], rect)
+    fs = max(12, int(rect.h * 0.075))
+    text(surface, f"THRUSTERS - allocator: {allocator_label}", (rect.left + 12, rect.top + 6), fs,
+         COLORS["lubber"], anchor="topleft", bold=True)
+    cols = (0.03, 0.36, 0.56, 0.8)
+    y = rect.top + fs * 2.2
+    for x, h in zip(cols, ("", "thrust %", "azimuth °", "ordered °")):
+        text(surface, h, (rect.left + rect.w * x, y), fs, COLORS["dim"], anchor="topleft")
+    row = fs * 1.5
+    for i, name in enumerate(names):
+        yy = y + row * (i + 1)
+        slew = bool(at_slew_limit[i])
+        col = DP_COLORS["slew"] if slew else COLORS["white"]
+        deg = lambda a: (math.degrees(a) + 180) % 360 - 180  # noqa: E731
+        cells = (name + ("  SLEW" if slew else ""), f"{100 * thrust[i] / thrust_limit[i]:5.1f}",
+                 f"{deg(angle[i]):+6.1f}", f"{deg(angle_cmd[i]):+6.1f}")
+        for x, cell in zip(cols, cells):
+            text(surface, cell, (rect.left + rect.w * x, yy), fs, col, anchor="topleft")
