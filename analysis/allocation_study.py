@@ -20,12 +20,13 @@ tau measures what following costs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from sim.allocation import QPAllocator
 from sim.thrusters import ThrusterLayout
+from sim.vessel import ThrusterBank
 
 __all__ = ["command_series", "MethodRun", "run_method", "follow_rate_limited",
            "count_regions_by_sampling", "face_samples"]
@@ -81,30 +82,28 @@ def run_method(name: str, allocator, t: np.ndarray, taus: np.ndarray) -> MethodR
 
 def follow_rate_limited(layout: ThrusterLayout, run: MethodRun, slew_rate_degps: float,
                         hold_fraction: float = 0.02) -> dict:
-    """Follow ``run``'s commands with rate-limited azimuths; thrust error it costs."""
+    """Follow ``run``'s commands with azimuths limited to ``slew_rate_degps`` (thrust
+    follows at once), with the DP station's thruster model (sim.vessel.ThrusterBank:
+    an azimuth holds while its thrust is below ``hold_fraction`` of the largest
+    commanded thrust); the force error this costs, against the commanded tau."""
+    limited = ThrusterLayout(tuple(replace(t, slew_rate_max=np.radians(slew_rate_degps),
+                                           thrust_rate_max=np.inf, thrust_max=np.inf)
+                                   for t in layout.thrusters), layout.name)
+    bank = ThrusterBank(limited, thrust_max=float(run.thrust.max()) or 1.0,
+                        hold_fraction=hold_fraction)
+    bank.angle = np.radians(run.angle_deg[0])
+    bank.thrust = run.thrust[0].copy()
     dt = np.diff(run.t)
-    ang = np.radians(run.angle_deg[0]).copy()
-    hold = hold_fraction * run.thrust.max()
     actual = np.empty_like(run.angle_deg)
-    actual[0] = np.degrees(ang)
-    limit = np.radians(slew_rate_degps)
+    actual[0] = run.angle_deg[0]
+    delivered = np.empty((len(run.t), 3))
+    delivered[0] = bank.force()
     at_limit = 0
     for k in range(1, len(run.t)):
-        target = np.radians(run.angle_deg[k])
-        diff = np.angle(np.exp(1j * (target - ang)))
-        diff = np.where(run.thrust[k] < hold, 0.0, diff)
-        step = np.clip(diff, -limit * dt[k - 1], limit * dt[k - 1])
-        at_limit += int(np.sum(np.abs(diff) > limit * dt[k - 1] + 1e-12))
-        ang = ang + step
-        actual[k] = np.degrees(ang)
-    fx = np.sum(run.thrust * np.cos(np.radians(actual)), axis=1)
-    fy = np.sum(run.thrust * np.sin(np.radians(actual)), axis=1)
-    pos = np.array([[th.x, th.y] for th in layout.thrusters])
-    xi, yi = pos[:, 0], pos[:, 1]
-    Xi = run.thrust * np.cos(np.radians(actual))
-    Yi = run.thrust * np.sin(np.radians(actual))
-    fn = np.sum(-Xi * yi + Yi * xi, axis=1)                     # (28)
-    delivered = np.column_stack([fx, fy, fn])
+        bank.follow(run.thrust[k], np.radians(run.angle_deg[k]), dt[k - 1])
+        at_limit += int(bank.at_slew_limit.sum())
+        actual[k] = np.degrees(bank.angle)
+        delivered[k] = bank.force()                              # (28) at the actual azimuths
     commanded = run.T_ex @ layout.A.T
     err = np.linalg.norm(delivered - commanded, axis=1)
     return {"slew_rate_degps": slew_rate_degps, "rms_force_error": float(np.sqrt(np.mean(err**2))),

@@ -1,20 +1,23 @@
 """Groundwork for the DP station (issue 10): automatic DP holds station with every
 allocator; sectors hold at the actual azimuths; determinism."""
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from sim.allocation import make_allocator
 from sim.dp import run_dp
-from sim.thrusters import ThrusterLayout, load_layout
-from sim.vessel import Environment
+from sim.dp_catalog import load_dp_layout, load_weather
+from sim.thrusters import load_layout
 
-LAYOUT = ThrusterLayout(tuple(replace(t, x=t.x * 25, y=t.y * 6) for t in load_layout().thrusters),
-                        "Table 1 scaled to a 60 m vessel")
-ENVS = {"calm": Environment(),
-        "moderate": Environment(wind_mps=10, wind_from_deg=30, current_mps=0.3, current_to_deg=100)}
+LAYOUT = load_dp_layout("dp60")
+ENVS = {"calm": load_weather("calm"), "moderate": load_weather("moderate")}
+
+
+def test_dp60_layout_is_table_1_scaled_to_the_vessel():
+    table1 = load_layout()
+    for t, u in zip(LAYOUT.thrusters, table1.thrusters):
+        assert (t.x, t.y) == pytest.approx((u.x * 25, u.y * 6)) and t.center == pytest.approx(u.center)
 METHODS = [("conventional", 90), ("qp", 60), ("explicit", 60), ("explicit", 90)]
 
 
