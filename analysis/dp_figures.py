@@ -148,18 +148,25 @@ def plot_allocator_comparison(table, path: Path) -> Path:
                ("slew_limit_s", "time at slew limit (s)"),
                ("azimuth_reversals", "azimuth reversals"),
                ("rms_force_error_N", "rms force error (N)"))
-    labels = [f"{r.allocator}\n{r.weather}" for r in table.itertuples()]
+    allocators = sorted(table.allocator.unique())
+    weathers = list(dict.fromkeys(table.weather))
+    width = 0.8 / len(allocators)
+    colors = pyplot().get_cmap("tab10")
     fig, ax = plt.subplots(2, 3, figsize=(12, 6.5), dpi=100)
     for x, (m, lab) in zip(ax.flat, metrics):
-        sd = table[f"{m}_sd"].fillna(0.0)
-        x.bar(range(len(table)), table[f"{m}_mean"], yerr=sd, capsize=3, color="tab:blue",
-              alpha=0.75)
-        x.set_xticks(range(len(table)))
-        x.set_xticklabels(labels, fontsize=7)
+        for j, alloc in enumerate(allocators):
+            rows = table[table.allocator == alloc].set_index("weather").reindex(weathers)
+            pos = np.arange(len(weathers)) + (j - (len(allocators) - 1) / 2) * width
+            x.bar(pos, rows[f"{m}_mean"], width * 0.92, yerr=rows[f"{m}_sd"].fillna(0.0),
+                  capsize=2, color=colors(j), label=alloc)
+        x.set_xticks(range(len(weathers)))
+        x.set_xticklabels(weathers, fontsize=9)
         x.set_title(lab, fontsize=9)
         x.grid(axis="y", alpha=0.3)
     fig.suptitle("allocators compared (mean and standard deviation over trials)", fontsize=11)
-    return save_figure(fig, path)
+    fig.legend(*ax[0, 0].get_legend_handles_labels(), loc="upper center", ncol=len(allocators),
+               fontsize=9, bbox_to_anchor=(0.5, 0.95), frameon=False)
+    return save_figure(fig, path, rect=(0, 0, 1, 0.91))
 
 
 def dp_trial_figures(a: DPTrialAnalysis, folder: Path) -> dict[str, Path]:

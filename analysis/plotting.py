@@ -17,11 +17,12 @@ def pyplot():
     return plt
 
 
-def save_figure(fig, path: Path) -> Path:
-    """Lay out, write ``path`` (parents created) and close the figure."""
+def save_figure(fig, path: Path, rect=None) -> Path:
+    """Lay out (inside ``rect`` = (left, bottom, right, top) of the figure, if given),
+    write ``path`` (parents created) and close the figure."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    fig.tight_layout(rect=rect)
     fig.savefig(path)
     pyplot().close(fig)
     return path

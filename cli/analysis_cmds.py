@@ -31,8 +31,10 @@ def _print_allocator_table(dp_analyses) -> None:
             "rms_position_m_mean": "pos m", "rms_heading_deg_mean": "hdg deg",
             "energy_J_mean": "J", "slew_limit_s_mean": "slew s",
             "azimuth_reversals_mean": "reversals", "rms_force_error_N_mean": "force err N"}
+    shown = table[list(cols)].rename(columns=cols)
+    shown["force err N"] = shown["force err N"].round(0)      # N: sub-newton is numerical noise
     print("allocators compared (main trials, means):")
-    print(table[list(cols)].rename(columns=cols).to_string(index=False, float_format="%.3g"))
+    print(shown.to_string(index=False, float_format="%.3g"))
 
 
 def cmd_analyze(args) -> int:

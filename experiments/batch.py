@@ -51,15 +51,17 @@ def batch_specs(study: Study, participants: list[str], operator: dict | None = N
                 vary_seed: bool = False) -> list:
     """Every participant's trials. ``operator`` replaces the virtual helmsman of the
     course-keeping trials; ``vary_seed`` gives each participant its own disturbance
-    seed per trial (CRC32 of study, trial and participant) instead of the shared one,
-    e.g. to compare allocators over many gust realisations."""
+    seed per trial instead of the shared one,
+    e.g. to compare allocators over many gust realisations. The new seed is a CRC32
+    of the trial's own seed and the participant, so trials that share a seed in the
+    protocol (a paired comparison) still share it for each participant."""
     specs = []
     for p in participants:
         for s in study.trials_for(p):
             if operator is not None and s.kind == "course":
                 s = replace(s, operator=dict(operator))
             if vary_seed:
-                s = replace(s, seed=zlib.crc32(f"{study.name}/{s.trial}/{p}".encode()))
+                s = replace(s, seed=zlib.crc32(f"{s.seed}/{p}".encode()))
             specs.append(s)
     return specs
 

@@ -1,5 +1,7 @@
-"""Groundwork for the DP station (issue 10): automatic DP holds station with every
-allocator; sectors hold at the actual azimuths; determinism."""
+"""The DP plant and automatic DP: the controller holds station with every allocator
+in calm and moderate weather (stated tolerance: over the second half of 15 min
+from a 3.6 m / 5 deg offset, rms position offset < 0.5 m, largest < 1 m, rms
+heading offset < 1 deg); actual azimuths stay in their sectors; determinism."""
 import math
 
 import numpy as np

@@ -173,7 +173,7 @@ def test_analyze_reports_dp_trials_per_allocator(tmp_path):
 def test_batch_compares_allocators_over_varied_seeds(tmp_path):
     study = load_protocol(dp_protocol(tmp_path, duration=40.0))
     specs = batch_specs(study, participant_ids(3), vary_seed=True)
-    assert len({s.seed for s in specs}) == 6
+    assert len({s.seed for s in specs}) == 6          # per participant, and the trials differ
     results = run_batch(specs, tmp_path / "b", workers=2, progress=False)
     assert all(r["status"] == "complete" for r in results)
     analyses = []
@@ -182,3 +182,14 @@ def test_batch_compares_allocators_over_varied_seeds(tmp_path):
         analyses.append(analyze_dp_trial(log.frame, log.meta))
     table = allocator_table(analyses)
     assert list(table.trials) == [3, 3] and table.rms_position_m_sd.gt(0).all()
+
+
+def test_vary_seed_keeps_trials_that_share_a_seed_paired(tmp_path):
+    text = "".join(DP.format(n=n, a=a, extra="", w="moderate", d=30.0)
+                   for n, a in (("c", "conventional"), ("q", "qp")))
+    study = load_protocol(write_protocol(tmp_path / "p.toml", text, extra="[defaults]\nseed = 5\n"))
+    specs = batch_specs(study, participant_ids(3), vary_seed=True)
+    seeds = [(s.participant, s.seed) for s in specs]
+    per_participant = {p: {s for q, s in seeds if q == p} for p, _ in seeds}
+    assert all(len(v) == 1 for v in per_participant.values())        # paired within a participant
+    assert len({next(iter(v)) for v in per_participant.values()}) == 3  # new gust per participant
