@@ -186,6 +186,18 @@ def _display_available() -> bool:
         os.environ.get("SDL_VIDEODRIVER", "") not in ("dummy", "offscreen")
 
 
+def _axes(text: str) -> tuple[int, int, int]:
+    """``--dp-axes 1,0,2`` -> (1, 0, 2): three distinct joystick axis indices >= 0."""
+    try:
+        axes = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        axes = ()
+    if len(axes) != 3 or len(set(axes)) != 3 or min(axes) < 0:
+        raise ValueError(f"--dp-axes must be three distinct axis numbers X,Y,N (e.g. 1,0,2), "
+                         f"got {text!r}")
+    return axes
+
+
 def cmd_trial(args) -> int:
     """The pygame helm station (or its screenshots)."""
     import os
@@ -193,6 +205,7 @@ def cmd_trial(args) -> int:
 
     from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
 
+    dp_axes = _axes(args.dp_axes) if getattr(args, "dp_axes", None) else None
     study = load_protocol(args.protocol or DEFAULT_PROTOCOL())
     if args.screenshots:
         if not _display_available():
@@ -209,7 +222,7 @@ def cmd_trial(args) -> int:
     from ui.station import Station
 
     out = Path(args.out or f"runs/{study.name}")
-    station = Station(study, out, participant=args.participant, size=(w, h),
+    station = Station(study, out, participant=args.participant, size=(w, h), dp_axes=dp_axes,
                       fullscreen=args.fullscreen, device=args.device)
     if args.calibrate:
         import pygame
@@ -326,6 +339,9 @@ def register(sub) -> None:
     tr.add_argument("--size", default="1280x800", help="window size WxH (default 1280x800)")
     tr.add_argument("--device", type=int, help="joystick index to steer with")
     tr.add_argument("--calibrate", action="store_true", help="calibrate the joystick first")
+    tr.add_argument("--dp-axes", metavar="X,Y,N",
+                    help="DP trials: joystick axes for surge, sway, yaw (default 1,0,2: a "
+                    "flight stick's twist; a gamepad's right stick is often 3)")
     tr.add_argument("--out", metavar="DIR", help="study folder (default runs/STUDY)")
     tr.add_argument("--screenshots", metavar="DIR",
                     help="render every screen to PNG at 1024x768 and 1920x1080 and exit")

@@ -99,10 +99,11 @@ def _with_allocator(spec: DPTrialSpec, allocator: str | None, sector_deg: float 
         if not 0 <= sector_deg <= 90:
             raise ValueError(f"--sector must be in [0, 90] deg, got {sector_deg!r}")
         layout = layout.with_theta_max(sector_deg * DEG)
-    spec = replace(spec, allocator=allocator or spec.allocator, layout=layout,
-                   sector_deg=sector_deg if sector_deg is not None else spec.sector_deg)
-    allocator_for(spec.allocator, spec.layout)
-    return spec
+    new = replace(spec, allocator=allocator or spec.allocator, layout=layout,
+                  sector_deg=sector_deg if sector_deg is not None else spec.sector_deg)
+    allocator_for(new.allocator, new.layout)
+    # a re-allocated replay is another trial: its name (and folder) says with what
+    return replace(new, trial=f"{spec.trial}@{new.allocator_label.replace(' ', '')}")
 
 
 def replay_dp_trial(log_dir: Path, allocator: str | None = None, sector_deg: float | None = None,

@@ -133,3 +133,19 @@ def test_dp_screenshots_render_every_screen(tmp_path):
     plan = px[:600, :700]
     assert (np.abs(plan - np.array([22, 48, 72])).sum(axis=2) < 10).mean() > 0.5
     assert (plan.min(axis=2) > 180).mean() > 0.02
+
+
+def test_dp_axes_option_maps_a_gamepad_right_stick(tmp_path):
+    """--dp-axes 1,0,3: yaw from axis 3; a 4-axis pad then has enough axes."""
+    joy = StickJoystick(4, lambda k: (0.0, 0.0, 0.0, -0.6))
+    study = load_protocol(write_protocol(tmp_path / "p.toml", TRIAL))
+    st = Station(study, tmp_path / "study", participant="P001", size=(800, 600), clock=FrameClock(),
+                 script=at({1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)]}), fps=None,
+                 dp_axes=(1, 0, 3))
+    st._open_joystick = lambda: joy
+    st.run(max_frames=1300)
+    log = read_trial(tmp_path / "study" / "P001" / "01-main-hold")
+    assert log.meta["helm"]["axes"] == [1, 0, 3] and log.meta["helm"]["device"] == "joystick"
+    assert log.frame.input_n.iloc[5] == pytest.approx(-(0.6 - 0.05) / 0.95)
+    r = run_cli("trial", "--dp-axes", "1,1,2")
+    assert r.returncode == 2 and "three distinct axis numbers" in r.stderr

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from experiments.dp_session import DPSession
 
-from .dp_input import DPHumanInput, joystick_problem
+from .dp_input import AXES, DPHumanInput, joystick_problem
 from .dp_view import (draw_force_bars, draw_offset_radar, draw_plan_view, draw_thruster_table,
                       dp_layout)
 from .instruments import COLORS, draw_status, text
@@ -33,11 +33,12 @@ class DPScreen:
         self.station, self.spec = station, spec
         device = "joystick" if station.device_index is not None else spec.device
         joy = station._open_joystick() if device == "joystick" else None
-        self.device_note = joystick_problem(joy) if device == "joystick" else None
+        axes = station.dp_axes or AXES
+        self.device_note = joystick_problem(joy, axes) if device == "joystick" else None
         if self.device_note:
             station.message = self.device_note
             device, joy = "keyboard", None
-        self.helm = DPHumanInput(spec.vessel.tau_max, spec.dt, device, joy)
+        self.helm = DPHumanInput(spec.vessel.tau_max, spec.dt, device, joy, axes=axes)
         self.trail = deque(maxlen=int(TRAIL_S / TRAIL_EVERY_S))
         self._last_trail_t = -math.inf
         self.hull = spec.vessel.hull_outline()

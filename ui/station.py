@@ -66,12 +66,14 @@ class Station:
         Called every frame before events are read (tests post events here).
     fps : float or None
         Frame pacing (None: as fast as possible, for tests and benchmarks).
+    dp_axes : (int, int, int) or None
+        Joystick axes for the DP command (X, Y, N); None: ui.dp_input.AXES.
     """
 
     def __init__(self, study, out_dir: Path, participant: str | None = None,
                  size=(1280, 800), fullscreen: bool = False, device: int | None = None,
                  clock=time.monotonic, script=None, fps: float | None = 60.0,
-                 calibration_path: Path | None = None):
+                 calibration_path: Path | None = None, dp_axes=None):
         self.study = study
         self.out_dir = Path(out_dir)
         self.participant = participant
@@ -80,6 +82,7 @@ class Station:
         self.fps = fps
         self.device_index = device
         self.calibration_path = calibration_path
+        self.dp_axes = tuple(dp_axes) if dp_axes is not None else None
         flags = pygame.RESIZABLE | (pygame.FULLSCREEN if fullscreen else 0)
         pygame.display.init()
         pygame.font.init()
