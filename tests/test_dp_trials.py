@@ -198,3 +198,41 @@ def test_vary_seed_keeps_trials_that_share_a_seed_paired(tmp_path):
     per_participant = {p: {s for q, s in seeds if q == p} for p, _ in seeds}
     assert all(len(v) == 1 for v in per_participant.values())        # paired within a participant
     assert len({next(iter(v)) for v in per_participant.values()}) == 3  # new gust per participant
+
+
+def test_a_running_dp_log_is_readable_before_it_is_finished(tmp_path):
+    """Crash safety as for course keeping: the samples synced so far read back."""
+    from experiments.dp_session import DPSession
+    from experiments.runner import operator_for
+
+    spec = load_protocol(dp_protocol(tmp_path)).trials_for("P001")[0]
+    session = DPSession(spec, tmp_path / "t", operator_for(spec)).open()
+    for _ in range(100):
+        session.step()
+    session.writer._sync()
+    log = read_trial(tmp_path / "t")            # samples.csv.part, writer alive
+    assert log.status == "running" and len(log.frame) == 100
+    assert tuple(log.frame.columns) == dp_columns(3)
+    session.finish("aborted")
+    assert read_trial(tmp_path / "t").status == "aborted"
+
+
+def test_an_older_catalogue_gains_the_dp_columns(tmp_path):
+    import sqlite3
+
+    db = sqlite3.connect(tmp_path / "catalogue.sqlite")
+    db.execute("CREATE TABLE trials (key TEXT PRIMARY KEY, study TEXT, participant TEXT, "
+               "block TEXT, sequence INTEGER, trial TEXT, ship TEXT, sea TEXT, practice INTEGER, "
+               "status TEXT, path TEXT, start_utc TEXT, end_utc TEXT, n_samples INTEGER, "
+               "rms_heading_deg REAL, rms_rudder_deg REAL, theta_c_deg REAL, crossover_rad_s REAL, "
+               "phase_margin_deg REAL, helmsman_lead_deg REAL, coherence_mean REAL, "
+               "scores_json TEXT, updated_utc TEXT)")
+    db.execute("INSERT INTO trials (key, participant, sequence, status) VALUES ('old', 'P1', 1, 'complete')")
+    db.commit()
+    db.close()
+    spec = load_protocol(dp_protocol(tmp_path)).trials_for("P001")[0]
+    run_trial(spec, tmp_path)
+    with Catalogue(tmp_path) as cat:
+        df = cat.frame()
+    assert set(df.key) == {"old", spec.key}
+    assert df.set_index("key").at[spec.key, "allocator"] == "conventional"
