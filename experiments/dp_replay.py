@@ -1,7 +1,7 @@
 """Headless replay of a recorded DP trial: the logged force commands tau_cmd and wind
 gust are fed back through the DP plant (the recorded allocator, or another one).
 
-The log holds tau_cmd (``X_cmd_N, Y_cmd_N, N_cmd_Nm``) and the gust exactly, and the
+The log holds tau_cmd (``X_cmd_N, Y_cmd_N, N_cmd_Nm``), the gust and the current exactly, and the
 plant is deterministic, so replaying with the recorded allocator reproduces the
 recorded positions, headings and thruster azimuths bit for bit on the same machine.
 With another allocator the same tau sequence is re-allocated open loop (the
@@ -115,13 +115,14 @@ def replay_dp_trial(log_dir: Path, allocator: str | None = None, sector_deg: flo
     spec = _with_allocator(recorded_spec, allocator, sector_deg)
     taus = _recorded(log, ("X_cmd_N", "Y_cmd_N", "N_cmd_Nm"))
     gust = _recorded(log, ("gust_mps",))[:, 0]
+    current = _recorded(log, ("current_mps",))[:, 0]
     n = taus.shape[0]
     plant = DPPlant(spec.vessel, allocator_for(spec.allocator, spec.layout), spec.weather,
                     spec.dt, spec.eta0)
     eta, azimuth = np.empty((n, 3)), np.empty((n, spec.layout.n))
     for k in range(n):
         eta[k] = plant.vessel.eta
-        act = plant.actuate(taus[k], gust[k])
+        act = plant.actuate(taus[k], gust[k], current[k])
         azimuth[k] = act.angle
         plant.advance(act)
     f = log.frame
@@ -132,7 +133,8 @@ def replay_dp_trial(log_dir: Path, allocator: str | None = None, sector_deg: flo
         raw = f[["input_x", "input_y", "input_n"]].to_numpy(float)
         session = DPSession(spec, trial_folder(out_dir, spec), RecordedTau(taus, raw),
                             helm_info={"kind": "recorded", "from": str(log.folder)},
-                            extra_meta={"replay_of": str(log.folder)}, gust=gust).open()
+                            extra_meta={"replay_of": str(log.folder)}, gust=gust,
+                            current=current).open()
         while session.k < n:
             session.step()
         session.finish("complete")

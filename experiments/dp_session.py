@@ -11,7 +11,7 @@ t_k and the actuation held over [t_k, t_k+1)):
 - ``X_cmd_N, Y_cmd_N, N_cmd_Nm``: tau commanded; ``X_act_N, Y_act_N, N_act_Nm``: tau
   delivered by the thrusters at their actual state; ``feasible``: 1 if the
   allocator met every sector;
-- ``gust_mps``: the wind gust u_k;
+- ``gust_mps``: the wind gust u_k; ``current_mps``: the current speed c_k;
 - per thruster i = 1..n: ``thr{i}_thrust_cmd_N, thr{i}_azimuth_cmd_deg`` (allocator),
   ``thr{i}_thrust_N, thr{i}_azimuth_deg`` (actual), ``thr{i}_slew_limited`` (1 while its
   azimuth lags the command by more than one step's slew);
@@ -19,8 +19,8 @@ t_k and the actuation held over [t_k, t_k+1)):
   automatic DP); ``wall_s``, ``event`` as in course keeping;
 - ``heading_rad``: the exact heading.
 
-Every SI value is written with ``repr``, so ``X_cmd_N .. N_cmd_Nm`` and ``gust_mps``
-replay the trial bit for bit (experiments.dp_replay).
+Every SI value is written with ``repr``, so ``X_cmd_N .. N_cmd_Nm``, ``gust_mps`` and
+``current_mps`` replay the trial bit for bit (experiments.dp_replay).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ import numpy as np
 from sim.dp import Actuation, DPController, DPObservation, DPPlant
 from sim.ship import DEG
 
-from .dp_spec import DPTrialSpec, allocator_for, dp_gust
+from .dp_spec import DPTrialSpec, allocator_for, dp_current, dp_gust
 from .session_base import LoggedSession
 from .trial_log import TrialLogWriter, software_version
 
@@ -48,7 +48,7 @@ def dp_columns(n_thrusters: int) -> tuple[str, ...]:
     return ("t_s", "north_m", "east_m", "heading_deg", "north_offset_m", "east_offset_m",
             "position_offset_m", "heading_offset_deg", "u_mps", "v_mps", "r_degps",
             "X_cmd_N", "Y_cmd_N", "N_cmd_Nm", "X_act_N", "Y_act_N", "N_act_Nm", "feasible",
-            "gust_mps") + per + ("input_x", "input_y", "input_n", "wall_s", "event",
+            "gust_mps", "current_mps") + per + ("input_x", "input_y", "input_n", "wall_s", "event",
                                  "heading_rad")
 
 
@@ -68,15 +68,17 @@ class DPSession(LoggedSession):
     """One DP trial in progress (the same interface as runner.TrialSession).
 
     ``helm`` has ``command(DPObservation) -> tau`` (N, N, N m) and optionally
-    ``raw`` (three device deflections); ``gust`` overrides the spec's gust series
-    (replay feeds the recorded one).
+    ``raw`` (three device deflections); ``gust`` and ``current`` override the spec's
+    series (replay feeds the recorded ones).
     """
 
     def __init__(self, spec: DPTrialSpec, folder: Path, helm, helm_info: dict | None = None,
-                 extra_meta: dict | None = None, gust: np.ndarray | None = None):
+                 extra_meta: dict | None = None, gust: np.ndarray | None = None,
+                 current: np.ndarray | None = None):
         spec.vessel.check_layout(spec.layout)
         self.spec, self.helm = spec, helm
         self.gust = dp_gust(spec) if gust is None else np.asarray(gust, float)
+        self.current = dp_current(spec) if current is None else np.asarray(current, float)
         self.plant = DPPlant(spec.vessel, allocator_for(spec.allocator, spec.layout),
                              spec.weather, spec.dt, spec.eta0)
         self.k = 0
@@ -100,7 +102,7 @@ class DPSession(LoggedSession):
         """Read the commander, actuate, log sample k, advance one dt."""
         obs = self.observation()
         tau = np.asarray(self.helm.command(obs), float)
-        act = self.plant.actuate(tau, float(self.gust[self.k]))
+        act = self.plant.actuate(tau, float(self.gust[self.k]), float(self.current[self.k]))
         self.writer.write_row(self._row(obs, act, wall_s))
         self.plant.advance(act)
         self.last = act
@@ -118,4 +120,5 @@ class DPSession(LoggedSession):
         return [obs.t, obs.eta[0], obs.eta[1], _deg_wrapped(obs.eta[2]), off[0], off[1],
                 math.hypot(off[0], off[1]), off[2] / DEG, obs.nu[0], obs.nu[1], obs.nu[2] / DEG,
                 *act.tau_cmd, *act.tau_act, float(act.feasible), float(self.gust[self.k]),
+                float(self.current[self.k]),
                 *per, *raw, wall_s, "", obs.eta[2]]

@@ -3,7 +3,8 @@
 A :class:`DPTrialSpec` holds the vessel, the thruster layout (with the trial's
 sector half-width applied), the allocator name and the weather *as used*, so its
 ``to_dict()`` in the sidecar rebuilds the trial bit for bit (exact radians are
-kept next to the degrees). The wind gust is seeded by ``seed``; the vessel starts
+kept next to the degrees). The wind gust and the current's variation are seeded by
+``seed``; the vessel starts
 at ``target + start_offset``.
 """
 
@@ -17,11 +18,11 @@ import numpy as np
 from sim.allocation import make_allocator
 from sim.ship import DEG
 from sim.thrusters import ThrusterLayout
-from sim.vessel import Environment, VesselParams, wind_gust_series
+from sim.vessel import Environment, VesselParams, current_series, wind_gust_series
 
 from .trial_spec import TrialIdentity
 
-__all__ = ["DPTrialSpec", "DP_DEVICES", "allocator_for", "dp_gust"]
+__all__ = ["DPTrialSpec", "DP_DEVICES", "allocator_for", "dp_gust", "dp_current"]
 
 DP_DEVICES = ("keyboard", "joystick", "virtual")
 
@@ -105,3 +106,9 @@ def dp_gust(spec: DPTrialSpec) -> np.ndarray:
     """The gust u_k (m/s) for every step of ``spec``; deterministic in the spec."""
     return wind_gust_series(spec.weather, spec.duration_s, spec.dt,
                             np.random.default_rng(spec.seed))
+
+
+def dp_current(spec: DPTrialSpec) -> np.ndarray:
+    """The current speed c_k (m/s) for every step of ``spec`` (its own stream of the seed)."""
+    return current_series(spec.weather, spec.duration_s, spec.dt,
+                          np.random.default_rng([spec.seed, 1]))

@@ -14,7 +14,8 @@ One step of :class:`DPPlant` at t_k (what a DP trial logs as row k):
    allocator's jumps; a thruster whose actual azimuth lags its command by more
    than one step's slew is *at the slew limit*);
 4. the force delivered at the actual thruster state, tau_act ((26)-(28)), and the
-   wind force (mean + gust u_k) and current act on the vessel over [t_k, t_k+1).
+   wind force (mean + gust u_k) and the current (speed c_k) act on the vessel over
+   [t_k, t_k+1).
 
 Controller (body axes): with the earth-frame error e = eta_target - eta rotated into
 body axes, e_b = R(psi)^T e (heading error wrapped),
@@ -38,7 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vessel import Environment, ThrusterBank, Vessel, VesselParams, wind_gust_series
+from .vessel import (Environment, ThrusterBank, Vessel, VesselParams, current_series,
+                     wind_gust_series)
 
 __all__ = ["DPObservation", "DPController", "DPPlant", "Actuation", "DPRun", "run_dp"]
 
@@ -106,7 +108,8 @@ class DPController:
 @dataclass(frozen=True)
 class Actuation:
     """One step's actuation: command, allocation (allocator units), thruster
-    commands (N, rad) and actual state, delivered force, wind force (earth, N)."""
+    commands (N, rad) and actual state, delivered force, wind force (earth, N) and
+    current velocity (earth, m/s)."""
 
     tau_cmd: np.ndarray
     T_ex: np.ndarray
@@ -118,12 +121,14 @@ class Actuation:
     at_slew_limit: np.ndarray
     tau_act: np.ndarray
     wind: np.ndarray
+    current: np.ndarray
 
 
 class DPPlant:
     """Vessel + thrusters + allocator + weather (module docstring, steps 2-4).
 
-    ``actuate(tau_cmd, gust_mps)`` runs steps 2-3 and returns the :class:`Actuation`;
+    ``actuate(tau_cmd, gust_mps, current_mps)`` runs steps 2-3 and returns the
+    :class:`Actuation`;
     ``advance(actuation)`` integrates the vessel over one dt with it.
     """
 
@@ -132,14 +137,13 @@ class DPPlant:
         self.params, self.allocator, self.env, self.dt = params, allocator, env, dt
         self.vessel = Vessel(params, eta0)
         self.bank = ThrusterBank(allocator.layout, thrust_max=params.thrust_max_N)
-        self.current = env.current_earth()
         self.unit = params.force_unit_N
 
     def observation(self, t: float, target, gust_mps: float) -> DPObservation:
         return DPObservation(t, self.vessel.eta.copy(), self.vessel.nu.copy(),
                              np.asarray(target, float), self.env.wind_force_earth(gust_mps))
 
-    def actuate(self, tau_cmd, gust_mps: float) -> Actuation:
+    def actuate(self, tau_cmd, gust_mps: float, current_mps: float | None = None) -> Actuation:
         tau_cmd = np.asarray(tau_cmd, float)
         a = self.allocator.allocate(tau_cmd / self.unit)
         thrust_cmd, angle_cmd = a.thrust * self.unit, np.radians(a.angle_deg)
@@ -147,10 +151,10 @@ class DPPlant:
         return Actuation(tau_cmd, a.T_ex, bool(a.feasible), thrust_cmd, angle_cmd,
                          self.bank.thrust.copy(), self.bank.angle.copy(),
                          self.bank.at_slew_limit.copy(), self.bank.force(),
-                         self.env.wind_force_earth(gust_mps))
+                         self.env.wind_force_earth(gust_mps), self.env.current_earth(current_mps))
 
     def advance(self, act: Actuation) -> None:
-        self.vessel.step(act.tau_act, self.dt, act.wind, self.current)
+        self.vessel.step(act.tau_act, self.dt, act.wind, act.current)
 
 
 @dataclass(frozen=True)
@@ -188,6 +192,7 @@ def run_dp(allocator, env: Environment, duration_s: float = 600.0, dt: float = 0
     plant = DPPlant(params, allocator, env, dt, eta0)
     ctrl = DPController(params, dt)
     gust = wind_gust_series(env, duration_s, dt, np.random.default_rng(seed))
+    current = current_series(env, duration_s, dt, np.random.default_rng([seed, 1]))
     k_out = allocator.layout.n
     out = {k: np.empty((n, 3)) for k in ("eta", "tau_cmd", "tau_act")}
     T_ex = np.empty((n, 2 * k_out))
@@ -195,7 +200,7 @@ def run_dp(allocator, env: Environment, duration_s: float = 600.0, dt: float = 0
     slew = np.empty((n, k_out), bool)
     for k in range(n):
         obs = plant.observation(k * dt, target, gust[k])
-        act = plant.actuate(ctrl.command(obs), gust[k])
+        act = plant.actuate(ctrl.command(obs), gust[k], current[k])
         out["eta"][k], out["tau_cmd"][k], out["tau_act"][k] = obs.eta, act.tau_cmd, act.tau_act
         T_ex[k], thrust[k], angle[k], slew[k] = act.T_ex, act.thrust, act.angle, act.at_slew_limit
         plant.advance(act)

@@ -26,7 +26,8 @@ LAYOUT_FILES = {"dp60": DATA / "thrusters_dp60.toml", "table1": TABLE_1_FILE}
 _VESSEL_KEYS = {"name", "description", "M", "D", "length_m", "beam_m", "tau_max",
                 "thrust_max_N", "force_unit_N"}
 _WEATHER_KEYS = {"name", "description", "wind_mps", "wind_from_deg", "current_mps",
-                 "current_to_deg", "drag_area_m2", "rho_air", "gust_drag"}
+                 "current_to_deg", "drag_area_m2", "rho_air", "gust_drag",
+                 "current_variation_mps", "current_time_s"}
 
 
 def _checked(table: dict, origin: str, keys: set, what: str) -> dict:

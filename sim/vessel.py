@@ -1,5 +1,5 @@
 """A 3-DOF vessel for dynamic positioning, its azimuth thrusters and slowly varying
-environmental loads (groundwork for the DP station; Ioki & Kajiwara name ship-motion
+environmental loads, for the DP station (Ioki & Kajiwara name ship-motion
 simulation as the next step).
 
 Vessel (body axes x forward, y starboard, yaw clockwise; earth axes north, east):
@@ -7,8 +7,8 @@ Vessel (body axes x forward, y starboard, yaw clockwise; earth axes north, east)
     M nu' + D (nu - nu_c) = tau_thrusters + tau_env,   eta' = R(psi) nu
 
 with nu = (u, v, r), eta = (north, east, psi), M = diag(m - X_u', m - Y_v', I_z - N_r')
-(mass plus added mass), linear damping D acting on the velocity relative to a
-constant current nu_c, and R the rotation from body to earth. Integrated by RK4 with
+(mass plus added mass), linear damping D acting on the velocity relative to the
+current nu_c, and R the rotation from body to earth. Integrated by RK4 with
 the forces held over a step.
 
 Thrusters: each follows its command (thrust, azimuth) at most at its thrust rate and
@@ -20,7 +20,10 @@ a constrained optimum. The delivered force is (28) at the actual state.
 
 Environment: wind force from the mean wind plus a Davenport gust series (sim.spectra),
 F = 1/2 rho_a C_w A (U + u(t))^2 from a fixed earth direction, no moment (documented
-simplification); the current enters through the damping.
+simplification); the current, from a fixed direction, enters through the damping. Its
+speed varies slowly about the mean as a first-order Gauss-Markov process
+c_k+1 = a c_k + sqrt(1 - a^2) sigma w_k, a = exp(-dt / T_c), stationary from the start
+(``current_variation_mps`` = sigma, ``current_time_s`` = T_c; 0 = constant).
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from .spectra import davenport_gust_spectrum
 from .thrusters import ThrusterLayout
 
 __all__ = ["VesselParams", "VesselError", "Environment", "ThrusterBank", "Vessel",
-           "wind_gust_series"]
+           "wind_gust_series", "current_series"]
 
 
 class VesselError(ValueError):
@@ -113,7 +116,8 @@ def _inside(poly: np.ndarray, x: float, y: float) -> bool:
 @dataclass(frozen=True)
 class Environment:
     """Mean wind (m/s, from ``wind_from_deg`` true), current (m/s towards
-    ``current_to_deg``), wind drag C_w A (m^2), air density, gust surface drag k."""
+    ``current_to_deg``) and its slow variation (rms m/s, time constant s), wind drag
+    C_w A (m^2), air density, gust surface drag k."""
 
     wind_mps: float = 0.0
     wind_from_deg: float = 0.0
@@ -122,16 +126,22 @@ class Environment:
     drag_area_m2: float = 600.0
     rho_air: float = 1.225
     gust_drag: float = 0.003
+    current_variation_mps: float = 0.0
+    current_time_s: float = 600.0
     name: str = "custom"
     description: str = ""
 
     def __post_init__(self):
         for k in ("wind_mps", "wind_from_deg", "current_mps", "current_to_deg", "drag_area_m2",
-                  "rho_air", "gust_drag"):
+                  "rho_air", "gust_drag", "current_variation_mps", "current_time_s"):
             v = getattr(self, k)
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
                 raise VesselError(f"weather {self.name!r}: {k} must be a finite number, got {v!r}")
-        for k in ("wind_mps", "current_mps", "drag_area_m2", "rho_air", "gust_drag"):
+        if self.current_time_s <= 0:
+            raise VesselError(f"weather {self.name!r}: current_time_s must be > 0 s, "
+                              f"got {self.current_time_s!r}")
+        for k in ("wind_mps", "current_mps", "drag_area_m2", "rho_air", "gust_drag",
+                  "current_variation_mps"):
             if getattr(self, k) < 0:
                 raise VesselError(f"weather {self.name!r}: {k} must be >= 0, got {getattr(self, k)!r}")
 
@@ -142,10 +152,11 @@ class Environment:
         towards = math.radians(self.wind_from_deg) + math.pi
         return np.array([F * math.cos(towards), F * math.sin(towards), 0.0])
 
-    def current_earth(self) -> np.ndarray:
-        """Current velocity (north, east, 0) in m/s."""
+    def current_earth(self, speed_mps: float | None = None) -> np.ndarray:
+        """Current velocity (north, east, 0) in m/s at ``speed_mps`` (default: the mean)."""
         c = math.radians(self.current_to_deg)
-        return np.array([self.current_mps * math.cos(c), self.current_mps * math.sin(c), 0.0])
+        v = self.current_mps if speed_mps is None else speed_mps
+        return np.array([v * math.cos(c), v * math.sin(c), 0.0])
 
     def to_dict(self) -> dict:
         return {f: getattr(self, f) for f in self.__dataclass_fields__}
@@ -161,6 +172,23 @@ def wind_gust_series(env: Environment, duration_s: float, dt: float,
     S = davenport_gust_spectrum(omega, env.wind_mps, env.gust_drag)
     spec = DisturbanceSpectrum(omega, S, np.zeros_like(S), 0.0, 0.0, 0.0)
     return random_phase_series(spec, duration_s, dt, rng)
+
+
+def current_series(env: Environment, duration_s: float, dt: float,
+                   rng: np.random.Generator) -> np.ndarray:
+    """Current speed c_k (m/s) for the trial: the mean plus the seeded Gauss-Markov
+    variation of the module docstring."""
+    n = int(round(duration_s / dt))
+    if env.current_variation_mps <= 0 or n == 0:
+        return np.full(n, float(env.current_mps))
+    a = math.exp(-dt / env.current_time_s)
+    w = rng.standard_normal(n)
+    x = np.empty(n)
+    x[0] = env.current_variation_mps * w[0]
+    b = math.sqrt(1 - a * a) * env.current_variation_mps
+    for k in range(1, n):
+        x[k] = a * x[k - 1] + b * w[k]
+    return env.current_mps + x
 
 
 @dataclass

@@ -53,3 +53,19 @@ def test_dp_run_is_deterministic():
     a = run_dp(alloc, ENVS["moderate"], 120.0, seed=4)
     b = run_dp(alloc, ENVS["moderate"], 120.0, seed=4)
     assert np.array_equal(a.eta, b.eta) and np.array_equal(a.thrust, b.thrust)
+
+
+def test_current_variation_is_a_stationary_first_order_process():
+    """Gauss-Markov current: the mean and rms as configured, autocorrelation exp(-lag/T)."""
+    from sim.vessel import Environment, current_series
+
+    env = Environment(current_mps=0.3, current_variation_mps=0.05, current_time_s=30.0)
+    rng = np.random.default_rng(3)
+    x = np.array([current_series(env, 600.0, 0.5, rng) for _ in range(400)]) - 0.3
+    assert np.mean(x) == pytest.approx(0.0, abs=0.002)
+    assert np.std(x[:, 0]) == pytest.approx(0.05, rel=0.1)          # stationary from the start
+    assert np.std(x[:, -1]) == pytest.approx(0.05, rel=0.1)
+    lag = 60                                                        # 30 s = one time constant
+    r = np.mean(x[:, :-lag] * x[:, lag:]) / np.mean(x**2)
+    assert r == pytest.approx(np.exp(-1.0), abs=0.03)
+    assert np.all(current_series(Environment(current_mps=0.2), 10.0, 0.5, rng) == 0.2)
