@@ -149,3 +149,17 @@ def test_dp_axes_option_maps_a_gamepad_right_stick(tmp_path):
     assert log.frame.input_n.iloc[5] == pytest.approx(-(0.6 - 0.05) / 0.95)
     r = run_cli("trial", "--dp-axes", "1,1,2")
     assert r.returncode == 2 and "three distinct axis numbers" in r.stderr
+
+
+def test_unplugged_joystick_pauses_the_dp_trial_until_the_keyboard_takes_over(tmp_path):
+    joy = StickJoystick(3, lambda k: (0.0, -0.5, 0.0))
+    sched = {1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)],
+             300: [pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=0)],
+             400: [key(pygame.K_k)], 700: [key(pygame.K_ESCAPE)], 701: [key(pygame.K_y)]}
+    st, results, log = run_station(tmp_path, joy, sched, frames=800)
+    tokens = [e["event"] for e in log.meta["events"]]
+    assert tokens[:3] == ["device_lost", "keyboard_fallback", "resume"] and tokens[-1] == "abort"
+    lost = next(e["t_s"] for e in log.meta["events"] if e["event"] == "device_lost")
+    after = log.frame[log.frame.t_s > lost + 0.1]
+    assert (after.X_cmd_N == 0).all()            # the lost stick commands nothing any more
+    assert (log.frame[log.frame.t_s < lost].X_cmd_N > 0).all()
