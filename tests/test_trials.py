@@ -142,23 +142,29 @@ def test_two_processes_writing_one_catalogue(tmp_path):
 
 
 def test_batch_local_processes_and_dask_cluster_agree(tmp_path):
+    """Course-keeping and DP trials alike."""
     dask = pytest.importorskip("dask.distributed")
-    study = load_protocol(protocol(tmp_path))
-    specs = batch_specs(study, participant_ids(3))
+    path = protocol(tmp_path)
+    path.write_text(path.read_text() + '[[block.trial]]\nname = "dp"\nkind = "dp"\n'
+                    'allocator = "explicit"\nsector_deg = 60.0\nweather = "moderate"\n'
+                    'duration_s = 120.0\nrun_in_s = 10.0\n')
+    study = load_protocol(path)
+    specs = batch_specs(study, participant_ids(3), vary_seed=True)
+    assert sorted({s.kind for s in specs}) == ["course", "dp"]
     local = run_batch(specs, tmp_path / "local", workers=2, progress=False)
-    assert sorted(r["status"] for r in local) == ["complete"] * 6
+    assert sorted(r["status"] for r in local) == ["complete"] * 9
     with dask.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None) as cluster:
         assert len(cluster.workers) == 2
         remote = run_batch(specs, tmp_path / "dask", scheduler=cluster.scheduler_address,
                            progress=False)
-    assert sorted(r["status"] for r in remote) == ["complete"] * 6
+    assert sorted(r["status"] for r in remote) == ["complete"] * 9
     for s in specs:
         a = (tmp_path / "local" / s.key / SAMPLES).read_bytes()
         b = (tmp_path / "dask" / s.key / SAMPLES).read_bytes()
         assert a == b
     with Catalogue(tmp_path / "dask") as cat:
-        assert len(cat.frame()) == 6
+        assert len(cat.frame()) == 9
     again = run_batch(specs, tmp_path / "local", workers=2, progress=False)
     assert all(r["skipped"] for r in again)
 
