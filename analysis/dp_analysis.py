@@ -39,18 +39,13 @@ def count_reversals(azimuth_deg, min_swing_deg: float = 5.0) -> int:
     a = np.unwrap(np.asarray(azimuth_deg, float), period=360.0)
     if a.size < 2:
         return 0
-    reversals, direction = 0, 0
-    extreme = a[0]
+    reversals, direction, extreme = 0, 0, a[0]     # direction 0: not yet turned a full swing
     for x in a[1:]:
-        if direction >= 0 and x > extreme or direction < 0 and x < extreme:
-            extreme = x                                   # still turning the same way
+        if direction and (x - extreme) * direction > 0:
+            extreme = x                            # still turning the same way
         elif abs(x - extreme) >= min_swing_deg:
-            if direction != 0:
-                reversals += 1
-            direction = 1 if x > extreme else -1
-            extreme = x
-        if direction == 0 and abs(x - a[0]) >= min_swing_deg:
-            direction, extreme = (1 if x > a[0] else -1), x
+            reversals += direction != 0            # a turn back after a swing one way
+            direction, extreme = (1 if x > extreme else -1), x
     return reversals
 
 

@@ -43,6 +43,7 @@ class CourseKeepingScreen:
 
     countdown_hint = "keep the ship on the ordered course"
     feedback_label = "your rms heading error: {:.2f} deg"
+    score_name = "rms_heading_deg"          # what the station's results call the feedback score
 
     def __init__(self, station, spec):
         self.station, self.spec = station, spec

@@ -28,6 +28,7 @@ class DPScreen:
 
     countdown_hint = "keep the vessel on the target"
     feedback_label = "your rms position offset: {:.2f} m"
+    score_name = "rms_position_m"          # what the station's results call the feedback score
 
     def __init__(self, station, spec):
         self.station, self.spec = station, spec

@@ -146,9 +146,8 @@ class Station:
             cat.record(self.session.folder, meta)
         rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else float("nan")
         self.last_feedback = rms
-        score = "rms_position_m" if self.spec.kind == "dp" else "rms_heading_deg"
         self.results.append({"trial": self.spec.trial, "kind": self.spec.kind, "status": status,
-                             score: rms, "path": str(self.session.folder), **stats})
+                             self.view.score_name: rms, "path": str(self.session.folder), **stats})
         self.session = None
         spec = self.spec
         self.index += 1
