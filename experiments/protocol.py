@@ -219,7 +219,9 @@ def _check_timing(where: str, t: dict) -> None:
 
 
 def _file_ref(ref, base: Path) -> str:
-    return str(base / ref) if str(ref).endswith(".toml") else str(ref)
+    """A shipped name as it is; a TOML path (or ``PATH#NAME``) relative to the protocol."""
+    path, sep, name = str(ref).partition("#")
+    return str(base / path) + sep + name if path.endswith(".toml") else str(ref)
 
 
 def _pose(where: str, key: str, value) -> tuple[float, float, float]:

@@ -2,6 +2,7 @@
 allocator comparison in batch, and the bad inputs the issue names."""
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ from experiments.trial_log import SAMPLES, read_trial
 from helpers import run_cli, write_protocol
 from sim.allocation import make_allocator
 from sim.dp import run_dp
-from sim.dp_catalog import load_dp_layout, load_vessel, load_weather
+from sim.dp_catalog import LAYOUT_FILES, load_dp_layout, load_vessel, load_weather
 
 DP = ('[[block.trial]]\nname = "{n}"\nkind = "dp"\nallocator = "{a}"\n{extra}'
       'weather = "{w}"\nduration_s = {d}\nrun_in_s = 20.0\nstart_offset = [2.0, -1.0, 2.0]\n')
@@ -236,3 +237,15 @@ def test_an_older_catalogue_gains_the_dp_columns(tmp_path):
         df = cat.frame()
     assert set(df.key) == {"old", spec.key}
     assert df.set_index("key").at[spec.key, "allocator"] == "conventional"
+
+
+def test_weather_and_layout_files_resolve_relative_to_the_protocol(tmp_path):
+    sub = tmp_path / "study"
+    sub.mkdir()
+    w = '[[weather]]\nname = "{n}"\nwind_mps = {u}\nwind_from_deg = 0.0\ncurrent_mps = 0.0\ncurrent_to_deg = 0.0\n'
+    (sub / "w.toml").write_text(w.format(n="gale", u=20.0) + w.format(n="breeze", u=5.0))
+    shutil.copy(LAYOUT_FILES["dp60"], sub / "l.toml")
+    trial = DP.format(n="x", a="qp", extra='layout = "l.toml"\n', w="w.toml#breeze", d=30.0)
+    spec = load_protocol(write_protocol(sub / "p.toml", trial)).trials_for("P1")[0]
+    assert spec.weather.name == "breeze" and spec.weather.wind_mps == 5.0
+    assert spec.layout == load_dp_layout("dp60")
