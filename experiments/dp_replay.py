@@ -22,8 +22,9 @@ from sim.ship import DEG
 
 from .dp_session import DPSession
 from .dp_spec import DPTrialSpec, allocator_for
+from .replay import recorded_inputs
 from .runner import trial_folder
-from .trial_log import TrialLogError, read_trial
+from .trial_log import read_trial
 
 __all__ = ["DPReplayResult", "replay_dp_trial", "RecordedTau", "DP_REPLAY_TOLERANCE"]
 
@@ -80,15 +81,6 @@ class DPReplayResult:
                    self.max_azimuth_diff_deg) <= tol
 
 
-def _recorded(log, names) -> np.ndarray:
-    arr = log.frame[list(names)].to_numpy(float)
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        raise TrialLogError(f"{log.folder}: line {int(np.flatnonzero(bad)[0]) + 2}: "
-                            f"{', '.join(names)} is not a number; cannot replay")
-    return arr
-
-
 def _with_allocator(spec: DPTrialSpec, allocator: str | None, sector_deg: float | None):
     if allocator is None and sector_deg is None:
         return spec
@@ -113,9 +105,9 @@ def replay_dp_trial(log_dir: Path, allocator: str | None = None, sector_deg: flo
     log = read_trial(log_dir)
     recorded_spec = DPTrialSpec.from_dict(log.meta["spec"])
     spec = _with_allocator(recorded_spec, allocator, sector_deg)
-    taus = _recorded(log, ("X_cmd_N", "Y_cmd_N", "N_cmd_Nm"))
-    gust = _recorded(log, ("gust_mps",))[:, 0]
-    current = _recorded(log, ("current_mps",))[:, 0]
+    taus = recorded_inputs(log, ("X_cmd_N", "Y_cmd_N", "N_cmd_Nm"))
+    gust = recorded_inputs(log, ("gust_mps",))[:, 0]
+    current = recorded_inputs(log, ("current_mps",))[:, 0]
     n = taus.shape[0]
     plant = DPPlant(spec.vessel, allocator_for(spec.allocator, spec.layout), spec.weather,
                     spec.dt, spec.eta0)

@@ -99,7 +99,8 @@ class DPSession(LoggedSession):
         return self.plant.observation(self.k * self.spec.dt, self.spec.target, g)
 
     def step(self, wall_s: float = math.nan) -> DPObservation:
-        """Read the commander, actuate, log sample k, advance one dt."""
+        """Read the commander, actuate, log sample k, advance one dt. Returns the
+        observation of sample k."""
         obs = self.observation()
         tau = np.asarray(self.helm.command(obs), float)
         act = self.plant.actuate(tau, float(self.gust[self.k]), float(self.current[self.k]))

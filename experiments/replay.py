@@ -20,7 +20,8 @@ from .runner import TrialSession, trial_folder
 from .trial_log import TrialLog, TrialLogError, read_trial
 from .trial_spec import TrialSpec
 
-__all__ = ["ReplayResult", "replay_trial", "RecordedHelm", "REPLAY_TOLERANCE_DEG"]
+__all__ = ["ReplayResult", "replay_trial", "RecordedHelm", "REPLAY_TOLERANCE_DEG",
+           "recorded_inputs"]
 
 REPLAY_TOLERANCE_DEG = 1e-9
 
@@ -71,15 +72,15 @@ class ReplayResult:
                 "warnings": list(self.warnings)}
 
 
-def _inputs(log: TrialLog) -> tuple[np.ndarray, np.ndarray]:
-    f = log.frame
-    cmd = f["helm_cmd_rad"].to_numpy()
-    dist = f["disturbance_radps"].to_numpy()
-    bad = ~(np.isfinite(cmd) & np.isfinite(dist))
+def recorded_inputs(log: TrialLog, names) -> np.ndarray:
+    """The columns ``names`` of a log as an (n, len(names)) array; TrialLogError naming
+    the line if any is not a number (such a log cannot be replayed)."""
+    arr = log.frame[list(names)].to_numpy(float)
+    bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
-        raise TrialLogError(f"{log.folder}: line {int(np.flatnonzero(bad)[0]) + 2}: helm command "
-                            "or disturbance is not a number; cannot replay")
-    return cmd, dist
+        raise TrialLogError(f"{log.folder}: line {int(np.flatnonzero(bad)[0]) + 2}: "
+                            f"{' or '.join(names)} is not a number; cannot replay")
+    return arr
 
 
 def replay_trial(log_dir: Path, ship: ShipParams | None = None,
@@ -92,7 +93,7 @@ def replay_trial(log_dir: Path, ship: ShipParams | None = None,
     log = read_trial(log_dir)
     spec = TrialSpec.from_dict(log.meta["spec"])
     use = ship or spec.ship
-    cmd, dist = _inputs(log)
+    cmd, dist = recorded_inputs(log, ("helm_cmd_rad", "disturbance_radps")).T
     recorded = log.frame["heading_rad"].to_numpy()
     sim = Simulation(use, spec.dt, psi0=float(recorded[0]) if recorded.size else 0.0)
     psi = np.empty(cmd.size)

@@ -103,15 +103,17 @@ class TrialSession(LoggedSession):
         return Observation(self.k * self.spec.dt, s.psi, self.spec.course_at(s.t),
                            s.r + i, s.delta)
 
-    def step(self, wall_s: float = math.nan):
-        """Read the helm, log sample k, advance the core one dt. Returns the new state."""
+    def step(self, wall_s: float = math.nan) -> Observation:
+        """Read the helm, log sample k, advance the core one dt. Returns the
+        observation of sample k (what the helm saw and the log holds)."""
         obs = self.observation()
         cmd = float(self.helm.command(obs))
         i = float(self.disturbance[self.k])
         self.writer.write(obs.t, obs.heading, obs.course, obs.rate, cmd, obs.rudder, i,
                           device_raw=getattr(self.helm, "raw", math.nan), wall_s=wall_s)
         self.k += 1
-        return self.sim.step(cmd, i)
+        self.sim.step(cmd, i)
+        return obs
 
 
 

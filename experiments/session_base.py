@@ -12,7 +12,8 @@ __all__ = ["LoggedSession"]
 
 class LoggedSession:
     """Base of the trial sessions: subclasses set ``spec``, ``k`` and ``writer``
-    and implement ``observation()`` and ``step(wall_s)``."""
+    and implement ``observation()`` and ``step(wall_s)``, which logs sample k and
+    returns its observation."""
 
     spec = None
     k: int = 0

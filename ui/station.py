@@ -259,11 +259,10 @@ class Station:
                     break
                 lag = self.fsclock.wall - self.session.k * self.session.spec.dt
                 self._max_lag = max(self._max_lag, lag)
-                obs = self.session.observation()
+                obs = self.session.step(wall_s=self.fsclock.wall)
                 if obs.t >= run_in:
                     self._sq_err[0] += self.view.error_sample(obs) ** 2
                     self._sq_err[1] += 1
-                self.session.step(wall_s=self.fsclock.wall)
             if self.session.done:
                 self.finish_trial("complete")
 
