@@ -15,12 +15,12 @@ must add to stabilise the loop. Negative theta_c means the controller must add
 
 from __future__ import annotations
 
-
 import control
 import numpy as np
 
 from sim.frequency import HELMSMAN_BAND, PhaseCompensation, phase_compensation, plant_phase
-from sim.ship import DEG, ShipParams, loop_width
+from sim.ship import ShipParams, loop_width
+from sim.units import DEG
 
 __all__ = [
     "ship_tf",

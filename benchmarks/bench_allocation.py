@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 
-from sim.allocation import ExplicitAllocator, QPAllocator
-from sim.thrusters import load_layout
+from shipdata.dp import load_layout
+from sim.dp.allocation import ExplicitAllocator, QPAllocator
 
 
 def per_call(fn, taus, repeat=5):

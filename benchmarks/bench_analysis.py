@@ -7,14 +7,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from analysis.trial_analysis import analyze_trial
+from analysis.helmsman.trial import analyze_trial
+from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 from experiments.analyze import analyze_paths
 from experiments.batch import batch_specs, participant_ids, run_batch
 from experiments.protocol import load_protocol
 from experiments.trial_log import read_trial
-
-
-from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 
 
 def main():

@@ -9,12 +9,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 from experiments.batch import SINGLE_THREAD_ENV, batch_specs, participant_ids, run_batch
 from experiments.protocol import load_protocol
 from experiments.runner import run_trial
-
-
-from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 
 
 def main():

@@ -11,8 +11,8 @@ import time
 import control
 import numpy as np
 
+from shipdata.ships import load_ship
 from sim.core import BatchSimulation, Simulation
-from sim.presets import load_ship
 
 DT, N_STEPS = 0.05, 12_000
 KP, TD = 2.0, 20.0

@@ -78,7 +78,7 @@ def station_frames(allocator: str) -> np.ndarray:
 
         st = Station(study(tmp, allocator, 600.0), Path(tmp) / "s", participant="B1",
                      size=(1920, 1080), clock=FrameClock(), script=script, fps=None)
-        st._open_joystick = SweepStick
+        st.open_joystick = lambda index: SweepStick()
         update_ms = []
         update = st.update
 
@@ -107,7 +107,7 @@ def headless(allocator: str, n: int = 3, duration: float = 300.0) -> float:
 
 def allocation_us(allocator: str, taus: np.ndarray) -> float:
     """Microseconds per allocate() of the trial's allocator on recorded commands."""
-    from experiments.dp_spec import allocator_for
+    from specs.dp import allocator_for
 
     with tempfile.TemporaryDirectory() as tmp:
         spec = study(tmp, allocator, 60.0).trials_for("B1")[0]

@@ -13,11 +13,10 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 
+from benchmarks.common import ONE_TRIAL_PROTOCOL  # noqa: E402
 from experiments.protocol import load_protocol  # noqa: E402
 from ui.clock import FrameClock  # noqa: E402
 from ui.station import Station  # noqa: E402
-from benchmarks.common import ONE_TRIAL_PROTOCOL  # noqa: E402
-
 
 FRAMES = 3000
 

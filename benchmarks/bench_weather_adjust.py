@@ -6,11 +6,10 @@ import time
 import numpy as np
 from scipy.optimize import brentq
 
-from analysis.weather_adjust import df_deadband, oscillation_grid
+from analysis.autopilot.weather_adjust_loss import df_deadband, oscillation_grid
+from shipdata.ships import load_ship
 from sim.frequency import plant_phase, plant_response
-from sim.presets import load_ship
-
-DEG = np.pi / 180
+from sim.units import DEG
 
 
 def point(Kp, TD, ship):

@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
+from sim.dp.allocation import ALLOCATORS
+
 from .common import _print_json
 
 
 def _layout(args):
     import math
 
-    from sim.thrusters import load_layout
+    from shipdata.dp import load_layout
+    from sim.dp.thrusters import LayoutError
 
     layout = load_layout(args.layout)
     if getattr(args, "theta_max", None) is not None:
-        if not (math.isfinite(args.theta_max) and 0 <= args.theta_max <= 90):
-            raise ValueError(f"--theta-max must be in [0, 90] deg, got {args.theta_max!r}")
-        layout = layout.with_theta_max(math.radians(args.theta_max))
+        try:
+            layout = layout.with_theta_max(math.radians(args.theta_max))
+        except LayoutError as exc:
+            raise ValueError(f"--theta-max: {exc}") from None
     return layout
 
 
@@ -46,7 +50,7 @@ def _taus(args):
 
 
 def cmd_allocation_solve(args) -> int:
-    from sim.allocation import make_allocator
+    from sim.dp.allocation import make_allocator
 
     layout = _layout(args)
     alloc = make_allocator(args.method, layout)
@@ -61,36 +65,23 @@ def cmd_allocation_solve(args) -> int:
 
 
 def cmd_allocation_compare(args) -> int:
-    import math
+    from analysis.allocation.study import compare_allocators
+    from shipdata.dp import load_layout
 
-    from analysis.allocation_study import command_series, follow_rate_limited, run_method
-    from sim.allocation import ConventionalAllocator, ExplicitAllocator
-    from sim.thrusters import load_layout
+    rows = compare_allocators(load_layout(args.layout), args.slew_rate)
+    if args.plot:
+        from pathlib import Path
 
-    base = load_layout(args.layout)
-    t, taus = command_series()
-    rows = []
-    for label, layout, alloc in [("conventional", base, ConventionalAllocator(base))] + [
-            (f"explicit {deg:g} deg", base.with_theta_max(math.radians(deg)),
-             ExplicitAllocator.build(base.with_theta_max(math.radians(deg))))
-            for deg in (90.0, 60.0)]:
-        run = run_method(label, alloc, t, taus)
-        follow = follow_rate_limited(layout, run, args.slew_rate)
-        rows.append({"method": label, "J": run.energy, "max_slew_demand_degps": run.max_slew_degps(),
-                     "max_abs_theta_deg": run.max_abs_theta_deg(layout).tolist(),
-                     "angle_travel_deg": run.angle_travel_deg().tolist(),
-                     "follower_slew_degps": args.slew_rate,
-                     "follower_rms_force_error": follow["rms_force_error"],
-                     "follower_time_at_slew_limit_s": follow["time_at_slew_limit_s"]})
-        if args.plot:
-            from pathlib import Path
+        from analysis.allocation.plots import plot_commands
 
-            from analysis.allocation_plots import plot_commands
-
-            plot_commands(run, Path(args.plot) / f"{label.replace(' ', '_')}.png", label)
+        for r in rows:
+            plot_commands(r["run"], Path(args.plot) / f"{r['method'].replace(' ', '_')}.png",
+                          r["method"])
+    runs = [r.pop("run") for r in rows]
     if args.json:
         _print_json(rows)
         return 0
+    t = runs[0].t
     print(f"command series: {len(t)} samples over {t[-1]:.0f} s (X, N in antiphase, Y varying)")
     for r in rows:
         print(f"{r['method']:18s} J {r['J']:7.1f}  slew demand {r['max_slew_demand_degps']:6.0f} deg/s"
@@ -100,16 +91,18 @@ def cmd_allocation_compare(args) -> int:
 
 
 def cmd_allocation_regions(args) -> int:
-    from analysis.allocation_study import count_regions_by_sampling
-    from sim.allocation import ExplicitAllocator
+    from analysis.allocation.study import count_regions_by_sampling
+    from sim.dp.allocation import ExplicitAllocator
 
     layout = _layout(args)
     alloc = ExplicitAllocator.build(layout)
     sampled = count_regions_by_sampling(layout, args.samples)
     if args.save:
-        alloc.save(args.save)
+        from shipdata.dp import save_regions
+
+        save_regions(alloc, args.save)
     if args.plot:
-        from analysis.allocation_plots import plot_regions
+        from analysis.allocation.plots import plot_regions
 
         plot_regions(alloc, args.plot, f"{layout.name}, theta_max {args.theta_max:g} deg")
     agree = sampled == set(alloc.active)
@@ -134,7 +127,7 @@ def register(sub) -> None:
                          "angle_deg, T_ex, feasible.")
     q.add_argument("--layout", help="layout TOML (default: the paper's Table 1)")
     q.add_argument("--theta-max", type=float, help="sector half-width for every thruster, deg")
-    q.add_argument("--method", choices=["conventional", "qp", "explicit"], default="explicit")
+    q.add_argument("--method", choices=ALLOCATORS, default="explicit")
     q.add_argument("--tau", action="append", help="X,Y,N (repeatable)")
     q.add_argument("--tau-file", help="CSV with header X,Y,N")
     q.add_argument("--json", action="store_true", help="print JSON")

@@ -7,59 +7,27 @@ import sys
 from .common import _print_json
 
 
-def fmt(v, f=".3f") -> str:
-    return "-" if v is None else format(v, f)
-
-
-def _print_dp_line(d: dict) -> None:
-    print(f"{d['key']}: DP {d['vessel']}, {d['allocator']}, weather {d['weather']} | rms position "
-          f"{fmt(d['rms_position_m'], '.2f')} m, heading {fmt(d['rms_heading_deg'], '.2f')} deg | "
-          f"J {fmt(d['energy_J'], '.1f')}, slew limit {fmt(d['slew_limit_s'], '.1f')} s, "
-          f"{d['azimuth_reversals']} azimuth reversals, rms force error "
-          f"{fmt(d['rms_force_error_N'], '.0f')} N")
-    for n in d["notes"]:
-        print(f"    note: {n}")
-
-
-def _print_allocator_table(dp_analyses) -> None:
-    from analysis.dp_analysis import allocator_table
-
-    table = allocator_table(dp_analyses)
-    if table.empty:
-        return
-    cols = {"allocator": "allocator", "weather": "weather", "trials": "trials",
-            "rms_position_m_mean": "pos m", "rms_heading_deg_mean": "hdg deg",
-            "energy_J_mean": "J", "slew_limit_s_mean": "slew s",
-            "azimuth_reversals_mean": "reversals", "rms_force_error_N_mean": "force err N"}
-    shown = table[list(cols)].rename(columns=cols)
-    shown["force err N"] = shown["force err N"].round(0)      # N: sub-newton is numerical noise
-    print("allocators compared (main trials, means):")
-    print(shown.to_string(index=False, float_format="%.3g"))
-
-
-def cmd_analyze(args) -> int:
+def analyze_and_print(paths, report: str | None, as_json: bool) -> int:
+    """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
+    study summary; exit 2 when nothing could be analysed."""
+    from experiments import kinds
     from experiments.analyze import analyze_paths
 
-    res = analyze_paths(args.logdir, report_dir=args.report)
+    res = analyze_paths(paths, report_dir=report)
     for f in res.failures:
         print(f"error: {f}", file=sys.stderr)
-    if args.json:
+    if as_json:
         _print_json([a.to_dict() for a in res.analyses])
     else:
         for a in res.analyses:
             d = a.to_dict(arrays=False)
-            if a.kind == "dp":
-                _print_dp_line(d)
-                continue
-            print(f"{d['key']}: {d['ship']} theta_c {fmt(d['theta_c_deg'], '.1f')} deg | "
-                  f"crossover {fmt(d['crossover_rad_s'])} rad/s, phase margin "
-                  f"{fmt(d['phase_margin_deg'], '.1f')} deg, helmsman lead "
-                  f"{fmt(d['helmsman_lead_deg'], '.1f')} deg | rms heading "
-                  f"{fmt(d['rms_heading_deg'], '.2f')} deg, rudder {fmt(d['rms_rudder_deg'], '.2f')} deg"
-                  f" | coherence {fmt(d['coherence_mean'], '.2f')}")
+            print(kinds.get(a.kind).describe(d))
             for n in d["notes"]:
                 print(f"    note: {n}")
-        _print_allocator_table([a for a in res.analyses if a.kind == "dp"])
+        for kind in kinds.kinds():
+            summary = kind.study_summary([a for a in res.analyses if a.kind == kind.name])
+            if summary:
+                print(summary)
         if res.report:
             print(f"report: {res.report}")
     if res.failures and not res.analyses:
@@ -67,9 +35,13 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def cmd_analyze(args) -> int:
+    return analyze_and_print(args.logdir, args.report, args.json)
+
+
 def cmd_chart(args) -> int:
-    from analysis.chart import difficulty_grid, plot_chart
-    from sim.presets import all_presets, load_ship
+    from analysis.helmsman.chart import difficulty_grid, plot_chart
+    from shipdata.ships import all_presets, load_ship
 
     grid = difficulty_grid(args.T2, args.T3, args.TE)
     ships = [s for s in all_presets() if s.name[0] in "AD"]

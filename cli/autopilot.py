@@ -2,64 +2,44 @@
 
 from __future__ import annotations
 
+from sim.weather_adjust import WEATHER_ADJUST_KINDS
+
 from .common import _floats, _print_json
 
 
-def _autopilot_setup(args):
-    from analysis.autopilot import frequency_grid, load_weights, weights_for_ship
-    from sim.disturbance import yaw_disturbance_spectrum
-    from sim.presets import load_ship
-    from sim.sea import load_sea
+def _condition(args):
+    from analysis.autopilot.studies import AutopilotCondition
+    from shipdata.seas import load_sea
+    from shipdata.ships import load_ship
 
-    ship, sea = load_ship(args.ship), load_sea(args.sea)
-    weights = load_weights(args.hull, args.schedule) if args.hull else \
-        weights_for_ship(ship, None, args.schedule)
-    spectrum = yaw_disturbance_spectrum(ship, sea)
-    grid = frequency_grid(spectrum, n=args.n_omega, include_wind=not args.no_wind)
-    return ship, sea, weights, spectrum, grid
+    return AutopilotCondition.build(load_ship(args.ship), load_sea(args.sea), args.hull,
+                                    args.schedule, args.n_omega, wind=not args.no_wind)
 
 
 def cmd_autopilot_powerloss(args) -> int:
     import numpy as np
 
-    from analysis.autopilot import frequency_grid, power_loss
-    from analysis.stability import hurwitz_margin, margin_map
+    from analysis.autopilot.studies import no_wind_curves, power_loss_rows
 
-    ship, sea, weights, spectrum, grid = _autopilot_setup(args)
+    cond = _condition(args)
     kps = _floats(args.kp, "--kp")
     tds = _floats(args.td, "--td") if args.td else list(np.linspace(0, 80, 161))
-    curves = {kp: power_loss(kp, np.asarray(tds), ship, grid, weights) for kp in kps}
-    rows = []
-    for kp, pl in curves.items():
-        mm = margin_map(kp, np.asarray(tds), ship)
-        margin = hurwitz_margin(kp, np.asarray(tds), ship)
-        for i, td in enumerate(tds):
-            stable = bool(pl.stable[i])
-            rows.append({"Kp": kp, "TD_s": td, "stable": stable,
-                         "J_percent": float(pl.J[i]) if stable else None,
-                         "psi2_rad2": float(pl.psi2[i]) if stable else None,
-                         "delta2_rad2": float(pl.delta2[i]) if stable else None,
-                         "r2_nd": float(pl.r2[i]) if stable else None,
-                         "phase_margin_deg": None if np.isnan(mm.phase_margin_deg[i]) else float(mm.phase_margin_deg[i]),
-                         "crossover_rad_s": None if np.isnan(mm.crossover_rad_s[i]) else float(mm.crossover_rad_s[i]),
-                         "hurwitz_margin": float(margin[i])})
+    rows, curves = power_loss_rows(cond, kps, tds)
     if args.plot:
-        from analysis.autopilot_plots import plot_power_loss_curves
+        from analysis.autopilot.plots import plot_power_loss_curves
 
-        no_wind = None
-        if not args.no_wind:
-            g2 = frequency_grid(spectrum, n=args.n_omega, include_wind=False)
-            no_wind = {kp: power_loss(kp, np.asarray(tds), ship, g2, weights) for kp in kps}
-        plot_power_loss_curves(curves, args.plot, f"{ship.name} in '{sea.name}' "
-                               f"(l = {weights.l1:g}, {weights.l2:g}, {weights.l3:g})", no_wind)
+        w = cond.weights
+        plot_power_loss_curves(curves, args.plot, f"{cond.title} (l = {w.l1:g}, {w.l2:g}, "
+                               f"{w.l3:g})", None if args.no_wind else no_wind_curves(cond, kps, tds))
     if args.json:
-        _print_json({"ship": ship.name, "sea": sea.name, "weights": weights.__dict__,
-                     "wind": not args.no_wind, "points": rows})
+        _print_json({"ship": cond.ship.name, "sea": cond.sea.name,
+                     "weights": cond.weights.__dict__, "wind": not args.no_wind, "points": rows})
         return 0
     for r in rows:
         if r["stable"]:
+            pm = r["phase_margin_deg"]
             print(f"Kp {r['Kp']:5.2f} TD {r['TD_s']:6.1f} s: J {r['J_percent']:8.3f} %  "
-                  f"(phase margin {r['phase_margin_deg'] if r['phase_margin_deg'] is None else round(r['phase_margin_deg'], 1)} deg)")
+                  f"(phase margin {pm if pm is None else round(pm, 1)} deg)")
         else:
             print(f"Kp {r['Kp']:5.2f} TD {r['TD_s']:6.1f} s: UNSTABLE (Hurwitz margin "
                   f"{r['hurwitz_margin']:.3g}; TD must exceed the boundary)")
@@ -69,65 +49,29 @@ def cmd_autopilot_powerloss(args) -> int:
 
 
 def cmd_autopilot_map(args) -> int:
-    import numpy as np
+    from analysis.autopilot.plots import plot_power_loss_map
+    from analysis.autopilot.studies import power_loss_map
 
-    from analysis.autopilot import power_loss
-    from analysis.autopilot_plots import plot_power_loss_map
-    from analysis.stability import margin_map
-
-    ship, sea, weights, spectrum, grid = _autopilot_setup(args)
-    Kp, TD = np.meshgrid(np.linspace(0.05, args.kp_max, args.n), np.linspace(0, args.td_max, args.n),
-                         indexing="ij")
-    pl = power_loss(Kp, TD, ship, grid, weights)
-    mm = margin_map(Kp, TD, ship)
-    i = np.unravel_index(np.argmin(pl.J), pl.J.shape)
-    extra = None
-    if args.weather_adjust:
-        from analysis.weather_adjust import oscillation_grid, oscillation_loss
-
-        a = np.radians(args.width)
-        kind = args.weather_adjust
-        if kind == "backlash":
-            raise ValueError("the 1% oscillation-loss line is computed for deadband or dualgain")
-        osc = oscillation_grid(kind, Kp, TD, ship, a)
-        J0 = oscillation_loss(osc["x0"], osc["omega0"], osc["N0"], Kp, TD, a, ship, weights)
-        # smallest TD (per Kp) above which the oscillation costs less than 1 %
-        line = []
-        for row in range(Kp.shape[0]):
-            above = np.flatnonzero((J0[row] < 1.0) & pl.stable[row])
-            line.append(TD[row, above[0]] if above.size else np.nan)
-        extra = ((Kp[:, 0], np.array(line)), f"{kind} a={args.width:g} deg: oscillation loss 1 %")
-    path = plot_power_loss_map(pl, mm, ship, args.out, f"{ship.name} in '{sea.name}'", extra)
-    print(f"map: {path}; minimum J {pl.J[i]:.3f} % at Kp {Kp[i]:.2f}, TD {TD[i]:.1f} s "
-          f"(phase margin {mm.phase_margin_deg[i]:.1f} deg)")
+    cond = _condition(args)
+    m = power_loss_map(cond, args.kp_max, args.td_max, args.n, args.weather_adjust, args.width)
+    extra = (m.line, m.line_label) if m.line is not None else None
+    path = plot_power_loss_map(m.power_loss, m.margins, cond.ship, args.out, cond.title, extra)
+    lo = m.minimum
+    print(f"map: {path}; minimum J {lo['J_percent']:.3f} % at Kp {lo['Kp']:.2f}, TD "
+          f"{lo['TD_s']:.1f} s (phase margin {lo['phase_margin_deg']:.1f} deg)")
     return 0
 
 
 def cmd_autopilot_oscillation(args) -> int:
     import math
 
-    from analysis.autopilot import frequency_grid, mean_squares
-    from analysis.weather_adjust import kochenburger, oscillation_loss, reduced_loss
+    from analysis.autopilot.studies import oscillation_rows
 
-    ship, sea, weights, spectrum, grid = _autopilot_setup(args)
     if not (math.isfinite(args.width) and args.width > 0):
         raise ValueError(f"--width must be > 0 deg, got {args.width!r}")
-    a = math.radians(args.width)
-    rows = []
-    waves = frequency_grid(spectrum, n=args.n_omega, include_wind=False)
-    w_wave = float((waves.omega * waves.total).sum() / max(waves.total.sum(), 1e-300))
-    for kp in _floats(args.kp, "--kp"):
-        for td in _floats(args.td, "--td"):
-            osc = kochenburger(args.nonlinearity, kp, td, ship, a, args.low_gain)
-            J0 = float(oscillation_loss(osc.x0, osc.omega0, osc.N0, kp, td, a, ship, weights)) \
-                if osc.exists else 0.0
-            psi2, d2, r2 = (float(v) for v in mean_squares(kp, td, ship, grid))
-            d2w = float(mean_squares(kp, td, ship, waves)[1])
-            JL = weights.l1 * psi2 + weights.l2 * d2 + weights.l3 * r2
-            JN = float(reduced_loss(args.nonlinearity, a, psi2, d2, r2, d2w, w_wave, ship,
-                                    weights, args.low_gain))
-            rows.append({**osc.to_dict(), "J_linear_percent": JL, "J_0_percent": J0,
-                         "J_N_percent": JN, "J_NL_percent": J0 + JN})
+    cond = _condition(args)
+    rows = oscillation_rows(cond, args.nonlinearity, args.width, args.low_gain,
+                            _floats(args.kp, "--kp"), _floats(args.td, "--td"))
     if args.json:
         _print_json(rows)
         return 0
@@ -141,7 +85,7 @@ def cmd_autopilot_oscillation(args) -> int:
 
 
 def cmd_autopilot_pid(args) -> int:
-    from analysis.pid import phase_lead
+    from analysis.autopilot.pid import phase_lead
 
     rows = [phase_lead(k).to_dict() for k in _floats(args.kcr, "--kcr")]
     if args.json:
@@ -195,7 +139,7 @@ def register(sub) -> None:
     q.add_argument("--schedule", action="store_true", help="l1 = 150")
     q.add_argument("--no-wind", action="store_true", help="switch the wind part off")
     q.add_argument("--n-omega", type=int, default=2000, help="frequency bins")
-    q.add_argument("--nonlinearity", choices=["deadband", "backlash", "dualgain"], required=True)
+    q.add_argument("--nonlinearity", choices=WEATHER_ADJUST_KINDS, required=True)
     q.add_argument("--width", type=float, default=1.0, help="width a (half-width), deg")
     q.add_argument("--low-gain", type=float, default=0.1, help="dual-gain low gain n")
     q.add_argument("--kp", default="1", help="Kp values, comma-separated")

@@ -7,7 +7,7 @@ from .common import _print_json
 
 def cmd_ships(args) -> int:
     from analysis.ship_response import ship_summary
-    from sim.presets import all_presets, load_ship
+    from shipdata.ships import all_presets, load_ship
 
     ships = [load_ship(s) for s in args.ship] if args.ship else all_presets()
     rows = [ship_summary(s, band=args.band) for s in ships]
@@ -26,14 +26,17 @@ def cmd_ships(args) -> int:
 
 
 def cmd_disturbance(args) -> int:
-    from analysis.disturbance_report import plot_disturbance, summarize_disturbance
-    from sim.presets import load_ship
-    from sim.sea import load_sea
+    from analysis.disturbance_summary import plot_disturbance, summarize_disturbance
+    from shipdata.seas import load_sea
+    from shipdata.ships import load_ship
 
     ship, sea = load_ship(args.ship), load_sea(args.sea)
     if not args.duration > 0:
         raise ValueError(f"--duration must be > 0 s, got {args.duration!r}")
-    summary = summarize_disturbance(ship, sea, args.duration, args.dt, args.seed)
+    from sim.core import DEFAULT_DT
+
+    summary = summarize_disturbance(ship, sea, args.duration,
+                                    DEFAULT_DT if args.dt is None else args.dt, args.seed)
     d = summary.to_dict()
     if args.plot:
         d["plot"] = str(plot_disturbance(summary, args.plot))
@@ -74,7 +77,8 @@ def register(sub) -> None:
     d.add_argument("--sea", required=True, help="sea-state name or TOML file")
     d.add_argument("--ship", required=True, help="ship preset name or TOML file")
     d.add_argument("--duration", type=float, default=1200.0, help="series length, s (default 1200)")
-    d.add_argument("--dt", type=float, default=0.05, help="sample interval, s (default 0.05)")
+    d.add_argument("--dt", type=float, default=None,
+                   help="sample interval, s (default: the core's time step, 0.05)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     d.add_argument("--plot", metavar="FILE", help="write a PNG of the spectra")
     d.add_argument("--json", action="store_true", help="print JSON")

@@ -2,54 +2,24 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from sim.dp.allocation import ALLOCATORS
+from specs.operators import OPERATOR_KINDS
+
+from .analysis_cmds import analyze_and_print
 from .common import CheckFailed, _print_json
-from .analysis_cmds import cmd_analyze
 
 
-def _operator_override(args) -> dict | None:
+def _operator_table(args) -> dict | None:
     return None if not getattr(args, "operator", None) else {"kind": args.operator}
 
 
-def _adhoc_spec(args):
-    """A one-trial spec from --ship/--sea (simulate without a protocol)."""
-    from experiments.trial_spec import TrialSpec
-    from sim.presets import load_ship
-    from sim.sea import load_sea
+def simulate_and_print(specs, out, as_json: bool) -> int:
+    from experiments.lifecycle import run_trial
 
-    if not args.ship or not args.sea:
-        raise ValueError("give --protocol FILE, or both --ship NAME and --sea NAME")
-    if not args.duration > 0:
-        raise ValueError(f"--duration must be > 0 s, got {args.duration!r}")
-    ship, sea = load_ship(args.ship), load_sea(args.sea)
-    run_in = min(60.0, 0.1 * args.duration)
-    return TrialSpec(study="simulate", participant=args.participant, block="simulate",
-                     sequence=1, trial=f"{ship.name}-{sea.name}-seed{args.seed}", ship=ship,
-                     sea=sea, duration_s=args.duration, run_in_s=run_in, seed=args.seed,
-                     device="virtual", operator=_operator_override(args) or {"kind": "mcruer"})
-
-
-def cmd_simulate(args) -> int:
-    from dataclasses import replace
-
-    from experiments.protocol import load_protocol
-    from experiments.runner import run_trial
-
-    if args.protocol and (args.ship or args.sea):
-        raise ValueError("give either --protocol or --ship/--sea, not both")
-    if args.protocol:
-        specs = load_protocol(args.protocol).trials_for(args.participant)
-        if args.operator:
-            specs = [replace(s, operator=_operator_override(args)) for s in specs]
-        if args.seed is not None:
-            specs = [replace(s, seed=args.seed) for s in specs]
-    else:
-        args.seed = 0 if args.seed is None else args.seed
-        specs = [_adhoc_spec(args)]
-    results = [run_trial(s, args.out) for s in specs]
-    if args.json:
+    results = [run_trial(s, out) for s in specs]
+    if as_json:
         _print_json(results)
         return 0
     for s, r in zip(specs, results):
@@ -58,75 +28,54 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _json_or_warnings(args, d: dict) -> bool:
-    """Print ``d`` as JSON (returns False), or its warnings to stderr (returns True:
-    the caller prints its text)."""
-    if args.json:
-        _print_json(d)
-        return False
-    for w in d.get("warnings", []):
-        print(f"warning: {w}", file=sys.stderr)
-    return True
+def cmd_simulate(args) -> int:
+    from experiments.batch import batch_specs
+    from experiments.protocol import load_protocol
 
+    if args.protocol and (args.ship or args.sea):
+        raise ValueError("give either --protocol or --ship/--sea, not both")
+    if args.protocol:
+        specs = batch_specs(load_protocol(args.protocol), [args.participant],
+                            _operator_table(args), seed=args.seed)
+    else:
+        from experiments.adhoc import single_trial_spec
 
-def cmd_replay_dp(args) -> int:
-    """``replay`` of a DP log (see experiments.dp_replay)."""
-    from experiments.dp_replay import DP_REPLAY_TOLERANCE, replay_dp_trial
-
-    if args.ship:
-        raise ValueError("--ship applies to course-keeping logs; a DP log replays on its "
-                         "recorded vessel (use --allocator/--sector to re-allocate)")
-    res = replay_dp_trial(args.logdir, args.allocator, args.sector, out_dir=args.out)
-    d = res.to_dict()
-    if _json_or_warnings(args, d):
-        via = "" if res.same_allocator else f" (recorded with {d['recorded_allocator']}, open loop)"
-        print(f"replayed {d['n_samples']} DP samples of {d['log']} (status {d['status']}) with "
-              f"allocator {d['allocator']}{via}")
-        print(f"  rms position offset {d['rms_position_offset_m']:.3f} m; max |replayed - "
-              f"recorded|: position {d['max_position_diff_m']:.3g} m, heading "
-              f"{d['max_heading_diff_deg']:.3g} deg, azimuth {d['max_azimuth_diff_deg']:.3g} deg")
-    if args.check:
-        if not res.same_allocator:
-            raise ValueError("--check compares with the recorded allocator; drop --allocator/--sector")
-        if not res.reproduced():
-            raise CheckFailed(f"replayed DP trial differs from the log (position "
-                              f"{d['max_position_diff_m']:.3g} m, heading "
-                              f"{d['max_heading_diff_deg']:.3g} deg, azimuth "
-                              f"{d['max_azimuth_diff_deg']:.3g} deg; tolerance "
-                              f"{DP_REPLAY_TOLERANCE:g})")
-        if not args.json:
-            print(f"check passed: positions, headings and azimuths reproduced within "
-                  f"{DP_REPLAY_TOLERANCE:g}")
-    return 0
+        if not args.ship or not args.sea:
+            raise ValueError("give --protocol FILE, or both --ship NAME and --sea NAME")
+        specs = [single_trial_spec(args.ship, args.sea, args.duration,
+                                   0 if args.seed is None else args.seed, args.participant,
+                                   args.operator)]
+    return simulate_and_print(specs, args.out, args.json)
 
 
 def cmd_replay(args) -> int:
-    from experiments.replay import REPLAY_TOLERANCE_DEG, replay_trial
-    from experiments.trial_log import read_sidecar
-    from sim.presets import load_ship
+    from experiments.replay import replay_log
 
-    if read_sidecar(args.logdir).get("spec", {}).get("kind") == "dp":
-        return cmd_replay_dp(args)
-    if args.allocator or args.sector is not None:
-        raise ValueError("--allocator/--sector apply to DP logs; this is a course-keeping log")
-    ship = load_ship(args.ship) if args.ship else None
-    res = replay_trial(args.logdir, ship, out_dir=args.out)
+    res = replay_log(args.logdir, out_dir=args.out, ship=_ship(args.ship),
+                     allocator=args.allocator, sector=args.sector)
     d = res.to_dict()
-    if _json_or_warnings(args, d):
-        print(f"replayed {d['n_samples']} samples of {d['log']} (status {d['status']}) on "
-              f"{d['ship']}" + ("" if d["ship"] == d["recorded_ship"]
-                               else f" (recorded on {d['recorded_ship']})"))
-        print(f"  rms heading {d['rms_heading_deg']:.4f} deg; max |replayed - recorded heading| "
-              f"= {d['max_abs_diff_deg']:.3g} deg")
+    if args.json:
+        _print_json(d)
+    else:
+        for w in d.get("warnings", []):
+            print(f"warning: {w}", file=sys.stderr)
+        print("\n".join(res.lines()))
     if args.check:
-        if args.ship and res.ship != res.recorded_ship:
-            raise ValueError("--check compares with the recorded ship; drop --ship")
-        if not d["max_abs_diff_deg"] <= REPLAY_TOLERANCE_DEG:
-            raise CheckFailed(f"replayed headings differ by {d['max_abs_diff_deg']:.3g} deg "
-                              f"(> {REPLAY_TOLERANCE_DEG:g} deg)")
+        if res.checkable:
+            raise ValueError(res.checkable)
+        if not res.reproduced():
+            raise CheckFailed(res.mismatch())
         if not args.json:
-            print(f"check passed: headings reproduced within {REPLAY_TOLERANCE_DEG:g} deg")
+            print(res.check_passed())
     return 0
+
+
+def _ship(ref):
+    if ref is None:
+        return None
+    from shipdata.ships import load_ship
+
+    return load_ship(ref)
 
 
 def cmd_batch(args) -> int:
@@ -134,7 +83,7 @@ def cmd_batch(args) -> int:
     from experiments.protocol import load_protocol
 
     study = load_protocol(args.protocol)
-    specs = batch_specs(study, participant_ids(args.participants), _operator_override(args),
+    specs = batch_specs(study, participant_ids(args.participants), _operator_table(args),
                         vary_seed=args.vary_seed)
     results = run_batch(specs, args.out, workers=args.workers, scheduler=args.scheduler,
                         progress=not args.json)
@@ -151,26 +100,14 @@ def cmd_batch(args) -> int:
 
 
 def cmd_trials_list(args) -> int:
-    from pathlib import Path
+    from experiments.catalogue import listing
 
-    from experiments.catalogue import CATALOGUE_FILE, Catalogue
-
-    study = Path(args.study)
-    if not (study / CATALOGUE_FILE).exists() and not any(study.rglob("trial.json")):
-        raise ValueError(f"{study} is not a study folder (no {CATALOGUE_FILE}, no trials)")
-    with Catalogue(study) as cat:
-        problems = cat.reconcile() if args.reconcile else []
-        df = cat.frame()
+    problems, df, cols = listing(args.study, reconcile=args.reconcile)
     for p in problems:
         print(f"warning: {p}", file=sys.stderr)
-    cols = ["participant", "sequence", "block", "trial", "ship", "sea", "status", "n_samples",
-            "rms_heading_deg", "path"]
-    if "kind" in df and (df["kind"] == "dp").any():   # DP trials: vessel, weather, allocator
-        cols[6:6] = ["allocator"]
-        cols[-1:-1] = ["rms_position_m", "energy_J"]
     if args.json:
-        _print_json(df[cols + ["key"]].astype(object).where(df[cols + ["key"]].notna(), None)
-                    .to_dict(orient="records"))
+        shown = df[cols + ["key"]]
+        _print_json(shown.astype(object).where(shown.notna(), None).to_dict(orient="records"))
         return 0
     if df.empty:
         print("no trials catalogued")
@@ -198,16 +135,47 @@ def _axes(text: str) -> tuple[int, int, int]:
     return axes
 
 
-def cmd_trial(args) -> int:
-    """The pygame helm station (or its screenshots)."""
-    import os
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--size must be WIDTHxHEIGHT in pixels (e.g. 1280x800), got {text!r}") from None
+    if w < 320 or h < 240:
+        raise ValueError(f"--size must be at least 320x240, got {text!r}")
+    return w, h
+
+
+def run_station(protocol, participant, out, size="1280x800", fullscreen=False, device=None,
+                calibrate=False, dp_axes=None) -> int:
+    """Open the pygame station on a protocol (the `trial` command and `run` with a display)."""
     from pathlib import Path
 
     from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
 
-    dp_axes = _axes(args.dp_axes) if getattr(args, "dp_axes", None) else None
-    study = load_protocol(args.protocol or DEFAULT_PROTOCOL())
+    axes = _axes(dp_axes) if dp_axes else None
+    study = load_protocol(protocol or DEFAULT_PROTOCOL())
+    if not _display_available():
+        raise ValueError("no display: the helm station needs a screen (use `main.py run "
+                         "--headless` or `simulate` for virtual trials)")
+    from ui.station import run_session
+
+    results = run_session(study, Path(out or f"runs/{study.name}"), participant=participant,
+                          size=_size(size), fullscreen=fullscreen, device=device,
+                          calibrate=calibrate, dp_axes=axes)
+    for r in results:
+        print(f"{r['trial']}: {r['status']}, {r['score_label']}, {r['late_frames']} late frames "
+              f"-> {r['path']}")
+    return 0
+
+
+def cmd_trial(args) -> int:
+    """The pygame helm station (or its screenshots)."""
     if args.screenshots:
+        import os
+
+        from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+
+        study = load_protocol(args.protocol or DEFAULT_PROTOCOL())
         if not _display_available():
             os.environ["SDL_VIDEODRIVER"] = "dummy"
         from ui.screenshots import render_screens
@@ -215,56 +183,28 @@ def cmd_trial(args) -> int:
         paths = render_screens(study, args.screenshots)
         print(f"{len(paths)} screenshots in {args.screenshots}")
         return 0
-    if not _display_available():
-        raise ValueError("no display: the helm station needs a screen (use `main.py run "
-                         "--headless` or `simulate` for virtual trials)")
-    w, h = (int(v) for v in args.size.lower().split("x"))
-    from ui.station import Station
-
-    out = Path(args.out or f"runs/{study.name}")
-    station = Station(study, out, participant=args.participant, size=(w, h), dp_axes=dp_axes,
-                      fullscreen=args.fullscreen, device=args.device)
-    if args.calibrate:
-        import pygame
-
-        from ui.station import calibrate
-
-        if pygame.joystick.get_count() == 0:
-            raise ValueError("--calibrate: no joystick connected")
-        calibrate(pygame.joystick.Joystick(args.device or 0))
-    results = station.run()
-    import pygame
-
-    pygame.quit()
-    for r in results:
-        score = (f"rms position offset {r['rms_position_m']:.2f} m" if r["kind"] == "dp"
-                 else f"rms heading {r['rms_heading_deg']:.2f} deg")
-        print(f"{r['trial']}: {r['status']}, {score}, {r['late_frames']} late frames -> {r['path']}")
-    return 0
+    return run_station(args.protocol, args.participant, args.out, args.size, args.fullscreen,
+                       args.device, args.calibrate, getattr(args, "dp_axes", None))
 
 
 def cmd_run(args) -> int:
     """The main job: the default protocol, at the station or headless."""
-    from experiments.protocol import DEFAULT_PROTOCOL
+    from experiments.batch import batch_specs
+    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
 
     if _display_available() and not args.headless:
         print("display found: opening the helm station with the default protocol "
               "(use --headless for a virtual helmsman)")
-        return cmd_trial(argparse.Namespace(protocol=None, participant=None, screenshots=None,
-                                            size="1280x800", out=args.out, fullscreen=False,
-                                            device=None, calibrate=False))
+        return run_station(None, None, args.out)
     print("no display (or --headless): running the default trial with a virtual helmsman")
-    ns = argparse.Namespace(protocol=str(DEFAULT_PROTOCOL()), participant=args.participant,
-                            ship=None, sea=None,
-                            operator=None, seed=None, out=args.out, json=False)
-    rc = cmd_simulate(ns)
+    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), [args.participant])
+    rc = simulate_and_print(specs, args.out, as_json=False)
     if rc:
         return rc
     from pathlib import Path
 
-    report = Path(args.out) / "report"
     print(f"analysing {args.out} ...")
-    return cmd_analyze(argparse.Namespace(logdir=[args.out], report=str(report), json=False))
+    return analyze_and_print([args.out], str(Path(args.out) / "report"), as_json=False)
 
 
 def register(sub) -> None:
@@ -284,7 +224,7 @@ def register(sub) -> None:
     m.add_argument("--protocol", metavar="FILE", help="protocol TOML")
     m.add_argument("--ship", help="ship preset or TOML (without --protocol)")
     m.add_argument("--sea", help="sea-state name or TOML (without --protocol)")
-    m.add_argument("--operator", choices=["pd", "mcruer", "autopilot"],
+    m.add_argument("--operator", choices=OPERATOR_KINDS,
                    help="virtual helmsman (default: the protocol's, else mcruer)")
     m.add_argument("--duration", type=float, default=600.0, help="trial length, s (default 600)")
     m.add_argument("--seed", type=int, default=None, help="disturbance seed")
@@ -303,7 +243,7 @@ def register(sub) -> None:
     rp.add_argument("logdir", help="trial folder (holding trial.json and samples.csv)")
     rp.add_argument("--check", action="store_true", help="verify the recorded headings")
     rp.add_argument("--ship", help="replay on this ship instead (course keeping)")
-    rp.add_argument("--allocator", choices=["conventional", "qp", "explicit"],
+    rp.add_argument("--allocator", choices=ALLOCATORS,
                     help="DP logs: re-allocate the recorded tau with this allocator (open loop)")
     rp.add_argument("--sector", type=float, metavar="DEG",
                     help="DP logs: sector half-width for --allocator (0..90 deg)")
@@ -320,7 +260,7 @@ def register(sub) -> None:
     b.add_argument("--out", required=True, metavar="DIR", help="study folder")
     b.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     b.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")
-    b.add_argument("--operator", choices=["pd", "mcruer", "autopilot"],
+    b.add_argument("--operator", choices=OPERATOR_KINDS,
                    help="virtual helmsman (course-keeping trials)")
     b.add_argument("--vary-seed", action="store_true",
                    help="give every participant its own disturbance/gust seed per trial")

@@ -10,11 +10,10 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.dp_analysis import DPTrialAnalysis, analyze_dp_trial
-from analysis.dp_report import write_dp_trial_report
-from analysis.report import write_study_report, write_trial_report
-from analysis.trial_analysis import AnalysisOptions, TrialAnalysis, analyze_trial
+from analysis.helmsman.trial import AnalysisOptions
+from analysis.report.study_page import write_study_page
 
+from . import kinds
 from .catalogue import CATALOGUE_FILE, Catalogue
 from .trial_log import SIDECAR, TrialLogError, read_trial
 
@@ -46,29 +45,25 @@ def _study_of(trial: Path) -> Path | None:
 
 @dataclass
 class AnalyzeResult:
-    analyses: list[TrialAnalysis | DPTrialAnalysis] = field(default_factory=list)
+    analyses: list = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
     report: Path | None = None
     trial_reports: list[Path] = field(default_factory=list)
 
 
 def _analyze_folder(folder: Path, options: AnalysisOptions):
-    """(analysis, sidecar, study folder) of one trial folder, of either kind."""
+    """(analysis, sidecar, study folder) of one trial folder, of any kind."""
     log = read_trial(folder)
     study = _study_of(folder)
     key = str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
-    meta = {**log.meta, "status": log.status}
-    if meta.get("spec", {}).get("kind") == "dp":
-        a = analyze_dp_trial(log.frame, meta, key)
-    else:
-        a = analyze_trial(log.frame, meta, key, options)
+    spec = kinds.spec_from_meta(log.meta)
+    a = kinds.kind_of(spec).analyze(log, spec, key, options)
     a.notes[:0] = log.warnings
     return a, log.meta, study
 
 
 def _write_page(a, report_dir: Path) -> Path:
-    writer = write_dp_trial_report if a.kind == "dp" else write_trial_report
-    return writer(a, Path(report_dir) / a.key.replace("/", "__"))
+    return kinds.get(a.kind).report_page(a, Path(report_dir) / a.key.replace("/", "__"))
 
 
 def _report_page(folder: str, options: AnalysisOptions, report_dir: str) -> str:
@@ -108,5 +103,11 @@ def analyze_paths(paths, report_dir: Path | None = None,
             res.trial_reports = [Path(p) for p in pages]
     else:
         res.trial_reports = [_write_page(a, Path(report_dir)) for a in res.analyses]
-    res.report = write_study_report(res.analyses, res.trial_reports, Path(report_dir))
+    sections = []
+    for kind in kinds.kinds():
+        mine = [(a, p) for a, p in zip(res.analyses, res.trial_reports) if a.kind == kind.name]
+        if mine:
+            sections.append(kind.report_section([a for a, _ in mine], [p for _, p in mine],
+                                                Path(report_dir)))
+    res.report = write_study_page(sections, len(res.analyses), Path(report_dir))
     return res

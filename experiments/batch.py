@@ -1,6 +1,6 @@
 """Many virtual trials in parallel: local processes or a Dask cluster.
 
-Every task is one trial spec run by :func:`experiments.runner.run_trial` into the
+Every task is one trial spec run by :func:`experiments.lifecycle.run_trial` into the
 same study folder layout and catalogue as a single run; a failing trial is reported
 and the others go on. Rerunning skips trials already complete (resume after a kill).
 """
@@ -15,10 +15,10 @@ from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
+from . import kinds
+from .lifecycle import run_trial
 from .progress import Progress
 from .protocol import Study
-from .runner import run_trial
-from .specs import spec_from_dict
 
 __all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dict", "SINGLE_THREAD_ENV"]
 
@@ -48,18 +48,22 @@ def participant_ids(n: int) -> list[str]:
 
 
 def batch_specs(study: Study, participants: list[str], operator: dict | None = None,
-                vary_seed: bool = False) -> list:
-    """Every participant's trials. ``operator`` replaces the virtual helmsman of the
-    course-keeping trials; ``vary_seed`` gives each participant its own disturbance
+                vary_seed: bool = False, seed: int | None = None) -> list:
+    """Every participant's trials. ``operator`` (a ``[virtual]`` table) replaces the
+    virtual operator of the trials whose kind takes one (course keeping);
+    ``vary_seed`` gives each participant its own disturbance
     seed per trial instead of the shared one,
     e.g. to compare allocators over many gust realisations. The new seed is a CRC32
     of the trial's own seed and the participant, so trials that share a seed in the
-    protocol (a paired comparison) still share it for each participant."""
+    protocol (a paired comparison) still share it for each participant. ``seed``
+    replaces every trial's seed (``simulate --seed``)."""
     specs = []
     for p in participants:
         for s in study.trials_for(p):
-            if operator is not None and s.kind == "course":
-                s = replace(s, operator=dict(operator))
+            if operator is not None:
+                s = kinds.kind_of(s).with_operator(s, operator)
+            if seed is not None:
+                s = replace(s, seed=seed)
             if vary_seed:
                 s = replace(s, seed=zlib.crc32(f"{s.seed}/{p}".encode()))
             specs.append(s)
@@ -69,7 +73,7 @@ def batch_specs(study: Study, participants: list[str], operator: dict | None = N
 def run_spec_dict(spec_dict: dict, study_dir: str) -> dict:
     """Worker entry point (picklable): run one trial, never raise."""
     try:
-        return run_trial(spec_from_dict(spec_dict), Path(study_dir))
+        return run_trial(kinds.spec_from_dict(spec_dict), Path(study_dir))
     except Exception as exc:  # reported per trial; the batch goes on
         return {"key": spec_dict.get("participant", "?") + "/" + spec_dict.get("trial", "?"),
                 "status": "failed", "error": f"{type(exc).__name__}: {exc}"}

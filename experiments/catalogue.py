@@ -16,29 +16,32 @@ from pathlib import Path
 
 import pandas as pd
 
+from . import kinds
 from .trial_log import SIDECAR, TrialLogError, effective_status, read_sidecar, utc_now
 
-__all__ = ["Catalogue", "CATALOGUE_FILE", "SCORE_COLUMNS"]
+__all__ = ["Catalogue", "CATALOGUE_FILE", "listing", "LIST_COLUMNS"]
 
 CATALOGUE_FILE = "catalogue.sqlite"
-SCORE_COLUMNS = ("rms_heading_deg", "rms_rudder_deg", "theta_c_deg", "crossover_rad_s",
-                 "phase_margin_deg", "helmsman_lead_deg", "coherence_mean",
-                 # DP trials (analysis.dp_analysis)
-                 "rms_position_m", "energy_J", "slew_limit_s", "azimuth_reversals")
+LIST_COLUMNS = ("participant", "sequence", "block", "trial", "ship", "sea", "status",
+                "n_samples", "path")
+"""What ``trials list`` shows of every trial; kinds add theirs (TrialKind.list_columns)."""
 _FIELDS = ("key", "study", "participant", "block", "sequence", "trial", "ship", "sea",
            "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator")
 
-_SCHEMA = f"""
+_SCHEMA = """
 CREATE TABLE IF NOT EXISTS trials (
     key TEXT PRIMARY KEY, study TEXT, participant TEXT, block TEXT, sequence INTEGER,
     trial TEXT, ship TEXT, sea TEXT, practice INTEGER, status TEXT, path TEXT,
     start_utc TEXT, end_utc TEXT, n_samples INTEGER, kind TEXT, allocator TEXT,
-    {", ".join(f"{c} REAL" for c in SCORE_COLUMNS)},
     scores_json TEXT, updated_utc TEXT
 )"""
-# columns added after the first release; older catalogues gain them on opening
-_ADDED = {"kind": "TEXT", "allocator": "TEXT", "rms_position_m": "REAL", "energy_J": "REAL",
-          "slew_limit_s": "REAL", "azimuth_reversals": "REAL"}
+
+
+def _wanted_columns() -> dict[str, str]:
+    """Columns every catalogue must have beyond the base schema: the kinds' scores
+    (older catalogues, and catalogues made before a kind was registered, gain them
+    when opened)."""
+    return {"kind": "TEXT", "allocator": "TEXT", **{c: "REAL" for c in kinds.score_columns()}}
 
 
 def _retry_locked(fn, seconds: float = 60.0):
@@ -73,7 +76,7 @@ class Catalogue:
 
     def _add_missing_columns(self) -> None:
         have = {r[1] for r in self._db.execute("PRAGMA table_info(trials)")}
-        for name, sql_type in _ADDED.items():
+        for name, sql_type in _wanted_columns().items():
             if name not in have:
                 try:
                     self._write(f"ALTER TABLE trials ADD COLUMN {name} {sql_type}")
@@ -103,20 +106,20 @@ class Catalogue:
         """Insert or update the row of one trial folder from its sidecar."""
         trial_dir = Path(trial_dir)
         meta = read_sidecar(trial_dir) if meta is None else meta
-        spec = meta.get("spec", {})
+        try:
+            spec = kinds.spec_from_meta(meta)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise TrialLogError(f"{trial_dir / SIDECAR}: the spec cannot be read ({exc})") from None
         row = {
             "key": meta.get("key") or str(trial_dir.relative_to(self.study_dir)),
-            "study": spec.get("study"), "participant": spec.get("participant"),
-            "block": spec.get("block"), "sequence": spec.get("sequence"),
-            "trial": spec.get("trial"),
-            "ship": (spec.get("ship") or spec.get("vessel") or {}).get("name"),
-            "sea": (spec.get("sea") or spec.get("weather") or {}).get("name"),
-            "practice": int(bool(spec.get("practice"))),
+            "study": spec.study, "participant": spec.participant,
+            "block": spec.block, "sequence": spec.sequence, "trial": spec.trial,
+            **kinds.kind_of(spec).catalogue_fields(spec),
+            "practice": int(bool(spec.practice)),
             "status": effective_status(trial_dir, meta),
             "path": str(trial_dir.resolve().relative_to(self.study_dir.resolve())),
             "start_utc": meta.get("start_utc"), "end_utc": meta.get("end_utc"),
-            "n_samples": meta.get("n_samples"), "kind": spec.get("kind", "course"),
-            "allocator": meta.get("allocator"),
+            "n_samples": meta.get("n_samples"), "kind": spec.kind,
         }
         cols = ", ".join(_FIELDS)
         marks = ", ".join("?" for _ in _FIELDS)
@@ -130,8 +133,9 @@ class Catalogue:
 
     def set_scores(self, key: str, scores: dict) -> None:
         """Store analysis scores for a trial (known columns plus the full JSON)."""
-        values = [scores.get(c) for c in SCORE_COLUMNS]
-        sets = ", ".join(f"{c} = ?" for c in SCORE_COLUMNS)
+        columns = kinds.score_columns()
+        values = [scores.get(c) for c in columns]
+        sets = ", ".join(f"{c} = ?" for c in columns)
         self._write(f"UPDATE trials SET {sets}, scores_json = ?, updated_utc = ? WHERE key = ?",
                     values + [json.dumps(scores, allow_nan=True), utc_now(), key])
 
@@ -159,3 +163,25 @@ class Catalogue:
 
     def integrity_ok(self) -> bool:
         return self._db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], pd.DataFrame, list[str]]:
+    """What ``trials list`` shows: (problems, rows, columns). The columns are
+    :data:`LIST_COLUMNS` plus the list columns of the default kind and of every kind in
+    the study (text columns after ``sea``, scores before ``path``)."""
+    study = Path(study_dir)
+    if not (study / CATALOGUE_FILE).exists() and not any(study.rglob(SIDECAR)):
+        raise ValueError(f"{study} is not a study folder (no {CATALOGUE_FILE}, no trials)")
+    with Catalogue(study) as cat:
+        problems = cat.reconcile() if reconcile else []
+        df = cat.frame()
+    present = [kinds.get(kinds.DEFAULT_KIND)] + [
+        k for k in kinds.kinds()
+        if k.name != kinds.DEFAULT_KIND and "kind" in df and (df["kind"] == k.name).any()]
+    cols = list(LIST_COLUMNS)
+    for k in present:
+        for c in k.list_columns:
+            if c in cols:
+                continue
+            cols.insert(cols.index("path" if c in k.score_columns else "status"), c)
+    return problems, df, cols

@@ -6,22 +6,19 @@ Layout of a trial folder::
     samples.csv.part    samples while the trial runs (appended, fsynced >= every 0.5 s)
     samples.csv         the same file after finalising (renamed atomically)
 
-Each kind of trial has its own column set, recorded in the sidecar's ``columns``
-and checked against the CSV header on reading; the course-keeping set is
-:data:`COLUMNS` (the DP set is in experiments.dp_session). ``event`` is the one
-text column; every other column is a number.
+Each kind of trial has its own column set (experiments.kinds.*), recorded in the
+sidecar's ``columns`` and checked against the CSV header on reading. ``event`` is
+the one text column; every other column is a number, written with ``repr`` so that
+it reads back bit for bit.
 
-Row k of the CSV is the state at t_k = k dt and the inputs held over
-[t_k, t_k+1): for course keeping the helm command and the disturbance. Columns
-(units in the names) are :data:`COLUMNS`; ``*_rad`` / ``*_radps`` columns hold the exact SI values the
-simulation used (written with ``repr``, so they read back bit for bit) and are what
-replay feeds back; the degree columns are for people. ``yaw_rate_degps`` is the
-rate a rate-of-turn indicator shows (ship rate plus the output disturbance).
-``heading_error_deg`` is ordered course minus heading (Fig. 2.7). ``event`` holds
-tokens such as ``pause``, ``resume``, ``device_lost``, ``device_restored``
-(``|``-separated) on the row where they happened; ``wall_s`` is wall-clock seconds
-since the trial started (NaN for headless runs, which keeps their logs
-bit-identical).
+Row k of the CSV is the state at t_k = k dt and the inputs held over [t_k, t_k+1).
+``event`` holds tokens such as ``pause``, ``resume``, ``device_lost``,
+``device_restored`` (``|``-separated) on the row where they happened; ``wall_s`` is
+wall-clock seconds since the trial started (NaN for headless runs, which keeps their
+logs bit-identical).
+
+Sidecar format 2 (this version) writes dt once, in ``spec``; format 1 also had a
+top-level ``dt`` and its course-keeping ``spec.operator`` was the protocol table.
 
 Status in the sidecar: ``running`` while writing, then ``complete`` or
 ``aborted``. A reader that finds ``running`` but no live writer reports
@@ -32,7 +29,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import os
 import socket
 import time
@@ -42,10 +38,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from sim.controllers import wrap_angle
-
 __all__ = [
-    "COLUMNS",
     "TrialLogError",
     "TrialLogWriter",
     "TrialLog",
@@ -56,15 +49,10 @@ __all__ = [
     "SAMPLES",
 ]
 
-COLUMNS = (
-    "t_s", "heading_deg", "course_deg", "heading_error_deg", "yaw_rate_degps",
-    "helm_cmd_deg", "rudder_deg", "disturbance_degps", "device_raw", "wall_s", "event",
-    "heading_rad", "helm_cmd_rad", "disturbance_radps",
-)
 SIDECAR = "trial.json"
 SAMPLES = "samples.csv"
 PART = SAMPLES + ".part"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 # pandas >= 3 parses repr() floats exactly by default (and deprecates the option);
 # older pandas needs the round-trip parser for bit-exact reads.
 _EXACT_FLOATS = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
@@ -133,14 +121,17 @@ class TrialLogWriter:
     clock : callable
         Monotonic clock for the sync interval (injectable for tests).
     columns : tuple of str
-        The CSV columns (default: course keeping, :data:`COLUMNS`); one must be
-        ``event``.
+        The CSV columns, ``t_s`` first; one must be ``event``.
+    dt : float
+        The trial's time step (s), for the time of events after the last sample.
     """
 
     def __init__(self, folder: Path, metadata: dict, sync_interval_s: float = 0.5,
-                 clock=time.monotonic, columns: tuple[str, ...] = COLUMNS):
+                 clock=time.monotonic, columns: tuple[str, ...] = ("t_s", "event"),
+                 dt: float = 0.0):
         if "event" not in columns:
             raise ValueError("a trial log needs an 'event' column")
+        self.dt = dt
         self.columns = tuple(columns)
         self._event_at = self.columns.index("event")
         self.folder = Path(folder)
@@ -187,15 +178,6 @@ class TrialLogWriter:
             raise ValueError(f"event token must be alphanumeric/underscore, got {token!r}")
         self._events.append(token)
 
-    def write(self, t, heading, course, rate, helm_cmd, rudder, disturbance,
-              device_raw=math.nan, wall_s=math.nan) -> None:
-        """One course-keeping sample: SI inputs (rad, rad/s, s); degrees are derived here."""
-        d = 180.0 / math.pi
-        err = wrap_angle(course - heading)
-        row = (t, heading * d, course * d, err * d, rate * d, helm_cmd * d, rudder * d,
-               disturbance * d, device_raw, wall_s, "", heading, helm_cmd, disturbance)
-        self.write_row(row)
-
     def write_row(self, row) -> None:
         """One sample of any kind: values in ``columns`` order (``t_s`` first); the
         ``event`` value is replaced by the pending event tokens."""
@@ -228,7 +210,7 @@ class TrialLogWriter:
         if self.closed:
             return self.meta
         if self._events:   # events after the last sample (e.g. an abort) live in the sidecar
-            t_end = self.n_samples * float(self.meta.get("dt", 0.0))
+            t_end = self.n_samples * self.dt
             self.meta.setdefault("events", []).extend({"t_s": t_end, "event": e}
                                                       for e in self._events)
             self._events = []
@@ -309,7 +291,9 @@ def read_trial(folder: Path) -> TrialLog:
         lines.pop()
     if not lines:
         raise TrialLogError(f"{path}: empty file (no header)")
-    columns = tuple(meta.get("columns", COLUMNS))
+    if not isinstance(meta.get("columns"), list):
+        raise TrialLogError(f"{folder / SIDECAR}: no column list ('columns') in the sidecar")
+    columns = tuple(meta["columns"])
     header = lines[0].split(",")
     if tuple(header) != columns:
         raise TrialLogError(f"{path}: line 1: the header does not match the sidecar's columns "

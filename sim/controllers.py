@@ -20,6 +20,9 @@ Controllers:
   (1 + TN s) e + n: lead-lag equalisation, reaction delay tau, neuromuscular lag
   TN, remnant n = first-order filtered white noise of set rms.
 
+Their parameters, validated once and with the gains tuned for a ship where not
+given, are the typed dataclasses of sim.operator_params.
+
 ``r_obs`` is the yaw rate a rate-of-turn indicator shows (ship rate plus the output
 disturbance). The linear parts are discretised by Tustin's rule at the trial's dt;
 :meth:`describing_function` returns the continuous-time G_H(j omega) they
@@ -33,29 +36,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .core import DEFAULT_DT
 from .frequency import phase_compensation, plant_response
-from .ship import DEG, ShipParams
+from .ship import ShipParams
+from .units import DEG, wrap_angle
 
 __all__ = [
     "Observation",
-    "wrap_angle",
     "PDAutopilot",
     "PDHelmsman",
     "McRuerHelmsman",
     "tune_lead",
-    "make_operator",
-    "OPERATOR_KINDS",
     "ControllerError",
 ]
 
 
 class ControllerError(ValueError):
     """A controller parameter is out of range or unknown."""
-
-
-def wrap_angle(a: float) -> float:
-    """Angle wrapped to [-pi, pi) (rad)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -137,7 +134,7 @@ class PDAutopilot:
 
     kind = "autopilot"
 
-    def __init__(self, Kp: float, TD: float, dt: float = 0.05, weather_adjust=None):
+    def __init__(self, Kp: float, TD: float, dt: float = DEFAULT_DT, weather_adjust=None):
         self.Kp = _check("Kp", Kp, Kp > 0, "must be > 0")
         self.TD = _check("TD", TD, TD >= 0, "must be >= 0 s")
         self.dt = dt
@@ -169,7 +166,7 @@ class PDHelmsman(PDAutopilot):
 
     kind = "pd"
 
-    def __init__(self, Kp: float, TD: float, dt: float = 0.05, tau: float = 0.3,
+    def __init__(self, Kp: float, TD: float, dt: float = DEFAULT_DT, tau: float = 0.3,
                  remnant_rms: float = 0.0, remnant_omega: float = 2.0):
         super().__init__(Kp, TD, dt)
         self.tau = _check("tau", tau, tau >= 0, "must be >= 0 s")
@@ -204,7 +201,7 @@ class McRuerHelmsman:
     kind = "mcruer"
 
     def __init__(self, Kp: float, TL: float, TI: float = 1.0, tau: float = 0.3,
-                 TN: float = 0.2, dt: float = 0.05, remnant_rms: float = 0.0,
+                 TN: float = 0.2, dt: float = DEFAULT_DT, remnant_rms: float = 0.0,
                  remnant_omega: float = 2.0):
         self.Kp = _check("Kp", Kp, Kp > 0, "must be > 0")
         self.TL = _check("TL", TL, TL >= 0, "must be >= 0 s")
@@ -282,51 +279,3 @@ def tune_lead(ship: ShipParams, margin_deg: float = 30.0, extra_lag_rad=lambda w
     TD = math.tan(lead) / w
     Kp = 1.0 / (abs(plant) * math.hypot(1.0, w * TD))
     return Kp, TD, w
-
-
-OPERATOR_KINDS = ("pd", "mcruer", "autopilot")
-
-
-def make_operator(kind: str, ship: ShipParams, dt: float = 0.05, **params):
-    """A controller of ``kind`` with ``params`` (SI); gains missing are tuned by
-    :func:`tune_lead` for ``ship``. Known kinds: pd, mcruer, autopilot."""
-    if kind not in OPERATOR_KINDS:
-        raise ControllerError(f"unknown operator {kind!r}; known: {', '.join(OPERATOR_KINDS)}")
-    allowed = {"autopilot": {"Kp", "TD", "weather_adjust", "wa_width", "wa_low_gain"},
-               "pd": {"Kp", "TD", "tau", "remnant_rms", "remnant_omega", "margin_deg"},
-               "mcruer": {"Kp", "TL", "TI", "tau", "TN", "remnant_rms", "remnant_omega",
-                          "margin_deg"}}[kind]
-    unknown = set(params) - allowed
-    if unknown:
-        raise ControllerError(f"operator {kind!r}: unknown parameter(s) {sorted(unknown)}; "
-                              f"known: {sorted(allowed)}")
-    margin = params.pop("margin_deg", 30.0)
-    if kind == "autopilot":
-        if not {"Kp", "TD"} <= set(params):
-            Kp, TD, _ = tune_lead(ship, margin)
-            params = {"Kp": Kp, "TD": TD, **params}
-        wa_kind = params.pop("weather_adjust", None)
-        width = params.pop("wa_width", 1.0 * DEG)
-        low = params.pop("wa_low_gain", 0.1)
-        wa = None
-        if wa_kind:
-            from .weather_adjust import make_weather_adjust
-
-            try:
-                wa = make_weather_adjust(wa_kind, width, low)
-            except ValueError as exc:
-                raise ControllerError(str(exc)) from None
-        return PDAutopilot(dt=dt, weather_adjust=wa, **params)
-    tau = params.get("tau", 0.3)
-    if kind == "pd":
-        if not {"Kp", "TD"} <= set(params):
-            Kp, TD, _ = tune_lead(ship, margin, lambda w: w * tau)
-            params = {"Kp": Kp, "TD": TD, **params}
-        return PDHelmsman(dt=dt, **params)
-    TI, TN = params.get("TI", 1.0), params.get("TN", 0.2)
-    if not {"Kp", "TL"} <= set(params):
-        lag = lambda w: w * tau + math.atan(w * TI) + math.atan(w * TN)  # noqa: E731
-        Kp_pd, TD, w = tune_lead(ship, margin, lag)
-        gain_lag = math.hypot(1, w * TI) * math.hypot(1, w * TN)
-        params = {"Kp": Kp_pd * gain_lag, "TL": TD, **params}
-    return McRuerHelmsman(dt=dt, **params)

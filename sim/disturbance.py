@@ -25,15 +25,14 @@ phases (Schroeder start, then iterative peak clipping).
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from . import spectra
-from .sea import SeaState, table_4_2_f_deg
+from . import sea_spectra as spectra
+from .core import DEFAULT_DT
+from .sea import SeaState
 from .ship import ShipParams
 
 __all__ = [
@@ -110,26 +109,15 @@ class DisturbanceSpectrum:
         return out
 
 
-def _load_rao(path: str) -> spectra.TabulatedRAO:
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
-        w = [float(r["omega_radps"]) for r in rows]
-        a = [float(r["psi_per_zeta_radpm"]) for r in rows]
-    except FileNotFoundError:
-        raise spectra.SpectrumError(f"RAO file {path!r} does not exist") from None
-    except (KeyError, ValueError) as exc:
-        raise spectra.SpectrumError(
-            f"RAO file {path!r}: needs numeric columns omega_radps, psi_per_zeta_radpm ({exc})"
-        ) from None
-    return spectra.TabulatedRAO(tuple(w), tuple(a))
-
-
 def yaw_disturbance_spectrum(
     ship: ShipParams, sea: SeaState, omega_max: float = 10.0, d_omega: float = 0.001,
-    base_dir: Path | None = None,
 ) -> DisturbanceSpectrum:
-    """S_i(omega) of (4.19) for ``ship`` in ``sea`` on 0, d_omega, ..., omega_max (rad/s)."""
+    """S_i(omega) of (4.19) for ``ship`` in ``sea`` on 0, d_omega, ..., omega_max (rad/s).
+
+    The equivalent-rudder coefficient is the sea's ``f_deg`` when set, else the
+    ship's Table 4.2 value at the sea's wind direction (``ShipParams.wind_f_deg``),
+    else the stand-in of sim.sea_spectra; the wave RAO is the sea's tabulated ``rao``
+    when it has one, else the stand-in."""
     if not (d_omega > 0 and omega_max > d_omega and math.isfinite(omega_max)):
         raise spectra.SpectrumError(
             f"empty frequency band: need 0 < d_omega < omega_max, got d_omega={d_omega!r}, "
@@ -138,7 +126,7 @@ def yaw_disturbance_spectrum(
     omega = np.arange(n) * d_omega
     # wind: (4.11), (4.13)-(4.18), then through the ship (4.5)
     U_A, gamma_A = spectra.apparent_wind(ship.V, sea.wind_mps, sea.gamma_T)
-    f_deg = sea.f_deg if sea.f_deg is not None else table_4_2_f_deg(ship.name, sea.gamma_T)
+    f_deg = sea.f_deg if sea.f_deg is not None else ship.wind_f_deg_at(sea.gamma_T)
     f_rad = spectra.equivalent_rudder_coefficient(gamma_A, f_deg)
     wind = spectra.ship_yaw_rate_gain_sq(ship, omega) * spectra.gust_rudder_spectrum(
         omega, f_rad, sea.wind_mps, ship.V, sea.gamma_T, sea.drag)
@@ -147,11 +135,8 @@ def yaw_disturbance_spectrum(
     if sea.wave_height_m > 0:
         fine_dw = min(d_omega / 8.0, 0.002)
         w_fine = np.arange(1, int(_WAVE_OMEGA_MAX / fine_dw) + 1) * fine_dw
-        if sea.rao_file:
-            path = Path(sea.rao_file)
-            if base_dir is not None and not path.is_absolute():
-                path = base_dir / path
-            rao = _load_rao(str(path))(w_fine)
+        if sea.rao is not None:
+            rao = spectra.TabulatedRAO(*sea.rao)(w_fine)
         else:
             rao = spectra.default_yaw_rao(w_fine, ship.L, sea.chi, sea.C_psi)
         we = spectra.encounter_frequency(w_fine, ship.V, sea.chi)
@@ -252,7 +237,7 @@ def _lines_sum(amps: np.ndarray, lines: np.ndarray, phases: np.ndarray, N: int) 
 
 def design_multisine(
     spectrum: DisturbanceSpectrum, period_s: float, band: tuple[float, float] = (0.01, 1.0),
-    lines: str = "prime", dt: float = 0.05, iterations: int = 60,
+    lines: str = "prime", dt: float = DEFAULT_DT, iterations: int = 60,
 ) -> MultisineDesign:
     """Multisine on multiples of 1/period_s inside ``band`` (rad/s), shaped by ``spectrum``.
 

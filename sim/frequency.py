@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ship import DEG, ShipParams
+from .ship import ShipParams
+from .units import DEG
 
 __all__ = ["HELMSMAN_BAND", "plant_response", "plant_phase", "PhaseCompensation",
            "phase_compensation"]

@@ -29,6 +29,8 @@ import math
 import numbers
 from dataclasses import dataclass, fields, replace
 
+from .units import DEG
+
 __all__ = [
     "ShipParamError",
     "ShipParams",
@@ -36,10 +38,6 @@ __all__ = [
     "alpha_from_loop_width",
     "loop_width",
 ]
-
-DEG = math.pi / 180.0
-"""Radians per degree."""
-
 
 class ShipParamError(ValueError):
     """A ship or steering-gear parameter is missing, non-finite or out of range."""
@@ -74,6 +72,10 @@ class ShipParams:
         limit (ch. 2.5, D5-5').
     note : str
         Free text: provenance of the values (which were inferred).
+    wind_f_deg : tuple of (gamma_T rad, f deg)
+        The hull's equivalent-rudder coefficients f(gamma_A) of Table 4.2 (4.13) by
+        true wind direction, resolved when the ship is loaded; empty when the seed
+        tabulates none (sim.sea_spectra's stand-in applies).
     """
 
     name: str
@@ -89,9 +91,11 @@ class ShipParams:
     rudder_max: float = 35.0 * DEG
     pumps: int = 1
     note: str = ""
+    wind_f_deg: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
-        numeric = [f.name for f in fields(self) if f.name not in ("name", "note", "pumps")]
+        numeric = [f.name for f in fields(self)
+                   if f.name not in ("name", "note", "pumps", "wind_f_deg")]
         for field_name in numeric:
             value = getattr(self, field_name)
             if isinstance(value, bool) or not isinstance(value, numbers.Real):
@@ -139,13 +143,27 @@ class ShipParams:
         """Length-to-speed ratio of the ship's own L and V (s)."""
         return self.L / self.V
 
+    def wind_f_deg_at(self, gamma_T: float) -> float | None:
+        """Table 4.2's f(gamma_A) (deg) of this hull at true wind direction gamma_T (rad),
+        or None where the seed tabulates none."""
+        for g, f in self.wind_f_deg:
+            if abs(g - gamma_T) < 1e-6:
+                return f
+        return None
+
     def with_pumps(self, pumps: int) -> "ShipParams":
         """The same ship with ``pumps`` pump units running (ch. 2.5)."""
         return replace(self, pumps=pumps)
 
     def to_dict(self) -> dict:
-        """Plain dict of the fields (SI, radians), for JSON sidecars."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """Plain dict of the fields (SI, radians), for JSON sidecars (no wind_f_deg
+        key when the hull has none, as in sidecars written before it existed)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        if self.wind_f_deg:
+            d["wind_f_deg"] = [list(p) for p in self.wind_f_deg]
+        else:
+            del d["wind_f_deg"]
+        return d
 
     @classmethod
     def from_dict(cls, data: dict) -> "ShipParams":
@@ -160,6 +178,8 @@ class ShipParams:
             raise ShipParamError(
                 f"ship {data.get('name', '?')!r}: missing field(s) {sorted(missing)}"
             )
+        data = dict(data)
+        data["wind_f_deg"] = tuple((float(g), float(f)) for g, f in data.get("wind_f_deg", ()))
         return cls(**data)
 
     @classmethod
@@ -180,6 +200,7 @@ class ShipParams:
         rudder_max: float = 35.0 * DEG,
         pumps: int = 1,
         note: str = "",
+        wind_f_deg: tuple[tuple[float, float], ...] = (),
     ) -> "ShipParams":
         """Build from nondimensional indices K', T1', T2', T3', alpha' (deg^-2).
 
@@ -209,6 +230,7 @@ class ShipParams:
             rudder_max=rudder_max,
             pumps=pumps,
             note=note,
+            wind_f_deg=wind_f_deg,
         )
 
 

@@ -1,12 +1,13 @@
 """Synthetic closed-loop trials with a known virtual helmsman, for analysis tests."""
 import numpy as np
 
-from experiments.runner import operator_for, run_trial
+from experiments.lifecycle import run_trial, virtual_operator
 from experiments.trial_log import read_trial
-from experiments.trial_spec import TrialSpec
-from sim.presets import load_ship
-from sim.sea import load_sea
-from sim.ship import DEG
+from shipdata.seas import load_sea
+from shipdata.ships import load_ship
+from sim.units import DEG
+from specs.course import TrialSpec
+from specs.operators import operator_from_table
 
 
 def synthetic_trial(tmp, ship="A10-10", sea="heavy", seed=0, remnant_deg=0.0, duration=600.0,
@@ -16,9 +17,9 @@ def synthetic_trial(tmp, ship="A10-10", sea="heavy", seed=0, remnant_deg=0.0, du
                      trial=f"{ship}-{sea}-{disturbance}-{seed}-{remnant_deg}-{duration}",
                      ship=load_ship(ship), sea=load_sea(sea), duration_s=duration,
                      run_in_s=run_in, seed=seed, disturbance=disturbance,
-                     operator={"kind": kind, "remnant_rms_deg": remnant_deg})
+                     operator=operator_from_table({"kind": kind, "remnant_rms_deg": remnant_deg}))
     r = run_trial(spec, tmp)
-    return read_trial(r["path"]), operator_for(spec), spec
+    return read_trial(r["path"]), virtual_operator(spec), spec
 
 
 def analysed(log, run_in=60.0):

@@ -5,15 +5,24 @@ import math
 
 import numpy as np
 import pytest
-
-from analysis.allocation_study import (command_series, count_regions_by_sampling,
-                                       follow_rate_limited, run_method)
 from helpers import run_cli
-from sim.allocation import (AllocationError, ConventionalAllocator, ExplicitAllocator,
-                            QPAllocator, make_allocator)
-from sim.thrusters import LayoutError, Thruster, ThrusterLayout, load_layout
 
-DEG = math.pi / 180
+from analysis.allocation.study import (
+    command_series,
+    count_regions_by_sampling,
+    follow_rate_limited,
+    run_method,
+)
+from shipdata.dp import allocator_with_cache, load_layout, load_regions, save_regions
+from sim.dp.allocation import (
+    AllocationError,
+    ConventionalAllocator,
+    ExplicitAllocator,
+    QPAllocator,
+    make_allocator,
+)
+from sim.dp.thrusters import LayoutError, Thruster, ThrusterLayout
+from sim.units import DEG
 
 
 def layouts():
@@ -133,19 +142,19 @@ def test_bad_layouts_and_commands():
         load_layout().with_theta_max(100 * DEG)
     with pytest.raises(AllocationError, match="finite"):
         QPAllocator(load_layout()).allocate([0, np.nan, 0])
-    with pytest.raises(AllocationError, match="unknown allocator"):
+    with pytest.raises(AllocationError, match="allocator must be one of"):
         make_allocator("magic", load_layout())
 
 
 def test_explicit_regions_survive_save_and_load(tmp_path):
     lay = load_layout().with_theta_max(60 * DEG)
     ex = ExplicitAllocator.build(lay)
-    path = ex.save(tmp_path / "r.npz")
-    again = make_allocator("explicit", lay, cache=path)
+    path = save_regions(ex, tmp_path / "r.npz")
+    again = allocator_with_cache("explicit", lay, cache=path)
     t = np.random.default_rng(3).uniform(-1, 1, (100, 3))
     np.testing.assert_array_equal(again.allocate_batch(t)["T_ex"], ex.allocate_batch(t)["T_ex"])
     with pytest.raises(LayoutError, match="another layout"):
-        ExplicitAllocator.load(load_layout().with_theta_max(90 * DEG), path)
+        load_regions(load_layout().with_theta_max(90 * DEG), path)
 
 
 def test_comparison_energy_order_sectors_and_follower():
@@ -155,7 +164,7 @@ def test_comparison_energy_order_sectors_and_follower():
     runs = {d: run_method(str(d), ExplicitAllocator.build(base.with_theta_max(d * DEG)), t, taus)
             for d in (90, 60)}
     # Table 2's order: narrower sectors cost energy; no constraint is cheapest
-    assert conv.energy < runs[90].energy < runs[60].energy
+    assert conv.thrust_cost < runs[90].thrust_cost < runs[60].thrust_cost
     assert np.max(conv.max_abs_theta_deg(base)) > 170          # swings round freely
     for d, r in runs.items():
         assert np.max(r.max_abs_theta_deg(base)) <= d + 1e-6     # stays in its sector

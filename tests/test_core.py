@@ -1,14 +1,16 @@
 """The fixed-step core against python-control, its limits, batch and determinism."""
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
-from dataclasses import replace
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from analysis.ship_response import plant_tf
+from shipdata.ships import load_ship
 from sim.core import BatchSimulation, Simulation
-from sim.presets import load_ship
-from sim.ship import DEG
+from sim.units import DEG
 
 
 def linear(ship):

@@ -2,14 +2,17 @@
 import control
 import numpy as np
 import pytest
-
-from analysis.describing_function import (IdentificationError, estimate_describing_function,
-                                          multisine_describing_function)
-from analysis.loop import crossover, loop_measures
 from analysis_helpers import analysed, errors, synthetic_trial
+
+from analysis.helmsman.describing_function import (
+    IdentificationError,
+    estimate_describing_function,
+    multisine_describing_function,
+)
+from analysis.helmsman.loop import crossover, loop_measures
+from analysis.ship_response import plant_tf
 from sim.disturbance import MultisineDesign
 from sim.frequency import plant_phase, plant_response
-from analysis.ship_response import plant_tf
 
 
 def test_fourier_method_on_a_multisine_trial_is_within_1db_10deg(tmp_path):
@@ -82,15 +85,16 @@ def test_confidence_band_covers_truth_90_percent_over_50_seeds(tmp_path):
 
 
 def test_replayed_log_gives_identical_results(tmp_path):
-    from analysis.trial_analysis import analyze_trial
-    from experiments.replay import replay_trial
+    from analysis.helmsman.trial import analyze_trial
+    from experiments import kinds
+    from experiments.replay import replay_log
     from experiments.trial_log import read_trial
 
     log, _, spec = synthetic_trial(tmp_path / "a", remnant_deg=0.5)
-    replay_trial(log.folder, out_dir=tmp_path / "b")
+    replay_log(log.folder, out_dir=tmp_path / "b")
     again = read_trial(next((tmp_path / "b").rglob("trial.json")).parent)
-    a1 = analyze_trial(log.frame, log.meta).to_dict()
-    a2 = analyze_trial(again.frame, again.meta).to_dict()
+    a1 = analyze_trial(log.frame, spec, log.meta).to_dict()
+    a2 = analyze_trial(again.frame, kinds.spec_from_meta(again.meta), again.meta).to_dict()
     for k in ("rms_heading_deg", "crossover_rad_s", "phase_margin_deg", "gain_db", "phase_deg"):
         assert a1[k] == a2[k]
 

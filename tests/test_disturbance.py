@@ -2,13 +2,18 @@
 import numpy as np
 import pytest
 
-from analysis.spectral import compare_band_powers, psd
-from sim.disturbance import (design_multisine, multisine_series, random_phase_series,
-                             yaw_disturbance_spectrum)
-from sim.presets import load_ship
-from sim.sea import SeaStateError, load_sea
-from sim.spectra import SpectrumError, TabulatedRAO, default_yaw_rao
-from sim.ship import DEG
+from analysis.helmsman.cross_spectra import compare_band_powers, psd
+from shipdata.seas import load_sea
+from shipdata.ships import load_ship
+from sim.disturbance import (
+    design_multisine,
+    multisine_series,
+    random_phase_series,
+    yaw_disturbance_spectrum,
+)
+from sim.sea import SeaStateError
+from sim.sea_spectra import SpectrumError, TabulatedRAO, default_yaw_rao
+from sim.units import DEG
 
 CASES = [("E10-10", "standard"), ("E10-10", "standard-120"), ("A40-10", "heavy"),
          ("E50-25", "wind-only"), ("D5-10", "heavy")]

@@ -7,10 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sim.allocation import make_allocator
-from sim.dp import run_dp
-from sim.dp_catalog import load_dp_layout, load_weather
-from sim.thrusters import load_layout
+from shipdata.dp import load_dp_layout, load_layout, load_weather
+from sim.dp.allocation import make_allocator
+from sim.dp.plant import run_dp
 
 LAYOUT = load_dp_layout("dp60")
 ENVS = {"calm": load_weather("calm"), "moderate": load_weather("moderate")}
@@ -57,7 +56,7 @@ def test_dp_run_is_deterministic():
 
 def test_current_variation_is_a_stationary_first_order_process():
     """Gauss-Markov current: the mean and rms as configured, autocorrelation exp(-lag/T)."""
-    from sim.vessel import Environment, current_series
+    from sim.dp.vessel import Environment, current_series
 
     env = Environment(current_mps=0.3, current_variation_mps=0.05, current_time_s=30.0)
     rng = np.random.default_rng(3)

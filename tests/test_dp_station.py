@@ -9,12 +9,12 @@ os.environ["SDL_AUDIODRIVER"] = "dummy"
 import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 import pytest  # noqa: E402
+from helpers import run_cli, write_protocol  # noqa: E402
 
 from experiments.protocol import load_protocol  # noqa: E402
 from experiments.trial_log import read_trial  # noqa: E402
-from helpers import run_cli, write_protocol  # noqa: E402
 from ui.clock import FrameClock  # noqa: E402
-from ui.dp_input import DPHumanInput  # noqa: E402
+from ui.input.dp import DPHumanInput  # noqa: E402
 from ui.station import Station  # noqa: E402
 
 TRIAL = ('[[block.trial]]\nname = "hold"\nkind = "dp"\nallocator = "explicit"\nsector_deg = 60.0\n'
@@ -58,7 +58,7 @@ def run_station(tmp_path, joystick, schedule, frames):
     study = load_protocol(write_protocol(tmp_path / "p.toml", TRIAL))
     st = Station(study, tmp_path / "study", participant="P001", size=(800, 600), clock=FrameClock(),
                  script=at(schedule), fps=None)
-    st._open_joystick = lambda: joystick
+    st.open_joystick = lambda index: joystick
     results = st.run(max_frames=frames)
     return st, results, read_trial(tmp_path / "study" / "P001" / "01-main-hold")
 
@@ -142,7 +142,7 @@ def test_dp_axes_option_maps_a_gamepad_right_stick(tmp_path):
     st = Station(study, tmp_path / "study", participant="P001", size=(800, 600), clock=FrameClock(),
                  script=at({1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)]}), fps=None,
                  dp_axes=(1, 0, 3))
-    st._open_joystick = lambda: joy
+    st.open_joystick = lambda index: joy
     st.run(max_frames=1300)
     log = read_trial(tmp_path / "study" / "P001" / "01-main-hold")
     assert log.meta["helm"]["axes"] == [1, 0, 3] and log.meta["helm"]["device"] == "joystick"

@@ -7,18 +7,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import run_cli, write_protocol
 
-from analysis.dp_analysis import allocator_table, analyze_dp_trial, count_reversals
+from analysis.dp.trial import allocator_table, analyze_dp_trial, count_reversals
+from experiments import kinds
 from experiments.batch import batch_specs, participant_ids, run_batch
 from experiments.catalogue import Catalogue
-from experiments.dp_session import dp_columns
+from experiments.kinds.dp.session import dp_columns
+from experiments.lifecycle import run_trial
 from experiments.protocol import ProtocolError, load_protocol
-from experiments.runner import run_trial
 from experiments.trial_log import SAMPLES, read_trial
-from helpers import run_cli, write_protocol
-from sim.allocation import make_allocator
-from sim.dp import run_dp
-from sim.dp_catalog import LAYOUT_FILES, load_dp_layout, load_vessel, load_weather
+from shipdata.dp import LAYOUT_FILES, load_dp_layout, load_vessel, load_weather
+from sim.dp.allocation import make_allocator
+from sim.dp.plant import run_dp
 
 DP = ('[[block.trial]]\nname = "{n}"\nkind = "dp"\nallocator = "{a}"\n{extra}'
       'weather = "{w}"\nduration_s = {d}\nrun_in_s = 20.0\nstart_offset = [2.0, -1.0, 2.0]\n')
@@ -148,12 +149,12 @@ def test_dp_analysis_matches_the_run_it_logged(tmp_path):
     spec = load_protocol(dp_protocol(tmp_path, weather="calm")).trials_for("P001")[0]
     res = run_trial(spec, tmp_path / "s")
     log = read_trial(res["path"])
-    a = analyze_dp_trial(log.frame, log.meta)
+    a = analyze_dp_trial(log.frame, spec, log.meta)
     ref = run_dp(make_allocator(spec.allocator, spec.layout), spec.weather, spec.duration_s,
                  spec.dt, spec.seed, spec.target, spec.eta0, spec.vessel)
     late = ref.t >= spec.run_in_s - 1e-9
     J = np.linalg.norm(ref.T_ex[late], axis=1).sum() * spec.dt
-    assert a.metrics["energy_J"] == pytest.approx(J, rel=1e-9)
+    assert a.metrics["thrust_cost"] == pytest.approx(J, rel=1e-9)
     slew = ref.at_slew_limit[late].sum() * spec.dt / 3
     assert a.metrics["slew_limit_s"] == pytest.approx(slew)
     pos = ref.position_error(spec.target)[late]
@@ -173,7 +174,7 @@ def test_analyze_reports_dp_trials_per_allocator(tmp_path):
     with Catalogue(study) as cat:
         df = cat.frame()
     assert set(df.kind) == {"dp"} and set(df.allocator) == {"conventional", "explicit 60"}
-    assert df.rms_position_m.notna().all() and df.energy_J.gt(0).all()
+    assert df.rms_position_m.notna().all() and df.thrust_cost.gt(0).all()
 
 
 def test_batch_compares_allocators_over_varied_seeds(tmp_path):
@@ -185,7 +186,7 @@ def test_batch_compares_allocators_over_varied_seeds(tmp_path):
     analyses = []
     for r in results:
         log = read_trial(r["path"])
-        analyses.append(analyze_dp_trial(log.frame, log.meta))
+        analyses.append(analyze_dp_trial(log.frame, kinds.spec_from_meta(log.meta), log.meta))
     table = allocator_table(analyses)
     assert list(table.trials) == [3, 3] and table.rms_position_m_sd.gt(0).all()
 
@@ -203,11 +204,11 @@ def test_vary_seed_keeps_trials_that_share_a_seed_paired(tmp_path):
 
 def test_a_running_dp_log_is_readable_before_it_is_finished(tmp_path):
     """Crash safety as for course keeping: the samples synced so far read back."""
-    from experiments.dp_session import DPSession
-    from experiments.runner import operator_for
+    from experiments.kinds.dp.session import DPSession
+    from experiments.lifecycle import virtual_operator
 
     spec = load_protocol(dp_protocol(tmp_path)).trials_for("P001")[0]
-    session = DPSession(spec, tmp_path / "t", operator_for(spec)).open()
+    session = DPSession(spec, tmp_path / "t", virtual_operator(spec)).open()
     for _ in range(100):
         session.step()
     session.writer._sync()

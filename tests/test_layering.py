@@ -1,5 +1,16 @@
-"""The import rules of GUIDE.md: sim is pure physics; analysis never imports ui;
-pygame lives only in ui."""
+"""The import rules of the README's "Layout": data flows protocol -> typed spec ->
+simulation -> log -> analysis, and each package imports only what is below it.
+
+- ``sim``: physics only (numpy, scipy; quadprog for the allocation QP reference): no
+  files (no ``open``, tomllib, csv, json, pathlib), no wall clock, no global RNG, no
+  loaders and nothing above it;
+- ``shipdata``: the data files and their loaders, on top of sim only;
+- ``specs``: typed trial specs, on sim and shipdata only;
+- ``analysis``: never experiments, ui, cli or pygame;
+- ``experiments``: never ui, cli or pygame (a kind names its screen as a string);
+- ``ui``: the only package importing pygame; never cli;
+- ``cli``: argparse and printing; never pygame.
+"""
 import ast
 from pathlib import Path
 
@@ -7,13 +18,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# sim is numpy/scipy only, with one exception: the allocation module's online QP
-# reference (quadprog).
+ABOVE_SIM = {"shipdata", "specs", "analysis", "experiments", "ui", "cli", "main"}
 FORBIDDEN = {
-    "sim": {"pygame", "control", "matplotlib", "pandas", "analysis", "ui", "experiments",
-            "time", "random", "datetime"},
-    "analysis": {"pygame", "ui", "experiments"},
-    "experiments": {"pygame"},
+    "sim": ABOVE_SIM | {"pygame", "control", "matplotlib", "pandas", "time", "random",
+                        "datetime", "tomllib", "csv", "json", "pathlib", "os"},
+    "shipdata": ABOVE_SIM - {"shipdata"} | {"pygame", "control", "matplotlib", "pandas"},
+    "specs": {"analysis", "experiments", "ui", "cli", "main", "pygame", "matplotlib", "pandas"},
+    "analysis": {"pygame", "ui", "experiments", "cli", "main"},
+    "experiments": {"pygame", "ui", "cli", "main"},
+    "ui": {"cli", "main"},
+    "cli": {"pygame"},
 }
 
 
@@ -37,9 +51,30 @@ def test_package_imports_follow_the_layering(package):
     assert not {k: v for k, v in bad.items() if v}
 
 
-def test_sim_uses_no_global_random_state():
+def test_every_package_has_a_rule():
+    packages = {p.parent.name for p in ROOT.glob("*/__init__.py")} - {"tests", "benchmarks"}
+    assert packages == set(FORBIDDEN), packages ^ set(FORBIDDEN)
+
+
+def test_sim_opens_no_files_and_uses_no_global_random_state():
     for f in (ROOT / "sim").rglob("*.py"):
         text = f.read_text(encoding="utf-8")
+        calls = {n.func.id for n in ast.walk(ast.parse(text))
+                 if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+        assert "open" not in calls, f"{f.name} opens a file"
         for pattern in ("np.random.seed", "np.random.normal", "np.random.uniform",
-                        "np.random.rand"):
+                        "np.random.rand", ".read_text(", ".write_text(", "np.load(", "np.savez("):
             assert pattern not in text, f"{f.name} uses {pattern}"
+
+
+def test_one_definition_of_deg_and_wrap_angle():
+    found = {"DEG": [], "wrap_angle": []}
+    for package in FORBIDDEN:
+        for f in (ROOT / package).rglob("*.py"):
+            for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.Assign) and any(
+                        isinstance(t, ast.Name) and t.id == "DEG" for t in node.targets):
+                    found["DEG"].append(str(f.relative_to(ROOT)))
+                if isinstance(node, ast.FunctionDef) and node.name == "wrap_angle":
+                    found["wrap_angle"].append(str(f.relative_to(ROOT)))
+    assert found == {"DEG": ["sim/units.py"], "wrap_angle": ["sim/units.py"]}

@@ -2,9 +2,9 @@
 from collections import Counter
 
 import pytest
+from helpers import run_cli, write_protocol
 
 from experiments.protocol import DEFAULT_PROTOCOL, ProtocolError, load_protocol, williams_row
-from helpers import run_cli, write_protocol
 
 TRIAL = '[[block.trial]]\nname = "{n}"\nship = "{s}"\nduration_s = 60.0\nrun_in_s = 10.0\n'
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from analysis.ship_response import plant_tf
+from shipdata.ships import load_ship
 from sim.frequency import phase_compensation, plant_phase, plant_response
-from sim.presets import load_ship
-from sim.ship import DEG
+from sim.units import DEG
 
 # Table 2.2, last column, magnitude (the A40 signs are discussed in the seed README).
 TABLE_2_2 = {"A10-4": 6.07, "A10-10": 13.87, "A10-20": 22.17,

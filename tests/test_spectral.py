@@ -3,8 +3,13 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from analysis.spectral import (SpectralError, blackman_tukey, cross_spectra, default_nperseg,
-                               psd)
+from analysis.helmsman.cross_spectra import (
+    SpectralError,
+    blackman_tukey,
+    cross_spectra,
+    default_nperseg,
+    psd,
+)
 
 
 def ar1(n, a, seed):

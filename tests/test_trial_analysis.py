@@ -3,15 +3,16 @@ import json
 
 import numpy as np
 import pytest
-
-from analysis.chart import difficulty_grid, k_nd_for_width
-from analysis.scores import course_keeping_scores, rudder_reversals
-from analysis.trial_analysis import analyze_trial
-from experiments.catalogue import Catalogue
 from helpers import run_cli
+
+from analysis.helmsman.chart import difficulty_grid, k_nd_for_width
+from analysis.helmsman.scores import course_keeping_scores, rudder_reversals
+from analysis.helmsman.trial import analyze_trial
+from experiments import kinds
+from experiments.catalogue import Catalogue
+from shipdata.ships import load_ship
 from sim.frequency import phase_compensation
-from sim.presets import load_ship
-from sim.ship import DEG
+from sim.units import DEG
 
 REQUIRED = ("trial", "ship", "theta_c_deg", "omega_theta_c", "crossover_rad_s",
             "phase_margin_deg", "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg",
@@ -82,7 +83,7 @@ def test_nan_samples_are_reported_rest_still_analysed(study, tmp_path):
     log = read_trial(study / "virtual-1" / "02-main-A10-10")
     f = log.frame.copy()
     f.loc[3000, "heading_error_deg"] = np.nan
-    a = analyze_trial(f, log.meta).to_dict()
+    a = analyze_trial(f, kinds.spec_from_meta(log.meta), log.meta).to_dict()
     assert a["rms_heading_deg"] is not None and a["crossover_rad_s"] is None
     assert any("NaN" in n for n in a["notes"])
 

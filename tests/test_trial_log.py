@@ -10,19 +10,19 @@ import time
 import numpy as np
 import pytest
 
-from experiments.trial_log import (COLUMNS, PART, SAMPLES, SIDECAR, TrialLogError,
-                                   TrialLogWriter, read_trial)
+from experiments.kinds.course.session import COLUMNS, course_row
+from experiments.trial_log import PART, SAMPLES, SIDECAR, TrialLogError, TrialLogWriter, read_trial
 
 
 def write_log(folder, n=50, seed=0, close="complete"):
     rng = np.random.default_rng(seed)
     data = rng.normal(size=(n, 7)) * [1, 0.1, 0.1, 0.01, 0.3, 0.2, 0.003]
-    w = TrialLogWriter(folder, {"spec": {"trial": "x"}}).open()
+    w = TrialLogWriter(folder, {"spec": {"trial": "x"}}, columns=COLUMNS, dt=0.05).open()
     for k, row in enumerate(data):
         if k == 3:
             w.event("pause")
             w.event("resume")
-        w.write(k * 0.05, *row[1:], device_raw=row[0])
+        w.write_row(course_row(k * 0.05, *row[1:], device_raw=row[0]))
     if close:
         w.close(close)
     return data, w
@@ -111,15 +111,16 @@ def test_existing_log_is_not_overwritten(tmp_path):
 
 WRITER = r"""
 import sys, time
+from experiments.kinds.course.session import COLUMNS, course_row
 from experiments.trial_log import TrialLogWriter
 folder, start_file = sys.argv[1], sys.argv[2]
-w = TrialLogWriter(folder, {"spec": {}}).open()
+w = TrialLogWriter(folder, {"spec": {}}, columns=COLUMNS, dt=0.05).open()
 t0 = time.monotonic()
 open(start_file, "w").write("started")
 k = 0
 while True:                                  # 20 samples per second of wall time, t_s = elapsed
     t = time.monotonic() - t0
-    w.write(t, 0.1, 0.0, 0.0, 0.01, 0.0, 0.0)
+    w.write_row(course_row(t, 0.1, 0.0, 0.0, 0.01, 0.0, 0.0))
     k += 1
     time.sleep(max(0.0, t0 + k * 0.05 - time.monotonic()))
 """

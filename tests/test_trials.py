@@ -9,13 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT, run_cli, write_protocol
 
 from experiments.batch import batch_specs, participant_ids, run_batch
 from experiments.catalogue import Catalogue
+from experiments.kinds.course.session import CourseSession as TrialSession
+from experiments.lifecycle import run_trial
 from experiments.protocol import load_protocol
-from experiments.runner import TrialSession, run_trial
 from experiments.trial_log import SAMPLES, read_trial
-from helpers import ROOT, run_cli, write_protocol
 
 SHORT = ('[[block.trial]]\nname = "{n}"\nship = "{s}"\nsea = "heavy"\nduration_s = {d}\n'
          'run_in_s = 10.0\n')
@@ -116,15 +117,19 @@ def test_kill_9_during_simulate_then_resume(tmp_path):
 WRITER = r"""
 import sys
 from pathlib import Path
+from dataclasses import replace
+from experiments.adhoc import single_trial_spec
 from experiments.catalogue import Catalogue
-from experiments.trial_log import write_json_atomic
+from experiments.trial_log import FORMAT_VERSION, write_json_atomic
 study, tag = Path(sys.argv[1]), sys.argv[2]
+base = single_trial_spec("A10-10", "calm", 10.0)
 with Catalogue(study) as cat:
     for i in range(60):
         d = study / tag / f"{i:03d}"
         d.mkdir(parents=True)
+        spec = replace(base, participant=tag, sequence=i, trial=str(i))
         meta = {"key": f"{tag}/{i:03d}", "status": "complete", "n_samples": i,
-                "spec": {"participant": tag, "sequence": i, "trial": str(i)}}
+                "format_version": FORMAT_VERSION, "spec": spec.to_dict()}
         write_json_atomic(d / "trial.json", meta)
         cat.record(d, meta)
 """

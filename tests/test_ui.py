@@ -8,13 +8,13 @@ os.environ["SDL_AUDIODRIVER"] = "dummy"
 import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 import pytest  # noqa: E402
+from helpers import run_cli, write_protocol  # noqa: E402
 
 from experiments.catalogue import Catalogue  # noqa: E402
 from experiments.protocol import load_protocol  # noqa: E402
 from experiments.trial_log import read_trial  # noqa: E402
-from helpers import run_cli, write_protocol  # noqa: E402
 from ui.clock import FixedStepClock, FrameClock  # noqa: E402
-from ui.helm_input import Calibration, load_calibration, save_calibration  # noqa: E402
+from ui.input.calibration import Calibration, load_calibration, save_calibration  # noqa: E402
 from ui.station import Station, layout  # noqa: E402
 
 TRIALS = ('[[block.trial]]\nname = "one"\nship = "A10-10"\nsea = "heavy"\nduration_s = 20.0\n'
@@ -105,7 +105,7 @@ class FakeJoystick:
 
 def test_joystick_trial_and_unplug_mid_trial(tmp_path, monkeypatch):
     joy = FakeJoystick(list(np.linspace(0, 0.5, 20)) + [0.5] * 10000)
-    monkeypatch.setattr(Station, "_open_joystick", lambda self: joy)
+    monkeypatch.setattr(Station, "open_joystick", lambda self, index: joy)
     sched = {1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)],
              400: [pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=0)],
              500: [key(pygame.K_SPACE)],            # device still missing: stays paused
@@ -176,6 +176,7 @@ def test_trial_without_display_is_a_clear_error():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     import subprocess
     import sys
+
     from helpers import ROOT
     p = subprocess.run([sys.executable, "main.py", "trial"], cwd=ROOT, capture_output=True,
                        text=True, env=env, timeout=60)
@@ -183,7 +184,7 @@ def test_trial_without_display_is_a_clear_error():
 
 
 def test_calibration_screen_records_centre_left_right(tmp_path, monkeypatch):
-    from ui.station import calibrate
+    from ui.input.calibration import calibrate
 
     pygame.display.init()
     pygame.font.init()

@@ -5,17 +5,24 @@ import json
 import control
 import numpy as np
 import pytest
-
-from analysis.weather_adjust import (backlash_reduction_seed, describing_function_of,
-                                     dual_input_df, kochenburger, numeric_df, oscillation_grid,
-                                     steering_reduction)
-from analysis.weather_time import simulate_oscillation
 from helpers import run_cli
-from sim.controllers import Observation, make_operator
-from sim.presets import load_ship
+
+from analysis.autopilot.check_weather_adjust import simulate_oscillation
+from analysis.autopilot.weather_adjust_loss import (
+    backlash_reduction_seed,
+    describing_function_of,
+    dual_input_df,
+    kochenburger,
+    numeric_df,
+    oscillation_grid,
+    steering_reduction,
+)
+from shipdata.ships import load_ship
+from sim.controllers import Observation
+from sim.operator_params import AutopilotParams, make_operator
+from sim.units import DEG
 from sim.weather_adjust import Backlash, DeadBand, DualGain
 
-DEG = np.pi / 180
 AMPS = [1.2, 1.5, 2.0, 3.0, 5.0, 10.0]
 
 
@@ -109,8 +116,8 @@ def test_oscillation_grid_equals_pointwise():
 
 def test_autopilot_with_weather_adjust_in_the_controller():
     ship = load_ship("E10-10")
-    op = make_operator("autopilot", ship, Kp=1.0, TD=20.0, weather_adjust="deadband",
-                       wa_width=2 * DEG)
+    op = make_operator(AutopilotParams(Kp=1.0, TD_s=20.0, weather_adjust="deadband",
+                                       wa_width_rad=2 * DEG), ship)
     assert op.command(Observation(0, 0.0, 1 * DEG, 0.0, 0.0)) == 0.0       # inside the band
     assert op.command(Observation(0, 0.0, 5 * DEG, 0.0, 0.0)) == pytest.approx(3 * DEG)
     assert op.params()["weather_adjust"] == {"kind": "deadband", "a": 2 * DEG}
@@ -136,11 +143,11 @@ def test_nonlinear_power_loss_prediction_against_simulation():
     standard sea; r'^2 from the full rate, as ch. 5.3). Measured: within 10% at TD = 20 and
     50 s; at TD = 10 s the simulation is lower (the waves shrink the oscillation, the
     dual-input effect; the seed also finds its largest error there)."""
-    from analysis.autopilot import frequency_grid, mean_squares, weights_for_ship
-    from analysis.weather_adjust import oscillation_loss, reduced_loss
-    from analysis.weather_time import simulate_loop_mean_squares
+    from analysis.autopilot.check_weather_adjust import simulate_loop_mean_squares
+    from analysis.autopilot.power_loss import frequency_grid, mean_squares, weights_for_ship
+    from analysis.autopilot.weather_adjust_loss import oscillation_loss, reduced_loss
+    from shipdata.seas import load_sea
     from sim.disturbance import random_phase_series, yaw_disturbance_spectrum
-    from sim.sea import load_sea
 
     ship = load_ship("E10-10")
     w = weights_for_ship(ship)
@@ -166,7 +173,7 @@ def test_nonlinear_power_loss_prediction_against_simulation():
 
 
 def test_interference_term_of_5_33():
-    from analysis.weather_time import interference_corrected
+    from analysis.autopilot.check_weather_adjust import interference_corrected
 
     t = np.linspace(0, 2000, 200001)
     w0 = 0.05

@@ -13,15 +13,12 @@ from pathlib import Path
 
 import pygame
 
-from .station import Station
+from .screens import screen_for
+from .station import State, Station
 
 __all__ = ["render_screens", "SIZES"]
 
 SIZES = ((1024, 768), (1920, 1080))
-SCRIPTS = {  # (key, seconds held, seconds after) before the trial screenshot, per trial kind
-    "course": ((pygame.K_RIGHT, 1.2, 8.0), (pygame.K_LEFT, 0.6, 4.0)),
-    "dp": ((pygame.K_w, 0.6, 0.0), (pygame.K_d, 0.4, 0.0), (pygame.K_e, 0.3, 14.0)),
-}
 
 
 class FakeClock:
@@ -67,7 +64,7 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             st.update(0.5)
             shot("04-countdown")
             st.update(3.0)
-            for k, held, after in SCRIPTS[st.spec.kind if st.session is None else st.session.spec.kind]:
+            for k, held, after in screen_for(st.spec).screenshot_keys:
                 st.handle(key(k))
                 run(held)
                 st.handle(pygame.event.Event(pygame.KEYUP, key=k, mod=0))
@@ -79,7 +76,7 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             st.handle(key(pygame.K_ESCAPE))
             shot("07-confirm-abort")
             st.handle(key(pygame.K_n))
-            st.state = "device_lost"
+            st.state = State.DEVICE_LOST
             st.fsclock.pause()
             shot("08-device-lost")
             st.handle(key(pygame.K_k))
@@ -87,9 +84,9 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             st.handle(key(pygame.K_y))
             shot("09-rest")
             st.last_feedback = 1.23
-            st.state = "feedback"
+            st.state = State.FEEDBACK
             shot("10-feedback")
-            st.state = "end"
+            st.state = State.END
             shot("11-end")
         pygame.display.quit()
     return saved

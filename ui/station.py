@@ -1,9 +1,11 @@
-"""The station: trial flow for volunteers and the real-time loop.
+"""The station: trial flow for volunteers and the real-time loop, as a small state
+machine (:class:`State`, the key table :data:`KEYS`) around the one trial life cycle
+(experiments.lifecycle) that headless runs use too.
 
 The flow is the same for every kind of trial; what is on screen during a trial and
-which input is read come from the trial's screen (:data:`SCREENS`): the
-helm-and-compass screen for course keeping (ui.course_screen), the plan-view DP
-screen for dynamic positioning (ui.dp_screen).
+which input is read come from the trial's screen (ui.screens, found through its
+kind): the helm-and-compass screen for course keeping, the plan-view DP screen for
+dynamic positioning.
 
 Flow (driven by the protocol): participant id -> instructions -> for each trial:
 ready (trial name, SPACE) -> countdown -> trial -> feedback (optional) -> rest ->
@@ -24,26 +26,56 @@ from __future__ import annotations
 
 import math
 import time
+from enum import Enum
 from pathlib import Path
 
 import pygame
 
-from experiments.catalogue import Catalogue
-from experiments.runner import is_complete, move_aside, trial_folder
+from experiments import kinds
+from experiments.lifecycle import TrialLifecycle
 
 from .clock import FixedStepClock
-from .course_screen import CourseKeepingScreen, layout
-from .dp_screen import DPScreen
-from .helm_input import Calibration, load_calibration, save_calibration
-from .instruments import COLORS, text
+from .drawing.instruments import COLORS, text
+from .input.devices import open_joystick
+from .screens import screen_for
+from .screens.course import layout
 
-__all__ = ["Station", "layout", "SCREENS"]
+__all__ = ["Station", "State", "KEYS", "layout", "run_session"]
 
 COUNTDOWN_S = 3.0
 
 
-SCREENS = {"course": CourseKeepingScreen, "dp": DPScreen}
-"""The trial screen of each kind of trial spec."""
+class State(Enum):
+    PARTICIPANT = "participant"
+    INSTRUCTIONS = "instructions"
+    READY = "ready"
+    COUNTDOWN = "countdown"
+    RUNNING = "running"
+    PAUSED = "paused"
+    CONFIRM_ABORT = "confirm_abort"
+    DEVICE_LOST = "device_lost"
+    FEEDBACK = "feedback"
+    REST = "rest"
+    CONFIRM_QUIT = "confirm_quit"
+    END = "end"
+
+
+IN_TRIAL = (State.RUNNING, State.PAUSED, State.CONFIRM_ABORT, State.DEVICE_LOST)
+"""States with an open trial session (its screen is drawn, its clock advanced)."""
+
+KEYS = {
+    State.INSTRUCTIONS: {pygame.K_SPACE: "_begin", pygame.K_ESCAPE: "_ask_quit"},
+    State.READY: {pygame.K_SPACE: "_start_countdown", pygame.K_ESCAPE: "_ask_quit"},
+    State.REST: {pygame.K_SPACE: "_rest_done", pygame.K_ESCAPE: "_ask_quit"},
+    State.CONFIRM_QUIT: {pygame.K_y: "_end", pygame.K_n: "_back", pygame.K_ESCAPE: "_back"},
+    State.RUNNING: {pygame.K_p: "_pause", pygame.K_ESCAPE: "_ask_abort"},
+    State.PAUSED: {pygame.K_p: "_resume", pygame.K_SPACE: "_resume"},
+    State.CONFIRM_ABORT: {pygame.K_y: "_abort", pygame.K_n: "_resume", pygame.K_ESCAPE: "_resume"},
+    State.DEVICE_LOST: {pygame.K_k: "_keyboard_fallback", pygame.K_SPACE: "_resume_if_connected"},
+    State.FEEDBACK: {pygame.K_SPACE: "_after_feedback"},
+    State.END: {pygame.K_SPACE: "_close", pygame.K_ESCAPE: "_close", pygame.K_RETURN: "_close"},
+}
+"""The transition table: in a state, a key calls a Station method (its transition)."""
 
 
 class Station:
@@ -67,7 +99,7 @@ class Station:
     fps : float or None
         Frame pacing (None: as fast as possible, for tests and benchmarks).
     dp_axes : (int, int, int) or None
-        Joystick axes for the DP command (X, Y, N); None: ui.dp_input.AXES.
+        Joystick axes for the DP command (X, Y, N); None: ui.input.dp.AXES.
     """
 
     def __init__(self, study, out_dir: Path, participant: str | None = None,
@@ -76,6 +108,7 @@ class Station:
                  calibration_path: Path | None = None, dp_axes=None):
         self.study = study
         self.out_dir = Path(out_dir)
+        self.life = TrialLifecycle(self.out_dir)
         self.participant = participant
         self.clock = clock
         self.script = script
@@ -89,12 +122,13 @@ class Station:
         pygame.joystick.init()
         self.screen = pygame.display.set_mode((0, 0) if fullscreen else size, flags)
         pygame.display.set_caption(f"Helm station - {study.name}")
-        self.state = "participant" if participant is None else "instructions"
+        self.state = State.PARTICIPANT if participant is None else State.INSTRUCTIONS
+        self._return = self.state
         self.typed = ""
         self.specs = [] if participant is None else study.trials_for(participant)
         self.index = 0
         self.session = None
-        self.view = None          # the running trial's screen (SCREENS)
+        self.view = None          # the running trial's screen (ui.screens)
         self.helm = None
         self.fsclock: FixedStepClock | None = None
         self.countdown = 0.0
@@ -106,63 +140,115 @@ class Station:
         self.results: list[dict] = []
         self.running = True
         self._sq_err = [0.0, 0]
+        self._max_lag = 0.0
         self._pacer = pygame.time.Clock()
 
     # ------------------------------------------------------------------ trials
+    def open_joystick(self, index: int | None):
+        """The joystick a trial asked for (tests replace this with a fake)."""
+        return open_joystick(index)
+
     @property
     def spec(self):
         return self.specs[self.index] if self.index < len(self.specs) else None
 
-    def _open_joystick(self):
-        if pygame.joystick.get_count() == 0:
-            return None
-        idx = self.device_index or 0
-        if idx >= pygame.joystick.get_count():
-            return None
-        return pygame.joystick.Joystick(idx)
-
     def _skip_complete(self) -> None:
-        while self.spec is not None and is_complete(trial_folder(self.out_dir, self.spec)):
+        while self.spec is not None and self.life.is_done(self.spec):
             self.index += 1
 
     def start_trial(self) -> None:
         spec = self.spec
-        folder = trial_folder(self.out_dir, spec)
-        if folder.exists():
-            move_aside(folder)
-        self.view = SCREENS[spec.kind](self, spec)
+        self.view = screen_for(spec)(self, spec)
         self.helm = self.view.helm
-        self.session = self.view.open_session(folder)
+        self.session = self.life.open(spec, self.helm, helm_info=self.view.helm_info(),
+                                      extra_meta={"interface": self.view.interface})
+        self.view.on_open(self.session)
         self.fsclock = FixedStepClock(spec.dt, target_fps=self.fps or 60.0)
         self._sq_err = [0.0, 0]
         self._max_lag = 0.0
-        self.state = "running"
+        self.state = State.RUNNING
 
     def finish_trial(self, status: str) -> None:
         stats = self.fsclock.stats()
         stats["max_step_lag_s"] = self._max_lag
-        meta = self.session.finish(status, realtime=stats)
-        with Catalogue(self.out_dir) as cat:
-            cat.record(self.session.folder, meta)
+        self.life.finish(self.session, status, realtime=stats)
         rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else float("nan")
         self.last_feedback = rms
-        self.results.append({"trial": self.spec.trial, "kind": self.spec.kind, "status": status,
-                             self.view.score_name: rms, "path": str(self.session.folder), **stats})
-        self.session = None
         spec = self.spec
+        self.results.append({"trial": spec.trial, "kind": spec.kind, "status": status,
+                             kinds.kind_of(spec).score_name: rms,
+                             "score_label": self.view.result_label.format(rms),
+                             "path": str(self.session.folder), **stats})
+        self.session = None
         self.index += 1
         self._skip_complete()
         if status == "complete" and spec.feedback:
-            self.state = "feedback"
+            self.state = State.FEEDBACK
         else:
             self._after_trial(spec)
 
     def _after_trial(self, spec) -> None:
         if self.spec is None:
-            self.state = "end"
+            self.state = State.END
         else:
             self.rest_left = spec.rest_s
-            self.state = "rest" if spec.rest_s > 0 else "ready"
+            self.state = State.REST if spec.rest_s > 0 else State.READY
+
+    # ------------------------------------------------------------ transitions
+    def _begin(self) -> None:
+        self._skip_complete()
+        self.state = State.READY if self.spec is not None else State.END
+
+    def _start_countdown(self) -> None:
+        self.countdown, self.state = COUNTDOWN_S, State.COUNTDOWN
+
+    def _ask_quit(self) -> None:
+        self.state, self._return = State.CONFIRM_QUIT, self.state
+
+    def _end(self) -> None:
+        self.state = State.END
+
+    def _back(self) -> None:
+        self.state = self._return
+
+    def _pause(self) -> None:
+        self.state = State.PAUSED
+        self.fsclock.pause()
+        self.session.event("pause")
+
+    def _ask_abort(self) -> None:
+        self.state = State.CONFIRM_ABORT
+        self.fsclock.pause()
+        self.session.event("pause")
+
+    def _abort(self) -> None:
+        self.session.event("abort")
+        self.finish_trial("aborted")
+
+    def _resume(self) -> None:
+        self.session.event("resume")
+        self.fsclock.resume()
+        self.state = State.RUNNING
+        self.message = ""
+
+    def _keyboard_fallback(self) -> None:
+        self.helm.use_keyboard()
+        self.session.event("keyboard_fallback")
+        self._resume()
+
+    def _resume_if_connected(self) -> None:
+        if self.helm.connected:
+            self._resume()
+
+    def _after_feedback(self) -> None:
+        self._after_trial(self.specs[self.index - 1])
+
+    def _rest_done(self) -> None:
+        if self.rest_left <= 0:
+            self.state = State.READY
+
+    def _close(self) -> None:
+        self.running = False
 
     # ------------------------------------------------------------------ events
     def handle(self, ev) -> None:
@@ -171,168 +257,144 @@ class Station:
                 self.finish_trial("aborted")
             self.running = False
             return
-        if self.view is not None and self.state in ("running", "paused", "device_lost"):
+        if self.view is not None and self.state in IN_TRIAL:
             token = self.view.handle_event(ev, self.screen.get_size())
             if token and self.session is not None:
                 self.session.event(token)
-                if token == "device_lost" and self.state == "running":
-                    self.state = "device_lost"
+                if token == "device_lost" and self.state == State.RUNNING:
+                    self.state = State.DEVICE_LOST
                     self.fsclock.pause()
                 elif token == "device_restored":
                     self.message = "helm device reconnected: press SPACE to continue"
         if ev.type != pygame.KEYDOWN:
             return
-        key = ev.key
-        st = self.state
-        if st == "participant":
-            if key == pygame.K_RETURN and self.typed.strip():
-                self.participant = self.typed.strip()
-                self.specs = self.study.trials_for(self.participant)
-                self.state = "instructions"
-            elif key == pygame.K_BACKSPACE:
-                self.typed = self.typed[:-1]
-            elif ev.unicode and (ev.unicode.isalnum() or ev.unicode in "-_"):
-                self.typed += ev.unicode
-        elif st in ("instructions", "ready") and key == pygame.K_SPACE:
-            if st == "instructions":
-                self._skip_complete()
-                self.state = "ready" if self.spec is not None else "end"
-            else:
-                self.countdown, self.state = COUNTDOWN_S, "countdown"
-        elif st in ("instructions", "ready", "rest") and key == pygame.K_ESCAPE:
-            self.state, self._return = "confirm_quit", st
-        elif st == "confirm_quit":
-            if key == pygame.K_y:
-                self.state = "end"
-            elif key in (pygame.K_n, pygame.K_ESCAPE):
-                self.state = self._return
-        elif st == "running":
-            if key == pygame.K_p:
-                self.state = "paused"
-                self.fsclock.pause()
-                self.session.event("pause")
-            elif key == pygame.K_ESCAPE:
-                self.state = "confirm_abort"
-                self.fsclock.pause()
-                self.session.event("pause")
-        elif st == "paused" and key in (pygame.K_p, pygame.K_SPACE):
-            self._resume()
-        elif st == "confirm_abort":
-            if key == pygame.K_y:
-                self.session.event("abort")
-                self.finish_trial("aborted")
-            elif key in (pygame.K_n, pygame.K_ESCAPE):
-                self._resume()
-        elif st == "device_lost":
-            if key == pygame.K_k:
-                self.helm.use_keyboard()
-                self.session.event("keyboard_fallback")
-                self._resume()
-            elif key == pygame.K_SPACE and self.helm.connected:
-                self._resume()
-        elif st == "feedback" and key == pygame.K_SPACE:
-            self._after_trial(self.specs[self.index - 1])
-        elif st == "rest" and key == pygame.K_SPACE and self.rest_left <= 0:
-            self.state = "ready"
-        elif st == "end" and key in (pygame.K_SPACE, pygame.K_ESCAPE, pygame.K_RETURN):
-            self.running = False
+        if self.state == State.PARTICIPANT:
+            self._type(ev)
+            return
+        action = KEYS.get(self.state, {}).get(ev.key)
+        if action:
+            getattr(self, action)()
 
-    def _resume(self) -> None:
-        self.session.event("resume")
-        self.fsclock.resume()
-        self.state = "running"
-        self.message = ""
+    def _type(self, ev) -> None:
+        if ev.key == pygame.K_RETURN and self.typed.strip():
+            self.participant = self.typed.strip()
+            self.specs = self.study.trials_for(self.participant)
+            self.state = State.INSTRUCTIONS
+        elif ev.key == pygame.K_BACKSPACE:
+            self.typed = self.typed[:-1]
+        elif ev.unicode and (ev.unicode.isalnum() or ev.unicode in "-_"):
+            self.typed += ev.unicode
 
     # -------------------------------------------------------------------- time
     def update(self, elapsed: float) -> None:
-        if self.state == "countdown":
+        if self.state == State.COUNTDOWN:
             self.countdown -= elapsed
             if self.countdown <= 0:
                 self.start_trial()
-        elif self.state == "rest":
+        elif self.state == State.REST:
             self.rest_left = max(0.0, self.rest_left - elapsed)
-        elif self.state in ("running", "paused", "confirm_abort", "device_lost") and self.session:
-            n = self.fsclock.advance(elapsed)
-            run_in = self.session.spec.run_in_s
-            for _ in range(n):
-                if self.session.done:
-                    break
-                lag = self.fsclock.wall - self.session.k * self.session.spec.dt
-                self._max_lag = max(self._max_lag, lag)
-                obs = self.session.step(wall_s=self.fsclock.wall)
-                if obs.t >= run_in:
-                    self._sq_err[0] += self.view.error_sample(obs) ** 2
-                    self._sq_err[1] += 1
+        elif self.state in IN_TRIAL and self.session:
+            self._step_trial(elapsed)
+
+    def _step_trial(self, elapsed: float) -> None:
+        n = self.fsclock.advance(elapsed)
+        spec = self.session.spec
+        kind = kinds.kind_of(spec)
+        for _ in range(n):
             if self.session.done:
-                self.finish_trial("complete")
+                break
+            lag = self.fsclock.wall - self.session.k * spec.dt
+            self._max_lag = max(self._max_lag, lag)
+            obs = self.session.step(wall_s=self.fsclock.wall)
+            if obs.t >= spec.run_in_s:
+                self._sq_err[0] += kind.error_sample(obs) ** 2
+                self._sq_err[1] += 1
+        if self.session.done:
+            self.finish_trial("complete")
 
     # -------------------------------------------------------------------- draw
     def draw(self) -> None:
         s = self.screen
         s.fill(COLORS["bg"])
-        w, h = s.get_size()
-        big, mid, small = int(h * 0.07), int(h * 0.045), int(h * 0.032)
-        st = self.state
-        if st in ("running", "paused", "confirm_abort", "device_lost") and self.session:
-            self.draw_trial()
-            overlay = {"paused": ("PAUSED", "press P or SPACE to continue"),
-                       "confirm_abort": ("Abort this trial?", "Y = abort (the log is kept)   N = continue"),
-                       "device_lost": ("Input device disconnected",
-                                       self.message or "reconnect it and press SPACE, or press K for the keyboard")}
-            if st in overlay:
-                shade = pygame.Surface((w, h), pygame.SRCALPHA)
-                shade.fill((0, 0, 0, 150))
-                s.blit(shade, (0, 0))
-                text(s, overlay[st][0], (w / 2, h * 0.42), big, COLORS["lubber"], bold=True)
-                text(s, overlay[st][1], (w / 2, h * 0.52), mid)
+        if self.state in IN_TRIAL and self.session:
+            self._draw_trial_and_overlay()
             return
-        center = (w / 2, h * 0.3)
-        if st == "participant":
-            text(s, "Participant ID", center, big, bold=True)
-            box = pygame.Rect(0, 0, w * 0.4, big * 1.4)
-            box.center = (w / 2, h * 0.45)
-            pygame.draw.rect(s, COLORS["panel"], box, border_radius=6)
-            text(s, self.typed + "_", box.center, mid)
-            text(s, "type the id and press ENTER", (w / 2, h * 0.58), small, COLORS["dim"])
-        elif st == "instructions":
-            text(s, self.study.description or self.study.name, (w / 2, h * 0.12), mid, bold=True)
-            for k, line in enumerate((self.study.instructions or "").splitlines()):
-                text(s, line, (w / 2, h * 0.25 + k * mid * 1.4), small + 2)
-            text(s, f"participant {self.participant}: {len(self.specs)} trials", (w / 2, h * 0.75),
-                 small, COLORS["dim"])
-            text(s, "press SPACE to begin", (w / 2, h * 0.85), mid, COLORS["lubber"], bold=True)
-        elif st == "ready":
-            spec = self.spec
-            label = "Practice trial" if spec.practice else "Next trial"
-            text(s, f"{label} {self.index + 1} of {len(self.specs)}", center, big, bold=True)
-            text(s, f"{spec.trial}   ({spec.duration_s / 60:.0f} min)", (w / 2, h * 0.45), mid)
-            if self.message:
-                text(s, self.message, (w / 2, h * 0.58), small, COLORS["lubber"])
-            text(s, "press SPACE to start", (w / 2, h * 0.75), mid, COLORS["lubber"], bold=True)
-        elif st == "countdown":
-            text(s, f"{max(1, math.ceil(self.countdown))}", (w / 2, h / 2), int(h * 0.3), bold=True)
-            text(s, SCREENS[self.spec.kind].countdown_hint, (w / 2, h * 0.8), mid)
-        elif st == "feedback":
-            text(s, "Trial finished", center, big, bold=True)
-            label = (self.view.feedback_label if self.view else "{:.2f}").format(self.last_feedback)
-            text(s, label, (w / 2, h * 0.47), mid, COLORS["lubber"])
-            text(s, "press SPACE to continue", (w / 2, h * 0.75), mid)
-        elif st == "rest":
-            text(s, "Rest", center, big, bold=True)
-            text(s, f"next: {self.spec.trial}", (w / 2, h * 0.45), mid)
-            msg = (f"{self.rest_left:.0f} s" if self.rest_left > 0 else "press SPACE when ready")
-            text(s, msg, (w / 2, h * 0.6), mid, COLORS["lubber"])
-        elif st == "confirm_quit":
-            text(s, "End the session?", center, big, COLORS["lubber"], bold=True)
-            text(s, "Y = end (finished trials are saved)   N = go back", (w / 2, h * 0.5), mid)
-        elif st == "end":
-            text(s, "Thank you!", center, big, bold=True)
-            done = sum(r["status"] == "complete" for r in self.results)
-            text(s, f"{done} trial(s) recorded in {self.out_dir}", (w / 2, h * 0.47), small)
-            text(s, "press SPACE to close", (w / 2, h * 0.75), mid, COLORS["dim"])
+        w, h = s.get_size()
+        sizes = (int(h * 0.07), int(h * 0.045), int(h * 0.032))
+        getattr(self, f"_draw_{self.state.value}")(s, w, h, *sizes)
 
     def draw_trial(self) -> None:
-        self.view.draw(self.screen, self.session, self.state != "running", self.participant)
+        self.view.draw(self.screen, self.session.view(), self.state != State.RUNNING,
+                       self.participant)
+
+    def _draw_trial_and_overlay(self) -> None:
+        s = self.screen
+        w, h = s.get_size()
+        big, mid = int(h * 0.07), int(h * 0.045)
+        self.draw_trial()
+        overlay = {State.PAUSED: ("PAUSED", "press P or SPACE to continue"),
+                   State.CONFIRM_ABORT: ("Abort this trial?",
+                                         "Y = abort (the log is kept)   N = continue"),
+                   State.DEVICE_LOST: ("Input device disconnected", self.message or
+                                       "reconnect it and press SPACE, or press K for the keyboard")}
+        if self.state in overlay:
+            shade = pygame.Surface((w, h), pygame.SRCALPHA)
+            shade.fill((0, 0, 0, 150))
+            s.blit(shade, (0, 0))
+            title, line = overlay[self.state]
+            text(s, title, (w / 2, h * 0.42), big, COLORS["lubber"], bold=True)
+            text(s, line, (w / 2, h * 0.52), mid)
+
+    def _draw_participant(self, s, w, h, big, mid, small) -> None:
+        text(s, "Participant ID", (w / 2, h * 0.3), big, bold=True)
+        box = pygame.Rect(0, 0, w * 0.4, big * 1.4)
+        box.center = (w / 2, h * 0.45)
+        pygame.draw.rect(s, COLORS["panel"], box, border_radius=6)
+        text(s, self.typed + "_", box.center, mid)
+        text(s, "type the id and press ENTER", (w / 2, h * 0.58), small, COLORS["dim"])
+
+    def _draw_instructions(self, s, w, h, big, mid, small) -> None:
+        text(s, self.study.description or self.study.name, (w / 2, h * 0.12), mid, bold=True)
+        for k, line in enumerate((self.study.instructions or "").splitlines()):
+            text(s, line, (w / 2, h * 0.25 + k * mid * 1.4), small + 2)
+        text(s, f"participant {self.participant}: {len(self.specs)} trials", (w / 2, h * 0.75),
+             small, COLORS["dim"])
+        text(s, "press SPACE to begin", (w / 2, h * 0.85), mid, COLORS["lubber"], bold=True)
+
+    def _draw_ready(self, s, w, h, big, mid, small) -> None:
+        spec = self.spec
+        label = "Practice trial" if spec.practice else "Next trial"
+        text(s, f"{label} {self.index + 1} of {len(self.specs)}", (w / 2, h * 0.3), big, bold=True)
+        text(s, f"{spec.trial}   ({spec.duration_s / 60:.0f} min)", (w / 2, h * 0.45), mid)
+        if self.message:
+            text(s, self.message, (w / 2, h * 0.58), small, COLORS["lubber"])
+        text(s, "press SPACE to start", (w / 2, h * 0.75), mid, COLORS["lubber"], bold=True)
+
+    def _draw_countdown(self, s, w, h, big, mid, small) -> None:
+        text(s, f"{max(1, math.ceil(self.countdown))}", (w / 2, h / 2), int(h * 0.3), bold=True)
+        text(s, screen_for(self.spec).countdown_hint, (w / 2, h * 0.8), mid)
+
+    def _draw_feedback(self, s, w, h, big, mid, small) -> None:
+        text(s, "Trial finished", (w / 2, h * 0.3), big, bold=True)
+        label = (self.view.feedback_label if self.view else "{:.2f}").format(self.last_feedback)
+        text(s, label, (w / 2, h * 0.47), mid, COLORS["lubber"])
+        text(s, "press SPACE to continue", (w / 2, h * 0.75), mid)
+
+    def _draw_rest(self, s, w, h, big, mid, small) -> None:
+        text(s, "Rest", (w / 2, h * 0.3), big, bold=True)
+        text(s, f"next: {self.spec.trial}", (w / 2, h * 0.45), mid)
+        msg = (f"{self.rest_left:.0f} s" if self.rest_left > 0 else "press SPACE when ready")
+        text(s, msg, (w / 2, h * 0.6), mid, COLORS["lubber"])
+
+    def _draw_confirm_quit(self, s, w, h, big, mid, small) -> None:
+        text(s, "End the session?", (w / 2, h * 0.3), big, COLORS["lubber"], bold=True)
+        text(s, "Y = end (finished trials are saved)   N = go back", (w / 2, h * 0.5), mid)
+
+    def _draw_end(self, s, w, h, big, mid, small) -> None:
+        text(s, "Thank you!", (w / 2, h * 0.3), big, bold=True)
+        done = sum(r["status"] == "complete" for r in self.results)
+        text(s, f"{done} trial(s) recorded in {self.out_dir}", (w / 2, h * 0.47), small)
+        text(s, "press SPACE to close", (w / 2, h * 0.75), mid, COLORS["dim"])
 
     # -------------------------------------------------------------------- loop
     def run(self, max_frames: int | None = None) -> list[dict]:
@@ -365,26 +427,22 @@ class Station:
         return path
 
 
-def calibrate(joystick, path: Path | None = None, clock=time.monotonic) -> Calibration:
-    """Interactive calibration screen: centre, full left, full right (SPACE each)."""
-    screen = pygame.display.get_surface()
-    steps = ["centre the wheel", "turn fully LEFT (port)", "turn fully RIGHT (starboard)"]
-    values = []
-    while len(values) < 3:
-        for ev in pygame.event.get():
-            if ev.type == pygame.KEYDOWN and ev.key == pygame.K_SPACE and len(values) < 3:
-                values.append(float(joystick.get_axis(0)))
-            elif ev.type == pygame.KEYDOWN and ev.key == pygame.K_ESCAPE:
-                return load_calibration(joystick.get_name(), path)
-        if len(values) == 3:
-            break
-        w, h = screen.get_size()
-        screen.fill(COLORS["bg"])
-        text(screen, f"Calibrating {joystick.get_name()}", (w / 2, h * 0.25), int(h * 0.06), bold=True)
-        text(screen, f"{steps[len(values)]}, then press SPACE", (w / 2, h * 0.45), int(h * 0.045))
-        text(screen, f"axis 0 = {joystick.get_axis(0):+.3f}", (w / 2, h * 0.6), int(h * 0.045),
-             COLORS["lubber"])
-        pygame.display.flip()
-    cal = Calibration(center=values[0], left=values[1], right=values[2])
-    save_calibration(joystick.get_name(), cal, path)
-    return cal
+def run_session(study, out_dir: Path, participant: str | None = None, size=(1280, 800),
+                fullscreen: bool = False, device: int | None = None, calibrate: bool = False,
+                dp_axes=None) -> list[dict]:
+    """Open the station window, calibrate the joystick first if asked, run one
+    participant's session and close the window; returns the per-trial results."""
+    from .input.calibration import calibrate as calibration_screen
+    from .input.devices import open_joystick
+
+    station = Station(study, out_dir, participant=participant, size=size, dp_axes=dp_axes,
+                      fullscreen=fullscreen, device=device)
+    try:
+        if calibrate:
+            joy = open_joystick(device)
+            if joy is None:
+                raise ValueError("--calibrate: no joystick connected")
+            calibration_screen(joy)
+        return station.run()
+    finally:
+        pygame.quit()

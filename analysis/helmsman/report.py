@@ -1,0 +1,76 @@
+"""HTML for course-keeping trials: one page per trial, and the course-keeping section
+of a study page (scores against theta_c, learning curves)."""
+
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+from ..report.html import fmt as _fmt
+from ..report.html import page as _page
+from ..report.html import table
+from .figures import plot_learning_curves, plot_study_scores, trial_figures
+from .scores import learning_curves
+from .trial import TrialAnalysis
+
+__all__ = ["write_trial_report", "course_study_section"]
+
+KEY_ROWS = (("ship", "ship"), ("sea state", "sea"), ("theta_c (deg)", "theta_c_deg"),
+            ("omega at theta_c (rad/s)", "omega_theta_c"), ("crossover (rad/s)", "crossover_rad_s"),
+            ("phase margin (deg)", "phase_margin_deg"), ("helmsman lead (deg)", "helmsman_lead_deg"),
+            ("crossover at least-lead frequency", "crossover_at_min_lead"),
+            ("rms heading error (deg)", "rms_heading_deg"), ("rms rudder (deg)", "rms_rudder_deg"),
+            ("mean coherence i-delta*", "coherence_mean"), ("remnant share of delta* power", "remnant_share"),
+            ("VAF (multisine)", "vaf"))
+
+
+def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
+    """``folder/index.html`` with the trial's numbers, notes and four figures."""
+    folder = Path(folder)
+    figs = trial_figures(a, folder)
+    d = a.to_dict(arrays=False)
+    rows = "".join(f"<tr><th class='l'>{k}</th><td>{_fmt(d.get(v))}</td></tr>" for k, v in KEY_ROWS)
+    sc = "".join(f"<tr><th class='l'>{html.escape(k)}</th><td>{_fmt(v)}</td></tr>"
+                 for k, v in d["scores"].items())
+    fit = ""
+    if d.get("mcruer_fit"):
+        f = d["mcruer_fit"]
+        fit = "<h2>McRuer fit</h2><table>" + "".join(
+            f"<tr><th class='l'>{k}</th><td>{_fmt(v)} &plusmn; {_fmt(f['std'][k])}</td></tr>"
+            for k, v in f["params"].items()) + "</table>"
+    notes = "".join(f"<li class='note'>{html.escape(n)}</li>" for n in d["notes"]) or "<li>none</li>"
+    imgs = "".join(f"<h2>{html.escape(k)}</h2><img src='{p.name}' alt='{html.escape(k)}'>"
+                   for k, p in figs.items())
+    body = (f"<p>log: <code>{html.escape(a.key)}</code>, status {_fmt(d['status'])}</p>"
+            f"<table>{rows}</table><h2>scores</h2><table>{sc}</table>{fit}"
+            f"<h2>notes</h2><ul>{notes}</ul>{imgs}")
+    path = folder / "index.html"
+    path.write_text(_page(f"Trial {d['trial']} ({d['participant']})", body), encoding="utf-8")
+    return path
+
+
+def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
+                         folder: Path) -> str:
+    """HTML of the study page's course-keeping part; writes ``scores.png`` (and
+    ``learning.png``) into ``folder``."""
+    import pandas as pd
+
+    rows = [a.to_dict(arrays=False) for a in analyses]
+    plot_study_scores([r for r in rows if r["rms_heading_deg"] is not None], folder / "scores.png")
+    frame = pd.DataFrame(rows)
+    curves = learning_curves(frame) if {"participant", "sequence"} <= set(frame) else pd.DataFrame()
+    extra = ""
+    if not curves.empty and len(curves.index) > 1:
+        plot_learning_curves(curves, folder / "learning.png")
+        extra = "<h2>learning curves</h2><img src='learning.png' alt='learning curves'>"
+    cols = ("sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s", "phase_margin_deg",
+            "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg", "coherence_mean")
+    cells = []
+    for r, page in zip(rows, trial_pages):
+        link = f"<a href='{html.escape(os.path.relpath(page, folder))}'>{_fmt(r['participant'])}</a>"
+        cells.append([link] + [r.get(c) for c in cols])
+    return (f"<h2>course-keeping trials ({len(rows)})</h2>"
+            + table(["participant", *cols], cells, raw_first=True)
+            + "<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>"
+            + extra)

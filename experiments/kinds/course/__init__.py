@@ -1,0 +1,8 @@
+"""The course-keeping kind of trial (registered on import)."""
+
+from .. import register
+from .kind import COURSE, CourseKind
+
+__all__ = ["COURSE", "CourseKind"]
+
+register(COURSE)

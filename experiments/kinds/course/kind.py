@@ -1,0 +1,166 @@
+"""The course-keeping kind: a helmsman keeps an unstable ship on course in wind and
+waves (Hasegawa ch. 2); protocol keys, spec, session, replay, analysis and report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from shipdata.seas import load_sea
+from shipdata.ships import legacy_wind_f_deg, load_ship
+from sim.sea_spectra import SpectrumError
+from sim.ship import ShipParamError
+from sim.units import DEG
+from specs.course import DEVICES, DISTURBANCE_KINDS, TrialSpec
+from specs.operators import operator_from_table
+
+from ...checks import ProtocolError, file_ref, number
+from ..base import SpecContext, TrialKind, fmt_optional
+from .replay import replay_course
+from .session import COLUMNS, CourseSession
+
+__all__ = ["CourseKind", "HELMSMAN_SEED_TAG"]
+
+HELMSMAN_SEED_TAG = 0x48454C4D
+"""Third word of a virtual helmsman's seed, after the trial seed and participant number."""
+
+
+class CourseKind(TrialKind):
+    name = "course"
+    label = "course-keeping"
+    spec_type = TrialSpec
+    protocol_keys = frozenset({"ship", "sea", "disturbance", "seed", "multisine_band",
+                               "multisine_lines", "duration_s", "run_in_s", "course_deg",
+                               "rot_indicator", "device", "feedback"})
+    protocol_defaults = {"sea": "calm", "disturbance": "random", "multisine_band": [0.01, 1.0],
+                         "multisine_lines": "prime", "duration_s": 300.0, "run_in_s": 30.0,
+                         "course_deg": 0.0, "rot_indicator": True, "device": "keyboard",
+                         "feedback": False}
+    devices = DEVICES[:3]
+    virtual_section = "virtual"
+    screen = "ui.screens.course:CourseKeepingScreen"
+    score_columns = ("rms_heading_deg", "rms_rudder_deg", "theta_c_deg", "crossover_rad_s",
+                     "phase_margin_deg", "helmsman_lead_deg", "coherence_mean")
+    list_columns = ("rms_heading_deg",)
+    replay_options = frozenset({"ship"})
+    score_name = "rms_heading_deg"
+
+    # ------------------------------------------------------------- protocol
+    def parse_virtual(self, table, where):
+        try:
+            return operator_from_table({"kind": "mcruer"} if table is None else table, where)
+        except ValueError as exc:
+            raise ProtocolError(str(exc)) from None
+
+    def check_trial(self, where: str, t: dict, base: Path) -> dict:
+        if "ship" not in t:
+            raise ProtocolError(f"{where}: missing key 'ship'")
+        for key, allowed in (("disturbance", DISTURBANCE_KINDS), ("device", self.devices),
+                             ("multisine_lines", ("prime", "all"))):
+            if t[key] not in allowed:
+                raise ProtocolError(f"{where}: {key} must be one of {list(allowed)}, "
+                                    f"got {t[key]!r}")
+        band = t["multisine_band"]
+        if (not isinstance(band, list) or len(band) != 2
+                or not all(isinstance(v, (int, float)) for v in band) or not 0 < band[0] < band[1]):
+            raise ProtocolError(f"{where}: multisine_band must be [lo, hi] rad/s with "
+                                f"0 < lo < hi, got {band!r}")
+        course = t["course_deg"]
+        if isinstance(course, list):
+            if not course or not all(isinstance(p, list) and len(p) == 2 for p in course):
+                raise ProtocolError(f"{where}: course_deg schedule must be [[t_s, deg], ...]")
+            times = [number(where, "course_deg time", p[0], minimum=0) for p in course]
+            for p in course:
+                number(where, "course_deg", p[1])
+            if times[0] != 0 or times != sorted(times):
+                raise ProtocolError(f"{where}: course_deg schedule must start at t = 0 and "
+                                    "increase")
+        else:
+            number(where, "course_deg", course)
+        try:
+            return dict(t, _ship=load_ship(file_ref(t["ship"], base)),
+                        _sea=load_sea(file_ref(t["sea"], base)))
+        except (ShipParamError, SpectrumError) as exc:
+            raise ProtocolError(f"{where}: {exc}") from None
+
+    def build_spec(self, ctx: SpecContext) -> TrialSpec:
+        t = ctx.table
+        course = t["course_deg"]
+        schedule = (((0.0, float(course) * DEG),) if not isinstance(course, list)
+                    else tuple((float(a), float(b) * DEG) for a, b in course))
+        return TrialSpec(
+            **ctx.common(), ship=t["_ship"], sea=t["_sea"], disturbance=t["disturbance"],
+            multisine_band=tuple(float(v) for v in t["multisine_band"]),
+            multisine_lines=t["multisine_lines"], course_schedule=schedule,
+            rot_indicator=bool(t["rot_indicator"]), operator=ctx.virtual)
+
+    def spec_from_dict(self, d: dict, format_version: int) -> TrialSpec:
+        if format_version < 2 and isinstance(d.get("ship"), dict) \
+                and "wind_f_deg" not in d["ship"]:
+            # format 1 applied Table 4.2 by the ship's name; keep reading it so
+            d = dict(d, ship=dict(d["ship"], wind_f_deg=legacy_wind_f_deg(d["ship"]["name"])))
+        return TrialSpec.from_dict(d)
+
+    def with_operator(self, spec: TrialSpec, table: dict) -> TrialSpec:
+        from dataclasses import replace
+
+        return replace(spec, operator=self.parse_virtual(table, "--operator"))
+
+    # -------------------------------------------------------------- running
+    def columns(self, spec) -> tuple[str, ...]:
+        return COLUMNS
+
+    def virtual_operator(self, spec: TrialSpec):
+        from ...protocol import participant_number
+
+        op = spec.operator.build(spec.ship, spec.dt)
+        op.reset(np.random.default_rng([spec.seed, participant_number(spec.participant),
+                                        HELMSMAN_SEED_TAG]))
+        return op
+
+    def session(self, spec, folder, helm, helm_info=None, extra_meta=None, inputs=None):
+        return CourseSession(spec, folder, helm, helm_info, extra_meta, disturbance=inputs)
+
+    def error_sample(self, obs) -> float:
+        """Heading error (deg)."""
+        return obs.error / DEG
+
+    # ------------------------------------------------------ replay, analysis
+    def replay(self, log, spec, out_dir=None, ship=None):
+        folder = None
+        if out_dir is not None:
+            from ...lifecycle import trial_folder
+
+            folder = trial_folder(out_dir, spec.with_ship(ship) if ship else spec)
+        return replay_course(log, spec, folder, ship=ship)
+
+    def analyze(self, log, spec, key, options):
+        from analysis.helmsman.trial import analyze_trial
+
+        return analyze_trial(log.frame, spec, {**log.meta, "status": log.status}, key, options)
+
+    def describe(self, d: dict) -> str:
+        f = fmt_optional
+        return (f"{d['key']}: {d['ship']} theta_c {f(d['theta_c_deg'], '.1f')} deg | "
+                f"crossover {f(d['crossover_rad_s'])} rad/s, phase margin "
+                f"{f(d['phase_margin_deg'], '.1f')} deg, helmsman lead "
+                f"{f(d['helmsman_lead_deg'], '.1f')} deg | rms heading "
+                f"{f(d['rms_heading_deg'], '.2f')} deg, rudder {f(d['rms_rudder_deg'], '.2f')} deg"
+                f" | coherence {f(d['coherence_mean'], '.2f')}")
+
+    def report_page(self, analysis, folder: Path) -> Path:
+        from analysis.helmsman.report import write_trial_report
+
+        return write_trial_report(analysis, folder)
+
+    def report_section(self, analyses, pages, folder) -> str:
+        from analysis.helmsman.report import course_study_section
+
+        return course_study_section(analyses, pages, folder)
+
+    def catalogue_fields(self, spec: TrialSpec) -> dict:
+        return {"ship": spec.ship.name, "sea": spec.sea.name, "allocator": None}
+
+
+COURSE = CourseKind()

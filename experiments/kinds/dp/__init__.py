@@ -1,0 +1,8 @@
+"""The dynamic-positioning kind of trial (registered on import)."""
+
+from .. import register
+from .kind import DP, DPKind
+
+__all__ = ["DP", "DPKind"]
+
+register(DP)

@@ -1,0 +1,78 @@
+"""What every kind of trial session shares: a step counter over a typed spec, the
+sidecar it starts with, and the crash-safe log writer it fills (or none, for a replay
+that only compares).
+
+A kind's session (experiments.kinds.*) implements ``step(wall_s)``, which reads the
+helm once, logs sample k and advances the physics one dt, returning the observation
+of sample k; and ``view()``, a snapshot of what a station screen draws.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .trial_log import TrialLogWriter, software_version
+
+__all__ = ["LoggedSession"]
+
+
+class LoggedSession:
+    """Base of the trial sessions.
+
+    Parameters
+    ----------
+    spec : a typed trial spec (specs.*)
+    folder : Path or None
+        The trial folder the log goes to; None runs without a log.
+    helm : object with ``command(observation)``
+        A virtual operator, a person's input device, or recorded inputs.
+    helm_info : dict or None
+        What the sidecar records about the helm (default: ``helm.params()``).
+    extra_meta : dict or None
+        More sidecar fields (the kind's own, the interface, replay provenance).
+    columns : tuple of str
+        The kind's log columns.
+    """
+
+    def __init__(self, spec, folder: Path | None, helm, helm_info: dict | None,
+                 extra_meta: dict | None, columns: tuple[str, ...]):
+        self.spec, self.helm, self.k = spec, helm, 0
+        self.meta = {
+            "key": spec.key, "kind": spec.kind, "spec": spec.to_dict(),
+            "helm": helm_info if helm_info is not None else getattr(helm, "params", dict)(),
+            "software_version": software_version(), "participant": spec.participant,
+            "device": spec.device, **(extra_meta or {}),
+        }
+        self.writer = (None if folder is None else
+                       TrialLogWriter(folder, self.meta, columns=columns, dt=spec.dt))
+
+    @property
+    def folder(self) -> Path | None:
+        return None if self.writer is None else self.writer.folder
+
+    @property
+    def done(self) -> bool:
+        return self.k >= self.spec.n_steps
+
+    @property
+    def time_left_s(self) -> float:
+        return max(0.0, (self.spec.n_steps - self.k) * self.spec.dt)
+
+    def open(self):
+        """Create the trial folder and write the sidecar and CSV header."""
+        if self.writer is not None:
+            self.writer.open()
+        return self
+
+    def event(self, token: str) -> None:
+        if self.writer is not None:
+            self.writer.event(token)
+
+    def _log(self, row) -> None:
+        if self.writer is not None:
+            self.writer.write_row(row)
+
+    def finish(self, status: str = "complete", **extra) -> dict:
+        if self.writer is None:
+            return dict(self.meta, status=status, n_samples=self.k)
+        return self.writer.close(status, **extra)

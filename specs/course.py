@@ -1,0 +1,127 @@
+"""What one trial is: a frozen, fully resolved specification, and its disturbance.
+
+A :class:`TrialSpec` holds the ship and sea state *as used* (not just their names),
+so a sidecar written from ``to_dict()`` is enough to rebuild the trial on another
+day even if a preset file changed. Disturbance kinds:
+
+- ``random``: random-phase sum of sines with the ship's yaw-rate disturbance
+  spectrum (4.19) in the sea state, seeded by ``seed``;
+- ``multisine``: a multisine whose period is the analysed window
+  (duration - run-in), on prime multiples of 1/T inside ``multisine_band``;
+- ``none``: no disturbance (calm).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from sim.core import DEFAULT_DT
+from sim.disturbance import (
+    MultisineDesign,
+    design_multisine,
+    multisine_series,
+    random_phase_series,
+    yaw_disturbance_spectrum,
+)
+from sim.operator_params import McRuerParams, OperatorParams
+from sim.sea import SeaState
+from sim.ship import ShipParams
+from sim.units import DEG
+
+from .identity import TrialIdentity
+from .operators import operator_from_dict
+
+__all__ = ["TrialSpec", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES"]
+
+DISTURBANCE_KINDS = ("random", "multisine", "none")
+DEVICES = ("keyboard", "joystick", "mouse", "virtual")
+
+
+@dataclass(frozen=True)
+class TrialSpec(TrialIdentity):
+    """One course-keeping trial, resolved. SI units and radians, except the names ending in _deg.
+
+    ``course_schedule`` is a tuple of (t_s, course_rad) pairs, first at t = 0.
+    ``sequence`` is the trial's 1-based position in the participant's session.
+    """
+
+    study: str
+    participant: str
+    block: str
+    sequence: int
+    trial: str
+    ship: ShipParams
+    sea: SeaState
+    duration_s: float
+    run_in_s: float
+    dt: float = DEFAULT_DT
+    disturbance: str = "random"
+    seed: int = 0
+    multisine_band: tuple[float, float] = (0.01, 1.0)
+    multisine_lines: str = "prime"
+    course_schedule: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    rot_indicator: bool = True
+    device: str = "keyboard"
+    practice: bool = False
+    feedback: bool = False
+    rest_s: float = 0.0
+    operator: OperatorParams = field(default_factory=McRuerParams)
+    kind = "course"
+
+    def course_at(self, t: float) -> float:
+        """Ordered course (rad) at time t (s): the last schedule entry at or before t."""
+        c = self.course_schedule[0][1]
+        for ts, course in self.course_schedule:
+            if ts <= t + 1e-12:
+                c = course
+        return c
+
+    def with_ship(self, ship: ShipParams) -> "TrialSpec":
+        return replace(self, ship=ship)
+
+    def to_dict(self) -> dict:
+        d = {f: getattr(self, f) for f in self.__dataclass_fields__}
+        d["ship"] = self.ship.to_dict()
+        d["sea"] = self.sea.fields_dict()
+        d["operator"] = self.operator.to_dict()
+        d["course_schedule"] = [list(p) for p in self.course_schedule]
+        d["multisine_band"] = list(self.multisine_band)
+        d["units"] = "SI; angles in rad except *_deg"
+        d["kind"] = self.kind
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrialSpec":
+        d = dict(d)
+        d.pop("units", None)
+        d.pop("kind", None)
+        d["ship"] = ShipParams.from_dict(d["ship"])
+        d["sea"] = SeaState.from_fields(d["sea"])
+        d["operator"] = operator_from_dict(d.get("operator", {"kind": "mcruer"}))
+        d["course_schedule"] = tuple(tuple(float(v) for v in p) for p in d["course_schedule"])
+        d["multisine_band"] = tuple(d["multisine_band"])
+        return cls(**d)
+
+    def summary(self) -> str:
+        courses = ", ".join(f"{c / DEG:.0f} deg at {t:.0f} s" for t, c in self.course_schedule)
+        return (f"{self.trial} ({self.block}{', practice' if self.practice else ''}): "
+                f"{self.ship.name} in '{self.sea.name}', {self.duration_s:.0f} s "
+                f"(run-in {self.run_in_s:.0f} s), course {courses}")
+
+
+def trial_disturbance(spec: TrialSpec) -> tuple[np.ndarray, MultisineDesign | None]:
+    """The yaw-rate disturbance i_k (rad/s) for every step of ``spec``, and the
+    multisine design when there is one. Deterministic in the spec."""
+    n = spec.n_steps
+    if spec.disturbance == "none" or spec.sea.calm:
+        return np.zeros(n), None
+    spectrum = yaw_disturbance_spectrum(spec.ship, spec.sea)
+    if spec.disturbance == "random":
+        rng = np.random.default_rng(spec.seed)
+        return random_phase_series(spectrum, spec.duration_s, spec.dt, rng), None
+    period = spec.duration_s - spec.run_in_s
+    design = design_multisine(spectrum, period, spec.multisine_band, spec.multisine_lines, spec.dt)
+    return multisine_series(design, spec.duration_s, spec.dt, start_s=-spec.run_in_s), design
+

@@ -1,0 +1,70 @@
+"""The trial-kind registry: a toy kind (tests/toy_kind.py, a fixed-rudder free run)
+registered from outside the packages runs through simulate -> replay --check ->
+analyze -> trials list; nothing outside the registry compares kind names."""
+import json
+import os
+import re
+
+import pytest
+from helpers import ROOT, write_protocol
+
+FREE_RUN = ('[[block.trial]]\nname = "spiral-{d}"\nkind = "freerun"\nship = "{s}"\n'
+            'rudder_deg = {d}\nduration_s = 600.0\n')
+
+
+def cli(*args):
+    import subprocess
+    import sys
+
+    env = dict(os.environ, SHIPHANDLING_KINDS="toy_kind",
+               PYTHONPATH=str(ROOT / "tests") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, "main.py", *map(str, args)], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_a_toy_kind_runs_through_every_command(tmp_path):
+    trials = FREE_RUN.format(d=10.0, s="S10-0") + FREE_RUN.format(d=-5.0, s="A10-10")
+    proto = write_protocol(tmp_path / "p.toml", trials)
+    sim = cli("simulate", "--protocol", proto, "--participant", "P1", "--out", tmp_path / "s",
+              "--json")
+    assert sim.returncode == 0, sim.stderr
+    paths = [r["path"] for r in json.loads(sim.stdout)]
+    assert len(paths) == 2
+    for p in paths:
+        rep = cli("replay", p, "--check")
+        assert rep.returncode == 0 and "check passed: free run" in rep.stdout, rep.stderr
+    an = cli("analyze", tmp_path / "s", "--json", "--report", tmp_path / "r")
+    assert an.returncode == 0, an.stderr
+    rows = json.loads(an.stdout)
+    for r in rows:   # the log's steady turn equals (AII.1)'s steady-turn root
+        assert r["steady_rate_degps"] == pytest.approx(r["predicted_rate_degps"], rel=2e-3)
+    assert "free runs (2)" in (tmp_path / "r" / "index.html").read_text()
+    listed = cli("trials", "list", tmp_path / "s", "--json")
+    assert listed.returncode == 0, listed.stderr
+    got = {r["trial"]: r["steady_rate_degps"] for r in json.loads(listed.stdout)}
+    assert set(got) == {"spiral-10.0", "spiral--5.0"} and all(v is not None for v in got.values())
+
+
+def test_an_unknown_kind_is_refused_naming_the_known_ones(tmp_path):
+    proto = write_protocol(tmp_path / "p.toml", FREE_RUN.format(d=10.0, s="S10-0"))
+    p = cli("simulate", "--protocol", proto, "--out", tmp_path / "s")   # toy kind known here
+    assert p.returncode == 0, p.stderr
+    from helpers import run_cli
+
+    q = run_cli("simulate", "--protocol", proto, "--out", tmp_path / "t")   # not registered
+    assert q.returncode == 2 and "kind must be one of" in q.stderr and "freerun" in q.stderr
+    assert "Traceback" not in q.stderr
+
+
+def test_no_module_outside_the_registry_compares_kind_names():
+    pattern = re.compile(r'''==\s*["'](dp|course)["']|["'](dp|course)["']\s*==''')
+    offenders = []
+    for package in ("sim", "shipdata", "specs", "analysis", "experiments", "ui", "cli"):
+        for f in (ROOT / package).rglob("*.py"):
+            if f.parent.name == "kinds" and f.name == "__init__.py":
+                continue
+            for n, line in enumerate(f.read_text(encoding="utf-8").splitlines(), 1):
+                if pattern.search(line):
+                    offenders.append(f"{f.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert not offenders, offenders
+    assert (ROOT / "main.py").read_text().count('"dp"') == 0

@@ -1,0 +1,123 @@
+"""The human helm: keyboard, mouse drag on the wheel, or a joystick / steering-wheel axis.
+
+:class:`HumanHelm` has the same ``command(obs) -> delta*`` method as the virtual
+helmsmen (sim.controllers), called once per physics step, so the trial code does
+not know who steers. Events update the device state each frame; ``command`` samples
+it every step (the keyboard's helm rate is integrated per step). A joystick axis goes
+through its calibration (ui.input.calibration).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import pygame
+
+from sim.units import DEG
+
+from .calibration import Calibration
+
+__all__ = ["HumanHelm"]
+
+
+class HumanHelm:
+    """Helm command from a person. ``device``: keyboard | mouse | joystick.
+
+    Keyboard: LEFT/RIGHT move the helm at ``key_rate_degps`` while held, C centres.
+    Mouse: drag the wheel; the angle swept around the wheel centre turns the helm
+    (full helm = 270 deg of wheel). Joystick: an axis through its calibration.
+    """
+
+    kind = "human"
+
+    def __init__(self, dt: float, device: str = "keyboard", helm_max_deg: float = 35.0,
+                 key_rate_degps: float = 10.0, joystick=None, axis: int = 0,
+                 calibration: Calibration | None = None):
+        self.dt = dt
+        self.device = device
+        self.helm_max = helm_max_deg
+        self.key_rate = key_rate_degps
+        self.joystick = joystick
+        self.axis = axis
+        self.calibration = calibration or Calibration()
+        self.helm_deg = 0.0
+        self.raw = math.nan
+        self._keys = {"left": False, "right": False}
+        self._drag_angle = None
+
+    # ------------------------------------------------------------------ events
+    def handle_event(self, ev, wheel_rect: pygame.Rect | None = None) -> str | None:
+        """Update device state from a pygame event; returns an event token to log
+        ('device_lost', 'device_restored') or None."""
+        if ev.type in (pygame.KEYDOWN, pygame.KEYUP):
+            down = ev.type == pygame.KEYDOWN
+            if ev.key == pygame.K_LEFT:
+                self._keys["left"] = down
+            elif ev.key == pygame.K_RIGHT:
+                self._keys["right"] = down
+            elif ev.key == pygame.K_c and down:
+                self.helm_deg = 0.0
+        elif ev.type == pygame.MOUSEBUTTONDOWN and ev.button == 1 and wheel_rect is not None \
+                and wheel_rect.collidepoint(ev.pos):
+            self._drag_angle = self._angle(ev.pos, wheel_rect)
+            if self.device == "keyboard":
+                self.device = "mouse"
+        elif ev.type == pygame.MOUSEBUTTONUP and ev.button == 1:
+            self._drag_angle = None
+        elif ev.type == pygame.MOUSEMOTION and self._drag_angle is not None and wheel_rect is not None:
+            a = self._angle(ev.pos, wheel_rect)
+            delta = (a - self._drag_angle + 180) % 360 - 180
+            self._drag_angle = a
+            self._set(self.helm_deg + delta * self.helm_max / 270.0)
+            self.raw = self.helm_deg * 270.0 / self.helm_max
+        elif ev.type == pygame.JOYDEVICEREMOVED and self.device == "joystick":
+            if self.joystick is None or getattr(ev, "instance_id", None) in (
+                    None, getattr(self.joystick, "get_instance_id", lambda: None)()):
+                self.joystick = None
+                return "device_lost"
+        elif ev.type == pygame.JOYDEVICEADDED and self.device == "joystick" and self.joystick is None:
+            try:
+                self.joystick = pygame.joystick.Joystick(ev.device_index)
+            except (pygame.error, AttributeError):
+                return None
+            return "device_restored"
+        return None
+
+    @staticmethod
+    def _angle(pos, rect) -> float:
+        dx, dy = pos[0] - rect.centerx, pos[1] - rect.centery
+        return math.degrees(math.atan2(dx, -dy))
+
+    def _set(self, deg: float) -> None:
+        self.helm_deg = max(-self.helm_max, min(self.helm_max, deg))
+
+    def use_keyboard(self) -> None:
+        """Fall back to the keyboard (e.g. after the joystick was unplugged)."""
+        self.device = "keyboard"
+        self.joystick = None
+
+    @property
+    def connected(self) -> bool:
+        return self.device != "joystick" or self.joystick is not None
+
+    # ---------------------------------------------------------------- sampling
+    def command(self, obs=None) -> float:
+        """The helm command now (rad); called once per physics step."""
+        if self.device == "joystick" and self.joystick is not None:
+            raw = float(self.joystick.get_axis(self.axis))
+            self.raw = raw
+            self._set(self.calibration.normalise(raw) * self.helm_max)
+        elif self.device == "keyboard":
+            direction = int(self._keys["right"]) - int(self._keys["left"])
+            self._set(self.helm_deg + direction * self.key_rate * self.dt)
+            self.raw = float(direction)
+        return self.helm_deg * DEG
+
+    def params(self) -> dict:
+        d = {"kind": "human", "device": self.device, "helm_max_deg": self.helm_max,
+             "key_rate_degps": self.key_rate}
+        if self.joystick is not None:
+            d.update(joystick=getattr(self.joystick, "get_name", lambda: "?")(), axis=self.axis,
+                     calibration=asdict(self.calibration))
+        return d

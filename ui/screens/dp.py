@@ -1,0 +1,75 @@
+"""The DP trial screen of the station: plan view of the vessel and its thrusters
+around the target, the magnified offset radar with position and heading offsets,
+the force bars (tau commanded and delivered) and the thruster table with the
+allocator in use. The person commands tau with ui.input.dp; it draws the session's
+view (experiments.kinds.dp.session)."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import pygame
+
+from ..drawing.dp_view import (
+    dp_layout,
+    draw_force_bars,
+    draw_offset_radar,
+    draw_plan_view,
+    draw_thruster_table,
+)
+from ..input.devices import choose_device
+from ..input.dp import AXES, DPHumanInput, axes_needed
+from .base import TrialScreen
+
+__all__ = ["DPScreen"]
+
+TRAIL_S = 120.0        # seconds of track shown
+TRAIL_EVERY_S = 0.5
+
+
+class DPScreen(TrialScreen):
+    """One DP trial at the station."""
+
+    interface = "pygame DP station"
+    countdown_hint = "keep the vessel on the target"
+    feedback_label = "your rms position offset: {:.2f} m"
+    result_label = "rms position offset {:.2f} m"
+    screenshot_keys = ((pygame.K_w, 0.6, 0.0), (pygame.K_d, 0.4, 0.0), (pygame.K_e, 0.3, 14.0))
+    """(key, seconds held, seconds after) the screenshots press before the trial shot."""
+
+    def __init__(self, station, spec):
+        axes = station.dp_axes or AXES
+        super().__init__(station, spec, choose_device(
+            spec.device, station.device_index, axes_needed(axes),
+            "DP", "commanding", station.open_joystick, " (X, Y and a twist for N)"))
+        self.helm = DPHumanInput(spec.vessel.tau_max, spec.dt, self.choice.device,
+                                 self.choice.joystick, axes=axes)
+        self.trail = deque(maxlen=int(TRAIL_S / TRAIL_EVERY_S))
+        self._last_trail_t = -math.inf
+        self.hull = spec.vessel.hull_outline()
+        self.half_width_m = 0.8 * spec.vessel.length_m
+
+    def handle_event(self, ev, size) -> str | None:
+        return self.helm.handle_event(ev)
+
+    def draw(self, surface, view, paused: bool, participant: str) -> None:
+        r = dp_layout(surface.get_size())
+        spec = self.spec
+        obs = view.observation
+        if obs.t - self._last_trail_t >= TRAIL_EVERY_S:
+            self.trail.append((float(obs.eta[0]), float(obs.eta[1])))
+            self._last_trail_t = obs.t
+        draw_plan_view(surface, r["plan"], self.hull, spec.layout.thrusters, obs.eta, obs.target,
+                       view.thrust, view.angle, view.thrust_cmd, view.angle_cmd,
+                       view.at_slew_limit, view.thrust_limit, self.trail, self.half_width_m)
+        off = obs.offset
+        draw_offset_radar(surface, r["radar"], off, math.degrees(off[2]),
+                          [(a - obs.target[0], b - obs.target[1]) for a, b in self.trail])
+        draw_force_bars(surface, r["bars"], view.tau_cmd, view.tau_act, spec.vessel.tau_max)
+        draw_thruster_table(surface, r["thrusters"], [t.name for t in spec.layout.thrusters],
+                            view.thrust, view.angle, view.thrust_cmd, view.angle_cmd,
+                            view.at_slew_limit, view.thrust_limit, spec.allocator_label)
+        self.draw_status(surface, r["status"], spec, view.time_left_s, paused, participant,
+                         "input")
+        self.draw_note(surface, r["plan"])
