@@ -1,8 +1,9 @@
 """Ship handling simulator - command line.
 
 Thin layer: parses arguments, calls ``experiments`` / ``analysis``, prints.
-Exit codes: 0 ok, 1 a check failed, 2 bad input. User errors never print a
-traceback.
+Exit codes: 0 ok, 1 a check failed (or a trial was skipped), 2 bad input,
+130 interrupted (Ctrl-C; a trial in progress is kept as aborted). User errors never
+print a traceback.
 """
 
 from __future__ import annotations
@@ -37,6 +38,10 @@ def main(argv: list[str] | None = None) -> int:
     except CheckFailed as exc:
         print(f"check failed: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("interrupted: stopped; a trial in progress was kept as aborted (resume reruns it)",
+              file=sys.stderr)
+        return 130
     except (ValueError, OSError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"error: {msg}", file=sys.stderr)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from sim.dp.allocation import ALLOCATORS
 
-from .common import _print_json
+from .common import _print_json, number
 
 
 def _layout(args):
@@ -32,9 +32,18 @@ def _taus(args):
             df = pd.read_csv(args.tau_file)
         except FileNotFoundError:
             raise ValueError(f"--tau-file {args.tau_file!r} does not exist") from None
+        except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+            raise ValueError(f"--tau-file {args.tau_file!r} is not a CSV table ({exc})") from None
         if list(df.columns[:3]) != ["X", "Y", "N"]:
             raise ValueError(f"--tau-file needs the header X,Y,N, got {list(df.columns)}")
-        return df[["X", "Y", "N"]].to_numpy(float)
+        if df.empty:
+            raise ValueError(f"--tau-file {args.tau_file!r} has a header but no rows")
+        taus = df[["X", "Y", "N"]].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+        if not np.isfinite(taus).all():
+            row = int(np.flatnonzero(~np.isfinite(taus).all(axis=1))[0]) + 2
+            raise ValueError(f"--tau-file {args.tau_file!r}: line {row}: X, Y, N must be finite "
+                             "numbers")
+        return taus
     if not args.tau:
         raise ValueError("give --tau X,Y,N (repeatable) or --tau-file CSV")
     out = []
@@ -126,7 +135,8 @@ def register(sub) -> None:
                          description="Allocate (X, Y, N) commands; JSON per tau: tau, thrust, "
                          "angle_deg, T_ex, feasible.")
     q.add_argument("--layout", help="layout TOML (default: the paper's Table 1)")
-    q.add_argument("--theta-max", type=float, help="sector half-width for every thruster, deg")
+    q.add_argument("--theta-max", type=number(minimum=0, maximum=90, unit="deg"),
+                   help="sector half-width for every thruster, deg")
     q.add_argument("--method", choices=ALLOCATORS, default="explicit")
     q.add_argument("--tau", action="append", help="X,Y,N (repeatable)")
     q.add_argument("--tau-file", help="CSV with header X,Y,N")
@@ -137,7 +147,8 @@ def register(sub) -> None:
                          "for conventional and explicit (90 and 60 deg) allocation of a command "
                          "series like the paper's Fig. 7.")
     q.add_argument("--layout", help="layout TOML (default Table 1)")
-    q.add_argument("--slew-rate", type=float, default=15.0, help="follower slew rate, deg/s")
+    q.add_argument("--slew-rate", type=number(above=0, maximum=3600, unit="deg/s"), default=15.0,
+                   help="follower slew rate, deg/s")
     q.add_argument("--plot", metavar="DIR", help="write thrust/angle command PNGs here")
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_allocation_compare)
@@ -145,8 +156,10 @@ def register(sub) -> None:
                          description="Count the explicit solution's regions two ways and plot "
                          "them on the six cube faces.")
     q.add_argument("--layout", help="layout TOML (default Table 1)")
-    q.add_argument("--theta-max", type=float, default=60.0, help="sector half-width, deg")
-    q.add_argument("--samples", type=int, default=2000, help="QP samples per face")
+    q.add_argument("--theta-max", type=number(minimum=0, maximum=90, unit="deg"), default=60.0,
+                   help="sector half-width, deg")
+    q.add_argument("--samples", type=number(int, minimum=1, maximum=1_000_000), default=2000,
+                   help="QP samples per face")
     q.add_argument("--plot", metavar="FILE", help="PNG of the regions")
     q.add_argument("--save", metavar="FILE", help="store the regions and laws (.npz)")
     q.add_argument("--json", action="store_true", help="print JSON")

@@ -4,17 +4,22 @@ from __future__ import annotations
 
 import sys
 
-from .common import _print_json
+from .common import _print_json, number
 
 
 def analyze_and_print(paths, report: str | None, as_json: bool) -> int:
     """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
-    study summary; exit 2 when nothing could be analysed."""
+    study summary. Exit 1 when a trial was skipped or its rows contradict its sidecar,
+    2 when the catalogue could not be written."""
     from experiments import kinds
     from experiments.analyze import analyze_paths
 
     res = analyze_paths(paths, report_dir=report)
     for f in res.failures:
+        print(f"skipped: {f}", file=sys.stderr)
+    for f in res.flagged:
+        print(f"integrity: {f}", file=sys.stderr)
+    for f in res.catalogue_errors:
         print(f"error: {f}", file=sys.stderr)
     if as_json:
         _print_json([a.to_dict() for a in res.analyses])
@@ -30,9 +35,9 @@ def analyze_and_print(paths, report: str | None, as_json: bool) -> int:
                 print(summary)
         if res.report:
             print(f"report: {res.report}")
-    if res.failures and not res.analyses:
+    if res.catalogue_errors:
         return 2
-    return 0
+    return 1 if res.failures or res.flagged else 0
 
 
 def cmd_analyze(args) -> int:
@@ -70,8 +75,9 @@ def register(sub) -> None:
     cl = csub.add_parser("limits", help="write the chart PNG",
                          description="Write the difficulty chart (Fig. 2.19) as a PNG.")
     cl.add_argument("--out", default="limits.png", help="PNG path (default limits.png)")
-    cl.add_argument("--T2", type=float, default=0.35, help="T2' (default 0.35)")
-    cl.add_argument("--T3", type=float, default=0.60, help="T3' (default 0.60)")
-    cl.add_argument("--TE", type=float, default=2.5, help="steering-gear TE, s (default 2.5)")
+    cl.add_argument("--T2", type=number(above=0, maximum=100), default=0.35, help="T2' (default 0.35)")
+    cl.add_argument("--T3", type=number(minimum=0, maximum=100), default=0.60, help="T3' (default 0.60)")
+    cl.add_argument("--TE", type=number(minimum=0, maximum=100, unit="s"), default=2.5,
+                    help="steering-gear TE, s (default 2.5)")
     cl.add_argument("--ship", action="append", default=[], help="also mark this ship (repeatable)")
     cl.set_defaults(func=cmd_chart)

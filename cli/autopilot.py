@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from sim.weather_adjust import WEATHER_ADJUST_KINDS
 
-from .common import _floats, _print_json
+from .common import _floats, _print_json, number
 
 
 def _condition(args):
@@ -22,8 +22,8 @@ def cmd_autopilot_powerloss(args) -> int:
     from analysis.autopilot.studies import no_wind_curves, power_loss_rows
 
     cond = _condition(args)
-    kps = _floats(args.kp, "--kp")
-    tds = _floats(args.td, "--td") if args.td else list(np.linspace(0, 80, 161))
+    kps = _floats(args.kp, "--kp", maximum=100)
+    tds = _floats(args.td, "--td", maximum=1000) if args.td else list(np.linspace(0, 80, 161))
     rows, curves = power_loss_rows(cond, kps, tds)
     if args.plot:
         from analysis.autopilot.plots import plot_power_loss_curves
@@ -71,7 +71,8 @@ def cmd_autopilot_oscillation(args) -> int:
         raise ValueError(f"--width must be > 0 deg, got {args.width!r}")
     cond = _condition(args)
     rows = oscillation_rows(cond, args.nonlinearity, args.width, args.low_gain,
-                            _floats(args.kp, "--kp"), _floats(args.td, "--td"))
+                            _floats(args.kp, "--kp", maximum=100),
+                            _floats(args.td, "--td", maximum=1000))
     if args.json:
         _print_json(rows)
         return 0
@@ -113,7 +114,8 @@ def register(sub) -> None:
                        "(default: the E-series hull of the ship)")
         q.add_argument("--schedule", action="store_true", help="l1 = 150 (on schedule) instead of 50")
         q.add_argument("--no-wind", action="store_true", help="switch the wind part off (Fig. 4.26)")
-        q.add_argument("--n-omega", type=int, default=2000, help="frequency bins (default 2000)")
+        q.add_argument("--n-omega", type=number(int, minimum=10, maximum=100_000), default=2000,
+                       help="frequency bins (default 2000)")
         if name == "powerloss":
             q.add_argument("--kp", default="0.5,1,2,3", help="Kp values, comma-separated")
             q.add_argument("--td", help="TD values (s), comma-separated (default 0-80 s)")
@@ -121,13 +123,17 @@ def register(sub) -> None:
             q.add_argument("--json", action="store_true", help="print JSON")
             q.set_defaults(func=cmd_autopilot_powerloss)
         else:
-            q.add_argument("--kp-max", type=float, default=4.0, help="largest Kp (default 4)")
-            q.add_argument("--td-max", type=float, default=80.0, help="largest TD, s (default 80)")
-            q.add_argument("--n", type=int, default=100, help="grid points per axis (default 100)")
+            q.add_argument("--kp-max", type=number(above=0.05, maximum=100), default=4.0,
+                           help="largest Kp (default 4)")
+            q.add_argument("--td-max", type=number(above=0, maximum=1000, unit="s"), default=80.0,
+                           help="largest TD, s (default 80)")
+            q.add_argument("--n", type=number(int, minimum=2, maximum=1000), default=100,
+                           help="grid points per axis (default 100)")
             q.add_argument("--out", default="autopilot_map.png", help="PNG path")
             q.add_argument("--weather-adjust", choices=["deadband", "dualgain"],
                            help="also draw its 1%% oscillation-loss line (Fig. 5.32)")
-            q.add_argument("--width", type=float, default=1.0, help="weather-adjust width, deg")
+            q.add_argument("--width", type=number(above=0, maximum=45, unit="deg"), default=1.0,
+                           help="weather-adjust width, deg")
             q.set_defaults(func=cmd_autopilot_map)
     q = apsub.add_parser("oscillation", help="self-excited oscillation and nonlinear power loss",
                          description="Kochenburger's self-excited oscillation (5.1)-(5.2) of a PD "
@@ -138,10 +144,13 @@ def register(sub) -> None:
     q.add_argument("--hull", help="evaluation weights (default: E-series hull of the ship)")
     q.add_argument("--schedule", action="store_true", help="l1 = 150")
     q.add_argument("--no-wind", action="store_true", help="switch the wind part off")
-    q.add_argument("--n-omega", type=int, default=2000, help="frequency bins")
+    q.add_argument("--n-omega", type=number(int, minimum=10, maximum=100_000), default=2000,
+                   help="frequency bins")
     q.add_argument("--nonlinearity", choices=WEATHER_ADJUST_KINDS, required=True)
-    q.add_argument("--width", type=float, default=1.0, help="width a (half-width), deg")
-    q.add_argument("--low-gain", type=float, default=0.1, help="dual-gain low gain n")
+    q.add_argument("--width", type=number(above=0, maximum=45, unit="deg"), default=1.0,
+                   help="width a (half-width), deg")
+    q.add_argument("--low-gain", type=number(minimum=0, maximum=0.999), default=0.1,
+                   help="dual-gain low gain n, 0 <= n < 1")
     q.add_argument("--kp", default="1", help="Kp values, comma-separated")
     q.add_argument("--td", default="10,20,50", help="TD values (s), comma-separated")
     q.add_argument("--json", action="store_true", help="print JSON")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from .common import _print_json
+from specs.identity import MAX_DT, MAX_DURATION_S, MAX_STEPS, MIN_DT
+
+from .common import _print_json, number
 
 
 def cmd_ships(args) -> int:
@@ -35,8 +37,11 @@ def cmd_disturbance(args) -> int:
         raise ValueError(f"--duration must be > 0 s, got {args.duration!r}")
     from sim.core import DEFAULT_DT
 
-    summary = summarize_disturbance(ship, sea, args.duration,
-                                    DEFAULT_DT if args.dt is None else args.dt, args.seed)
+    dt = DEFAULT_DT if args.dt is None else args.dt
+    if args.duration / dt > MAX_STEPS:
+        raise ValueError(f"--duration / --dt = {args.duration / dt:.0f} samples; at most "
+                         f"{MAX_STEPS} are allowed")
+    summary = summarize_disturbance(ship, sea, args.duration, dt, args.seed)
     d = summary.to_dict()
     if args.plot:
         d["plot"] = str(plot_disturbance(summary, args.plot))
@@ -65,7 +70,7 @@ def register(sub) -> None:
                        description="List ship presets (or the given ships) with their "
                        "dimensional indices, spiral loop width and phase compensation angle.")
     s.add_argument("ship", nargs="*", help="preset names or TOML files (default: all presets)")
-    s.add_argument("--band", type=float, default=0.4,
+    s.add_argument("--band", type=number(above=0, maximum=10, unit="rad/s"), default=0.4,
                    help="upper end of the helmsman's band for theta_c, rad/s (default 0.4)")
     s.add_argument("--json", action="store_true", help="print JSON instead of a table")
     s.set_defaults(func=cmd_ships)
@@ -76,10 +81,11 @@ def register(sub) -> None:
                        "(with --plot) a PNG of the target against the Welch estimate.")
     d.add_argument("--sea", required=True, help="sea-state name or TOML file")
     d.add_argument("--ship", required=True, help="ship preset name or TOML file")
-    d.add_argument("--duration", type=float, default=1200.0, help="series length, s (default 1200)")
-    d.add_argument("--dt", type=float, default=None,
+    d.add_argument("--duration", type=number(above=0, maximum=MAX_DURATION_S, unit="s"),
+                   default=1200.0, help="series length, s (default 1200)")
+    d.add_argument("--dt", type=number(minimum=MIN_DT, maximum=MAX_DT, unit="s"), default=None,
                    help="sample interval, s (default: the core's time step, 0.05)")
-    d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    d.add_argument("--seed", type=number(int, minimum=0), default=0, help="random seed (default 0)")
     d.add_argument("--plot", metavar="FILE", help="write a PNG of the spectra")
     d.add_argument("--json", action="store_true", help="print JSON")
     d.set_defaults(func=cmd_disturbance)

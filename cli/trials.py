@@ -5,27 +5,42 @@ from __future__ import annotations
 import sys
 
 from sim.dp.allocation import ALLOCATORS
+from specs.identity import MAX_DURATION_S, MAX_PARTICIPANTS
 from specs.operators import OPERATOR_KINDS
 
 from .analysis_cmds import analyze_and_print
-from .common import CheckFailed, _print_json
+from .common import CheckFailed, _print_json, number
 
 
 def _operator_table(args) -> dict | None:
     return None if not getattr(args, "operator", None) else {"kind": args.operator}
 
 
-def simulate_and_print(specs, out, as_json: bool) -> int:
+def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
+                       wait_s: float = 0.0) -> int:
+    """Run ``specs`` one after another into ``out``; a trial another process is
+    writing is reported busy and the others go on (exit 1 at the end)."""
     from experiments.lifecycle import run_trial
 
-    results = [run_trial(s, out) for s in specs]
+    results = []
+    for s in specs:
+        r = run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s)
+        results.append(r)
+        if not as_json:
+            if r["status"] == "busy":
+                print(f"{s.summary()}\n  -> {r['path']} (skipped: {r['error']})")
+            else:
+                state = "already complete, skipped" if r["skipped"] else f"{r['n_samples']} samples"
+                print(f"{s.summary()}\n  -> {r['path']} ({state})")
+            _warn(r.get("warnings", []))
     if as_json:
         _print_json(results)
-        return 0
-    for s, r in zip(specs, results):
-        state = "already complete, skipped" if r["skipped"] else f"{r['n_samples']} samples"
-        print(f"{s.summary()}\n  -> {r['path']} ({state})")
-    return 0
+    return 1 if any(r["status"] != "complete" for r in results) else 0
+
+
+def _warn(lines) -> None:
+    for w in lines:
+        print(f"warning: {w}", file=sys.stderr)
 
 
 def cmd_simulate(args) -> int:
@@ -45,7 +60,7 @@ def cmd_simulate(args) -> int:
         specs = [single_trial_spec(args.ship, args.sea, args.duration,
                                    0 if args.seed is None else args.seed, args.participant,
                                    args.operator)]
-    return simulate_and_print(specs, args.out, args.json)
+    return simulate_and_print(specs, args.out, args.json, args.rerun_changed, args.wait)
 
 
 def cmd_replay(args) -> int:
@@ -63,6 +78,8 @@ def cmd_replay(args) -> int:
     if args.check:
         if res.checkable:
             raise ValueError(res.checkable)
+        if res.problems:
+            raise CheckFailed("the log contradicts its sidecar: " + "; ".join(res.problems))
         if not res.reproduced():
             raise CheckFailed(res.mismatch())
         if not args.json:
@@ -86,17 +103,21 @@ def cmd_batch(args) -> int:
     specs = batch_specs(study, participant_ids(args.participants), _operator_table(args),
                         vary_seed=args.vary_seed)
     results = run_batch(specs, args.out, workers=args.workers, scheduler=args.scheduler,
-                        progress=not args.json)
-    failed = [r for r in results if r["status"] != "complete"]
-    skipped = sum(1 for r in results if r.get("skipped"))
+                        progress=not args.json, rerun_changed=args.rerun_changed,
+                        wait_s=args.wait)
+    failed = [r for r in results if r["status"] == "failed"]
+    busy = [r for r in results if r["status"] == "busy"]
+    skipped = sum(1 for r in results if r.get("skipped") and r["status"] == "complete")
     if args.json:
         _print_json(results)
     else:
-        print(f"{len(results)} trials in {args.out}: {len(results) - len(failed) - skipped} run, "
-              f"{skipped} already complete, {len(failed)} failed")
-        for r in failed:
-            print(f"  failed {r['key']}: {r['error']}", file=sys.stderr)
-    return 1 if failed else 0
+        run = len(results) - len(failed) - len(busy) - skipped
+        print(f"{len(results)} trials in {args.out}: {run} run, {skipped} already complete, "
+              f"{len(busy)} being written by another process, {len(failed)} failed")
+        for r in failed + busy:
+            print(f"  {r['status']} {r['key']}: {r['error']}", file=sys.stderr)
+        _warn(sorted({w for r in results for w in r.get("warnings", [])}))
+    return 1 if failed or busy else 0
 
 
 def cmd_trials_list(args) -> int:
@@ -104,16 +125,45 @@ def cmd_trials_list(args) -> int:
 
     problems, df, cols = listing(args.study, reconcile=args.reconcile)
     for p in problems:
-        print(f"warning: {p}", file=sys.stderr)
+        print(f"skipped: {p}", file=sys.stderr)
     if args.json:
         shown = df[cols + ["key"]]
         _print_json(shown.astype(object).where(shown.notna(), None).to_dict(orient="records"))
         return 0
     if df.empty:
         print("no trials catalogued")
-        return 0
-    print(df[cols].to_string(index=False))
-    return 0
+        return 1 if problems else 0
+    print(df[cols].fillna("").to_string(index=False))
+    return 1 if problems else 0
+
+
+def cmd_trials_reindex(args) -> int:
+    """Rebuild a study's catalogue from its logs (moving a damaged file aside)."""
+    from experiments.catalogue import rebuild
+
+    r = rebuild(args.study)
+    if args.json:
+        _print_json(r)
+    else:
+        if r["moved"]:
+            print(f"the catalogue was damaged ({r['reason']}); moved it to {r['moved']}")
+        print(f"indexed {r['indexed']} trial folders of {args.study} from their logs"
+              + (f"; {len(r['problems'])} could not be read" if r["problems"] else ""))
+        if r["moved"]:
+            print("scores are not in the new catalogue until `analyze` runs again")
+        for p in r["problems"]:
+            print(f"skipped: {p}", file=sys.stderr)
+    return 1 if r["problems"] else 0
+
+
+def _resume_options(p) -> None:
+    p.add_argument("--rerun-changed", action="store_true",
+                   help="a complete trial recorded from another spec (edited protocol, other "
+                   "options, other software version) is moved aside as NAME.superseded-N and "
+                   "run again (default: refuse)")
+    p.add_argument("--wait", type=number(minimum=0, maximum=86400, unit="s"), default=0.0,
+                   metavar="S", help="wait up to S seconds for a trial another process is "
+                   "writing (default: report it busy and go on)")
 
 
 def _display_available() -> bool:
@@ -226,10 +276,12 @@ def register(sub) -> None:
     m.add_argument("--sea", help="sea-state name or TOML (without --protocol)")
     m.add_argument("--operator", choices=OPERATOR_KINDS,
                    help="virtual helmsman (default: the protocol's, else mcruer)")
-    m.add_argument("--duration", type=float, default=600.0, help="trial length, s (default 600)")
-    m.add_argument("--seed", type=int, default=None, help="disturbance seed")
+    m.add_argument("--duration", type=number(above=0, maximum=MAX_DURATION_S, unit="s"),
+                   default=600.0, help="trial length, s (default 600)")
+    m.add_argument("--seed", type=number(int, minimum=0), default=None, help="disturbance seed")
     m.add_argument("--participant", default="virtual-1", help="participant id")
     m.add_argument("--out", required=True, metavar="DIR", help="study folder for the logs")
+    _resume_options(m)
     m.add_argument("--json", action="store_true", help="print JSON")
     m.set_defaults(func=cmd_simulate)
 
@@ -245,7 +297,7 @@ def register(sub) -> None:
     rp.add_argument("--ship", help="replay on this ship instead (course keeping)")
     rp.add_argument("--allocator", choices=ALLOCATORS,
                     help="DP logs: re-allocate the recorded tau with this allocator (open loop)")
-    rp.add_argument("--sector", type=float, metavar="DEG",
+    rp.add_argument("--sector", type=number(minimum=0, maximum=90, unit="deg"), metavar="DEG",
                     help="DP logs: sector half-width for --allocator (0..90 deg)")
     rp.add_argument("--out", metavar="DIR", help="also write the replayed trial into this study folder")
     rp.add_argument("--json", action="store_true", help="print JSON")
@@ -256,14 +308,17 @@ def register(sub) -> None:
                        "parallel, locally with K processes or on a Dask cluster, into one study "
                        "folder and catalogue. Complete trials are skipped (resume).")
     b.add_argument("--protocol", required=True, metavar="FILE", help="protocol TOML")
-    b.add_argument("--participants", type=int, required=True, help="number of participants")
+    b.add_argument("--participants", type=number(int, minimum=1, maximum=MAX_PARTICIPANTS),
+                   required=True, help="number of participants")
     b.add_argument("--out", required=True, metavar="DIR", help="study folder")
-    b.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    b.add_argument("--workers", type=number(int, minimum=1, maximum=256), default=1,
+                   help="local worker processes (default 1)")
     b.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")
     b.add_argument("--operator", choices=OPERATOR_KINDS,
                    help="virtual helmsman (course-keeping trials)")
     b.add_argument("--vary-seed", action="store_true",
                    help="give every participant its own disturbance/gust seed per trial")
+    _resume_options(b)
     b.add_argument("--json", action="store_true", help="print JSON")
     b.set_defaults(func=cmd_batch)
 
@@ -277,7 +332,8 @@ def register(sub) -> None:
     tr.add_argument("--participant", help="participant id (default: asked on screen)")
     tr.add_argument("--fullscreen", action="store_true", help="full screen")
     tr.add_argument("--size", default="1280x800", help="window size WxH (default 1280x800)")
-    tr.add_argument("--device", type=int, help="joystick index to steer with")
+    tr.add_argument("--device", type=number(int, minimum=0, maximum=63),
+                    help="joystick index to steer with")
     tr.add_argument("--calibrate", action="store_true", help="calibrate the joystick first")
     tr.add_argument("--dp-axes", metavar="X,Y,N",
                     help="DP trials: joystick axes for surge, sway, yaw (default 1,0,2: a "
@@ -293,6 +349,14 @@ def register(sub) -> None:
                          description="List every trial of a study folder with its status.")
     tl.add_argument("study", help="study folder")
     tl.add_argument("--reconcile", action="store_true",
-                    help="re-read every trial folder into the catalogue first")
+                    help="rebuild the catalogue from the trial folders first (trials reindex)")
     tl.add_argument("--json", action="store_true", help="print JSON")
     tl.set_defaults(func=cmd_trials_list)
+    ti = tsub.add_parser("reindex", help="rebuild the catalogue from the trial logs",
+                         description="Index every trial folder (current trials and earlier "
+                         "attempts) of a study from its log, drop rows of folders that are "
+                         "gone; a damaged catalogue file is moved aside first. Scores come "
+                         "back with `analyze`.")
+    ti.add_argument("study", help="study folder")
+    ti.add_argument("--json", action="store_true", help="print JSON")
+    ti.set_defaults(func=cmd_trials_reindex)

@@ -14,20 +14,23 @@ from analysis.helmsman.trial import AnalysisOptions
 from analysis.report.study_page import write_study_page
 
 from . import kinds
-from .catalogue import CATALOGUE_FILE, Catalogue
+from .attempts import is_attempt
+from .catalogue import CATALOGUE_FILE, Catalogue, CatalogueError, trial_folders
 from .trial_log import SIDECAR, TrialLogError, read_trial
+from .workers import init_worker, stop_workers
 
 __all__ = ["find_trials", "analyze_paths", "AnalyzeResult"]
 
 
 def find_trials(paths) -> list[Path]:
-    """Trial folders named directly, or found below study folders (sorted)."""
+    """Trial folders named directly, or found below study folders (sorted; earlier
+    attempts moved aside are left out)."""
     out = []
     for p in map(Path, paths):
         if (p / SIDECAR).exists():
             out.append(p)
         elif p.is_dir():
-            found = sorted(s.parent for s in p.rglob(SIDECAR) if ".incomplete-" not in str(s.parent))
+            found = [f for f in trial_folders(p) if not is_attempt(f)]
             if not found:
                 raise TrialLogError(f"{p}: no trial folders (trial.json) below it")
             out.extend(found)
@@ -45,21 +48,35 @@ def _study_of(trial: Path) -> Path | None:
 
 @dataclass
 class AnalyzeResult:
+    """What ``analyze`` did: the analyses, the trials it skipped (``failures``, one line
+    each naming the folder and the problem), the ones whose rows contradict their
+    sidecar (``flagged``), catalogue problems, and the report."""
+
     analyses: list = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
+    flagged: list[str] = field(default_factory=list)
+    catalogue_errors: list[str] = field(default_factory=list)
     report: Path | None = None
     trial_reports: list[Path] = field(default_factory=list)
 
 
+def _problem(folder: Path, exc: BaseException) -> str:
+    known = isinstance(exc, (TrialLogError, ValueError, KeyError, TypeError))
+    return f"{folder}: {exc}" if known else f"{folder}: {type(exc).__name__}: {exc}"
+
+
 def _analyze_folder(folder: Path, options: AnalysisOptions):
-    """(analysis, sidecar, study folder) of one trial folder, of any kind."""
+    """(analysis, log, study folder) of one trial folder, of any kind."""
     log = read_trial(folder)
     study = _study_of(folder)
     key = str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
-    spec = kinds.spec_from_meta(log.meta)
+    try:
+        spec = kinds.spec_from_meta(log.meta)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise TrialLogError(f"{folder / SIDECAR}: the spec cannot be read ({exc})") from None
     a = kinds.kind_of(spec).analyze(log, spec, key, options)
-    a.notes[:0] = log.warnings
-    return a, log.meta, study
+    a.notes[:0] = log.warnings + [f"integrity: {p}" for p in log.problems]
+    return a, log, study
 
 
 def _write_page(a, report_dir: Path) -> Path:
@@ -72,42 +89,77 @@ def _report_page(folder: str, options: AnalysisOptions, report_dir: str) -> str:
     return str(_write_page(a, Path(report_dir)))
 
 
+def _index(res: AnalyzeResult, study: Path, folder: Path, log, a) -> None:
+    try:
+        with Catalogue(study) as cat:
+            row = cat.record(folder, log.meta, problems=log.problems)
+            cat.set_scores(row["key"], a.to_dict(arrays=False))
+    except (CatalogueError, TrialLogError) as exc:
+        if str(exc) not in res.catalogue_errors:
+            res.catalogue_errors.append(str(exc))
+
+
 def analyze_paths(paths, report_dir: Path | None = None,
                   options: AnalysisOptions = AnalysisOptions(), catalogue: bool = True,
                   workers: int | None = None) -> AnalyzeResult:
     """Analyse every trial under ``paths``; scores to the catalogue; optional reports
     (trial pages drawn by ``workers`` processes, default one per core, as figures
-    dominate the time)."""
+    dominate the time). A trial that cannot be read, analysed or drawn is skipped
+    with a line in ``failures``; the others go on."""
     res = AnalyzeResult()
     done = []
     for folder in find_trials(paths):
         try:
-            a, meta, study = _analyze_folder(folder, options)
-        except (TrialLogError, KeyError, ValueError) as exc:
-            res.failures.append(f"{folder}: {exc}")
+            a, log, study = _analyze_folder(folder, options)
+        except Exception as exc:  # one bad trial never stops the study
+            res.failures.append(_problem(folder, exc))
             continue
         res.analyses.append(a)
         done.append(folder)
+        if log.problems:
+            res.flagged.extend(log.problems)
         if catalogue and study:
-            with Catalogue(study) as cat:
-                cat.record(folder)
-                cat.set_scores(meta.get("key", a.key), a.to_dict(arrays=False))
+            _index(res, study, folder, log, a)
     if report_dir is None or not res.analyses:
         return res
-    workers = workers or min(len(done), os.cpu_count() or 1)
-    if workers > 1 and len(done) > 2:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            pages = pool.map(_report_page, map(str, done), [options] * len(done),
-                             [str(report_dir)] * len(done))
-            res.trial_reports = [Path(p) for p in pages]
-    else:
-        res.trial_reports = [_write_page(a, Path(report_dir)) for a in res.analyses]
+    pages = _draw_pages(res, done, options, Path(report_dir), workers)
+    kept = [(a, p) for a, p in zip(res.analyses, pages) if p is not None]
+    res.trial_reports = [p for _, p in kept]
     sections = []
     for kind in kinds.kinds():
-        mine = [(a, p) for a, p in zip(res.analyses, res.trial_reports) if a.kind == kind.name]
+        mine = [(a, p) for a, p in kept if a.kind == kind.name]
         if mine:
             sections.append(kind.report_section([a for a, _ in mine], [p for _, p in mine],
                                                 Path(report_dir)))
-    res.report = write_study_page(sections, len(res.analyses), Path(report_dir))
+    res.report = write_study_page(sections, len(kept), Path(report_dir))
     return res
+
+
+def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
+                workers: int | None) -> list[Path | None]:
+    """Every trial's report page (None where drawing failed, with a line in failures)."""
+    workers = workers or min(len(done), os.cpu_count() or 1)
+    pages: list[Path | None] = []
+    if workers > 1 and len(done) > 2:
+        ctx = multiprocessing.get_context("spawn")
+        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
+        try:
+            futs = [pool.submit(_report_page, str(f), options, str(report_dir)) for f in done]
+            for f, fut in zip(done, futs):
+                try:
+                    pages.append(Path(fut.result()))
+                except Exception as exc:
+                    res.failures.append(_problem(f, exc))
+                    pages.append(None)
+        except BaseException:
+            stop_workers(pool)
+            raise
+        pool.shutdown()
+        return pages
+    for f, a in zip(done, res.analyses):
+        try:
+            pages.append(_write_page(a, report_dir))
+        except Exception as exc:
+            res.failures.append(_problem(f, exc))
+            pages.append(None)
+    return pages

@@ -1,32 +1,45 @@
-"""The trial catalogue: one SQLite database per study folder indexing every trial.
+"""The trial catalogue: an index of a study folder's trial logs in SQLite.
 
-``STUDY/catalogue.sqlite`` has one row per trial (key = participant/folder) with
-participant, block, trial, ship, sea state, status, path and, once analysed, the
-summary scores. Several processes may write at once: every write is one
-``BEGIN IMMEDIATE`` transaction in WAL mode with a generous busy timeout, so rows
-are neither lost nor torn. :meth:`Catalogue.reconcile` re-reads the trial folders,
-so the catalogue can always be rebuilt from the logs (they are the truth).
+The logs are the truth; ``STUDY/catalogue.sqlite`` is an index of them that can
+always be rebuilt (:func:`rebuild`, ``trials reindex``). It has one row per trial
+folder, current or an earlier attempt (``key`` = the folder's path in the study,
+``trial_key`` = the trial it is an attempt of, ``attempt`` = 0 for the current one, N
+for ``.incomplete-N`` / ``.superseded-N``), with participant, block, trial, ship, sea
+state, status, fingerprint, any integrity problems, and once analysed, the summary
+scores. The life cycle records a trial when it starts (``running``) and when it ends.
+
+Several processes may write at once: every write is one ``BEGIN IMMEDIATE``
+transaction in WAL mode with a generous busy timeout, so rows are neither lost nor
+torn. A damaged file (not a database, truncated, a directory of that name) gives a
+:class:`CatalogueError` naming it; :func:`rebuild` moves it aside and indexes the logs
+again. SQLite's WAL does not work over network file systems: put the study folder on
+a local disk of the machine that runs the catalogue's writers.
 """
 
 from __future__ import annotations
 
 import json
+import random
 import sqlite3
+import time
 from pathlib import Path
 
 import pandas as pd
 
 from . import kinds
-from .trial_log import SIDECAR, TrialLogError, effective_status, read_sidecar, utc_now
+from .attempts import attempt_of, current_name
+from .trial_log import SIDECAR, TrialLogError, effective_status, read_sidecar, read_trial, utc_now
 
-__all__ = ["Catalogue", "CATALOGUE_FILE", "listing", "LIST_COLUMNS"]
+__all__ = ["Catalogue", "CatalogueError", "CATALOGUE_FILE", "listing", "LIST_COLUMNS",
+           "rebuild", "trial_folders"]
 
 CATALOGUE_FILE = "catalogue.sqlite"
-LIST_COLUMNS = ("participant", "sequence", "block", "trial", "ship", "sea", "status",
-                "n_samples", "path")
+LIST_COLUMNS = ("participant", "sequence", "block", "trial", "attempt", "ship", "sea",
+                "status", "n_samples", "problems", "path")
 """What ``trials list`` shows of every trial; kinds add theirs (TrialKind.list_columns)."""
 _FIELDS = ("key", "study", "participant", "block", "sequence", "trial", "ship", "sea",
-           "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator")
+           "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator",
+           "trial_key", "attempt", "fingerprint", "problems")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS trials (
@@ -37,18 +50,20 @@ CREATE TABLE IF NOT EXISTS trials (
 )"""
 
 
+class CatalogueError(ValueError):
+    """The catalogue file cannot be used (damaged, unreadable); the message names it."""
+
+
 def _wanted_columns() -> dict[str, str]:
-    """Columns every catalogue must have beyond the base schema: the kinds' scores
-    (older catalogues, and catalogues made before a kind was registered, gain them
-    when opened)."""
-    return {"kind": "TEXT", "allocator": "TEXT", **{c: "REAL" for c in kinds.score_columns()}}
+    """Columns every catalogue must have beyond the base schema: identity of attempts,
+    integrity, and the kinds' scores (older catalogues gain them when opened)."""
+    return {"kind": "TEXT", "allocator": "TEXT", "trial_key": "TEXT", "attempt": "INTEGER",
+            "fingerprint": "TEXT", "problems": "TEXT",
+            **{c: "REAL" for c in kinds.score_columns()}}
 
 
 def _retry_locked(fn, seconds: float = 60.0):
     """Call ``fn`` until it stops raising 'database is locked' (or ``seconds`` pass)."""
-    import random
-    import time
-
     deadline = time.monotonic() + seconds
     while True:
         try:
@@ -59,20 +74,40 @@ def _retry_locked(fn, seconds: float = 60.0):
             time.sleep(random.uniform(0.01, 0.05))
 
 
+def trial_folders(study_dir: Path) -> list[Path]:
+    """Every trial folder (current and earlier attempts) below a study folder."""
+    return sorted(p.parent for p in Path(study_dir).rglob(SIDECAR))
+
+
 class Catalogue:
     """Index of a study folder's trials. Use as a context manager or call close()."""
 
     def __init__(self, study_dir: Path):
         self.study_dir = Path(study_dir)
-        self.study_dir.mkdir(parents=True, exist_ok=True)
         self.path = self.study_dir / CATALOGUE_FILE
-        self._db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
-        self._db.execute("PRAGMA busy_timeout = 60000")
-        # switching to WAL needs an exclusive lock and does not wait on the busy
-        # handler: two processes creating the catalogue at once may see "locked"
-        _retry_locked(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
-        _retry_locked(lambda: self._write(_SCHEMA))
-        _retry_locked(self._add_missing_columns)
+        try:
+            self.study_dir.mkdir(parents=True, exist_ok=True)
+            self._db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+        except (OSError, sqlite3.Error) as exc:
+            raise CatalogueError(self._message(exc)) from None
+        try:
+            self._db.execute("PRAGMA busy_timeout = 60000")
+            # switching to WAL needs an exclusive lock and does not wait on the busy
+            # handler: two processes creating the catalogue at once may see "locked"
+            _retry_locked(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
+            ok = _retry_locked(lambda: self._db.execute("PRAGMA quick_check").fetchone()[0])
+            if ok != "ok":
+                raise sqlite3.DatabaseError(f"integrity check: {ok}")
+            _retry_locked(lambda: self._write(_SCHEMA))
+            _retry_locked(self._add_missing_columns)
+        except sqlite3.Error as exc:
+            self._db.close()
+            raise CatalogueError(self._message(exc)) from None
+
+    def _message(self, exc) -> str:
+        return (f"catalogue {str(self.path)!r} cannot be used ({exc}); the trial logs are "
+                f"intact: rebuild the catalogue from them with `trials reindex "
+                f"{self.study_dir}`")
 
     def _add_missing_columns(self) -> None:
         have = {r[1] for r in self._db.execute("PRAGMA table_info(trials)")}
@@ -102,57 +137,105 @@ class Catalogue:
             self._db.execute("ROLLBACK")
             raise
 
-    def record(self, trial_dir: Path, meta: dict | None = None) -> dict:
-        """Insert or update the row of one trial folder from its sidecar."""
+    def _guard(self, fn, *args):
+        try:
+            return _retry_locked(lambda: fn(*args))
+        except sqlite3.Error as exc:
+            raise CatalogueError(self._message(exc)) from None
+
+    # ---------------------------------------------------------------- rows
+    def row_for(self, trial_dir: Path, meta: dict | None = None,
+                problems: list[str] | None = None) -> dict:
+        """The catalogue row of a trial folder from its sidecar (TrialLogError naming
+        the sidecar when its spec cannot be read)."""
         trial_dir = Path(trial_dir)
         meta = read_sidecar(trial_dir) if meta is None else meta
         try:
             spec = kinds.spec_from_meta(meta)
         except (ValueError, KeyError, TypeError) as exc:
             raise TrialLogError(f"{trial_dir / SIDECAR}: the spec cannot be read ({exc})") from None
-        row = {
-            "key": meta.get("key") or str(trial_dir.relative_to(self.study_dir)),
-            "study": spec.study, "participant": spec.participant,
+        path = str(trial_dir.resolve().relative_to(self.study_dir.resolve()))
+        return {
+            "key": path, "study": spec.study, "participant": spec.participant,
             "block": spec.block, "sequence": spec.sequence, "trial": spec.trial,
             **kinds.kind_of(spec).catalogue_fields(spec),
             "practice": int(bool(spec.practice)),
-            "status": effective_status(trial_dir, meta),
-            "path": str(trial_dir.resolve().relative_to(self.study_dir.resolve())),
+            "status": effective_status(trial_dir, meta), "path": path,
             "start_utc": meta.get("start_utc"), "end_utc": meta.get("end_utc"),
             "n_samples": meta.get("n_samples"), "kind": spec.kind,
+            "trial_key": str(Path(path).parent / current_name(trial_dir)),
+            "attempt": attempt_of(trial_dir), "fingerprint": meta.get("fingerprint"),
+            "problems": "; ".join(problems) if problems else None,
         }
+
+    def record(self, trial_dir: Path, meta: dict | None = None, new_attempt: bool = False,
+               problems: list[str] | None = None) -> dict:
+        """Insert or update the row of one trial folder from its sidecar. A
+        ``new_attempt`` clears the scores an earlier attempt left in the row."""
+        row = self.row_for(trial_dir, meta, problems)
         cols = ", ".join(_FIELDS)
         marks = ", ".join("?" for _ in _FIELDS)
         update = ", ".join(f"{c} = excluded.{c}" for c in _FIELDS[1:])
-        self._write(
-            f"INSERT INTO trials ({cols}, updated_utc) VALUES ({marks}, ?) "
-            f"ON CONFLICT(key) DO UPDATE SET {update}, updated_utc = excluded.updated_utc",
-            [row[c] for c in _FIELDS] + [utc_now()],
-        )
+        if new_attempt:
+            update += ", scores_json = NULL, " + ", ".join(f"{c} = NULL"
+                                                           for c in kinds.score_columns())
+        self._guard(self._write,
+                    f"INSERT INTO trials ({cols}, updated_utc) VALUES ({marks}, ?) "
+                    f"ON CONFLICT(key) DO UPDATE SET {update}, updated_utc = excluded.updated_utc",
+                    [row[c] for c in _FIELDS] + [utc_now()])
         return row
+
+    def is_current(self, trial_dir: Path, meta: dict) -> bool:
+        """Whether the row of ``trial_dir`` says what its sidecar says (status, samples,
+        start and end time)."""
+        key = str(Path(trial_dir).resolve().relative_to(self.study_dir.resolve()))
+        got = self._guard(lambda: self._db.execute(
+            "SELECT status, n_samples, start_utc, end_utc FROM trials WHERE key = ?",
+            (key,)).fetchone())
+        return got is not None and tuple(got) == (
+            effective_status(trial_dir, meta), meta.get("n_samples"), meta.get("start_utc"),
+            meta.get("end_utc"))
 
     def set_scores(self, key: str, scores: dict) -> None:
         """Store analysis scores for a trial (known columns plus the full JSON)."""
         columns = kinds.score_columns()
         values = [scores.get(c) for c in columns]
         sets = ", ".join(f"{c} = ?" for c in columns)
-        self._write(f"UPDATE trials SET {sets}, scores_json = ?, updated_utc = ? WHERE key = ?",
+        self._guard(self._write,
+                    f"UPDATE trials SET {sets}, scores_json = ?, updated_utc = ? WHERE key = ?",
                     values + [json.dumps(scores, allow_nan=True), utc_now(), key])
 
-    def reconcile(self) -> list[str]:
-        """Record every trial folder below the study; returns folders that failed to read."""
-        problems = []
-        for sidecar in sorted(self.study_dir.rglob(SIDECAR)):
+    def reindex(self) -> tuple[int, list[str]]:
+        """Index every trial folder below the study from its log (checking its rows),
+        drop rows whose folder is gone; scores of unchanged attempts are kept. Returns
+        (folders indexed, problems: one line per folder that could not be read)."""
+        problems, seen = [], set()
+        for folder in trial_folders(self.study_dir):
             try:
-                self.record(sidecar.parent)
+                log = read_trial(folder)
+                self.record(folder, log.meta, problems=log.problems)
+                seen.add(str(folder.resolve().relative_to(self.study_dir.resolve())))
             except TrialLogError as exc:
                 problems.append(str(exc))
-        return problems
+        keys = [r[0] for r in self._guard(
+            lambda: self._db.execute("SELECT key FROM trials").fetchall())]
+        for k in keys:
+            if k not in seen and not (self.study_dir / k / SIDECAR).exists():
+                self._guard(self._write, "DELETE FROM trials WHERE key = ?", (k,))
+        return len(seen), problems
+
+    def reconcile(self) -> list[str]:
+        """:meth:`reindex`, returning only the problems (older name)."""
+        return self.reindex()[1]
 
     def frame(self) -> pd.DataFrame:
-        """All rows as a DataFrame, ordered by participant and sequence; the status of
-        rows still marked running is refreshed (a dead writer means incomplete)."""
-        df = pd.read_sql_query("SELECT * FROM trials ORDER BY participant, sequence", self._db)
+        """All rows as a DataFrame, ordered by participant, sequence and attempt; the
+        status of rows still marked running is refreshed (no live writer: incomplete)."""
+        try:
+            df = pd.read_sql_query("SELECT * FROM trials ORDER BY participant, sequence, "
+                                   "attempt", self._db)
+        except (sqlite3.Error, pd.errors.DatabaseError) as exc:
+            raise CatalogueError(self._message(exc)) from None
         for i in df.index[df["status"] == "running"]:
             folder = self.study_dir / df.at[i, "path"]
             try:
@@ -165,15 +248,47 @@ class Catalogue:
         return self._db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
 
 
+def _move_damaged(path: Path) -> Path:
+    n = 1
+    while path.with_name(f"{path.name}.damaged-{n}").exists():
+        n += 1
+    target = path.with_name(f"{path.name}.damaged-{n}")
+    path.rename(target)
+    for extra in ("-wal", "-shm"):
+        side = path.with_name(path.name + extra)
+        if side.exists():
+            side.rename(target.with_name(target.name + extra))
+    return target
+
+
+def rebuild(study_dir: Path) -> dict:
+    """Index every log of a study again; a damaged catalogue file (or a directory in
+    its place) is moved aside to ``catalogue.sqlite.damaged-N`` first. Returns what
+    was done: ``indexed``, ``problems``, ``moved`` (the damaged file's new name) and
+    ``reason``."""
+    study = Path(study_dir)
+    if not study.is_dir():
+        raise ValueError(f"{study} is not a folder")
+    moved = reason = None
+    try:
+        Catalogue(study).close()
+    except CatalogueError as exc:
+        reason = str(exc).split(" cannot be used (", 1)[-1].split("); the trial logs", 1)[0]
+        moved = str(_move_damaged(study / CATALOGUE_FILE))
+    with Catalogue(study) as cat:
+        indexed, problems = cat.reindex()
+    return {"indexed": indexed, "problems": problems, "moved": moved, "reason": reason}
+
+
 def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], pd.DataFrame, list[str]]:
     """What ``trials list`` shows: (problems, rows, columns). The columns are
     :data:`LIST_COLUMNS` plus the list columns of the default kind and of every kind in
-    the study (text columns after ``sea``, scores before ``path``)."""
+    the study (text columns before ``status``, scores before ``path``)."""
     study = Path(study_dir)
     if not (study / CATALOGUE_FILE).exists() and not any(study.rglob(SIDECAR)):
         raise ValueError(f"{study} is not a study folder (no {CATALOGUE_FILE}, no trials)")
+    problems = rebuild(study)["problems"] if reconcile else []
     with Catalogue(study) as cat:
-        problems = cat.reconcile() if reconcile else []
         df = cat.frame()
     present = [kinds.get(kinds.DEFAULT_KIND)] + [
         k for k in kinds.kinds()
@@ -181,7 +296,6 @@ def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], pd.Dat
     cols = list(LIST_COLUMNS)
     for k in present:
         for c in k.list_columns:
-            if c in cols:
-                continue
-            cols.insert(cols.index("path" if c in k.score_columns else "status"), c)
+            if c not in cols:
+                cols.insert(cols.index("problems" if c in k.score_columns else "status"), c)
     return problems, df, cols

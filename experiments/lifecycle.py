@@ -1,32 +1,51 @@
 """The one trial life cycle, for every kind of trial, used by the headless runner and
 the pygame station alike:
 
-1. **decide** - a trial whose folder holds a complete log is skipped (resume);
-2. **open** - an unfinished folder is moved aside (``NAME.incomplete-N``, nothing
-   recorded is lost), and the kind's session is created with its log;
+1. **claim** - take the trial's lock (experiments.locks; a trial another live process
+   is writing is left alone: :class:`LockBusy`), then decide from the folder: no log
+   -> run; a complete log with the same fingerprint -> skip (and re-index it if its
+   catalogue row is missing or stale); a complete log with another fingerprint ->
+   refuse (:class:`SpecChanged`) unless ``rerun_changed``, which moves it aside as
+   ``.superseded-N``; an unfinished log -> move it aside as ``.incomplete-N`` (nothing
+   recorded is lost) and run again; a folder recorded for another participant id ->
+   refuse;
+2. **open** - the kind's session with its log, indexed as ``running``;
 3. **step** - the caller steps the session (a loop here, the frame loop at the
    station), with pause, abort and events in between;
-4. **finish** - the log is finalised (complete or aborted) and indexed in the study
-   catalogue.
+4. **finish** - the log is finalised (complete or aborted), indexed, and the lock
+   released.
 
-:func:`run_trial` is steps 1-4 headless with the spec's virtual operator.
+The catalogue is only an index: when it cannot be written (damaged, disk full) the
+trial goes on, the problem is kept in ``warnings``, and ``trials reindex`` repairs it
+from the logs later. :func:`run_trial` is steps 1-4 headless with the spec's virtual
+operator.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import kinds
-from .catalogue import Catalogue
-from .trial_log import SIDECAR, effective_status, read_sidecar
+from .attempts import next_attempt_folder
+from .catalogue import Catalogue, CatalogueError
+from .locks import LockBusy, TrialLock
+from .trial_log import (
+    SIDECAR,
+    TrialLogError,
+    effective_status,
+    read_sidecar,
+    software_version,
+    utc_now,
+    write_json_atomic,
+)
 
-__all__ = ["trial_folder", "is_complete", "move_aside", "TrialLifecycle", "run_trial",
-           "virtual_operator"]
+__all__ = ["trial_folder", "is_complete", "TrialLifecycle", "Claim", "run_trial",
+           "virtual_operator", "spec_fingerprint", "SpecChanged", "LockBusy"]
 
 
-def virtual_operator(spec):
-    """The headless operator of ``spec`` (its kind's), reset with its seeded generator."""
-    return kinds.kind_of(spec).virtual_operator(spec)
+class SpecChanged(ValueError):
+    """A complete log was made from another spec than the one given (message names both)."""
 
 
 def trial_folder(study_dir: Path, spec) -> Path:
@@ -40,60 +59,221 @@ def is_complete(folder: Path) -> bool:
     return (folder / SIDECAR).exists() and effective_status(folder, read_sidecar(folder)) == "complete"
 
 
-def move_aside(folder: Path) -> Path:
-    """Rename an unfinished trial folder to ``NAME.incomplete-N`` (kept, not deleted)."""
-    n = 1
-    while folder.with_name(f"{folder.name}.incomplete-{n}").exists():
-        n += 1
-    target = folder.with_name(f"{folder.name}.incomplete-{n}")
-    folder.rename(target)
-    return target
+def virtual_operator(spec):
+    """The headless operator of ``spec`` (its kind's), reset with its seeded generator."""
+    return kinds.kind_of(spec).virtual_operator(spec)
 
 
+def spec_fingerprint(spec, version: str | None = None) -> str:
+    """The fingerprint of a typed spec (specs.identity.fingerprint)."""
+    from specs.identity import fingerprint
+
+    return fingerprint(spec.to_dict(), software_version() if version is None else version)
+
+
+def _changes(old: dict, new: dict) -> str:
+    keys = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+    shown = []
+    for k in keys[:4]:
+        a, b = old.get(k), new.get(k)
+        simple = lambda v: isinstance(v, (int, float, str, bool, type(None)))  # noqa: E731
+        shown.append(f"{k} {a!r} -> {b!r}" if simple(a) and simple(b) else k)
+    return ", ".join(shown) + (" ..." if len(keys) > 4 else "")
+
+
+@dataclass
+class Claim:
+    """A trial claimed by this process: its lock (held until finish), its folder, what
+    was decided and what was moved aside."""
+
+    spec: object
+    folder: Path
+    lock: TrialLock | None
+    skip: bool = False
+    reason: str = ""
+    moved_aside: str | None = None
+    fingerprint: str = ""
+
+    def release(self) -> None:
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
+
+
+@dataclass
 class TrialLifecycle:
-    """The life cycle of the trials of one study folder (module docstring)."""
+    """The life cycle of the trials of one study folder (module docstring).
 
-    def __init__(self, study_dir: Path):
-        self.study_dir = Path(study_dir)
-        self.moved_aside: str | None = None
+    ``rerun_changed`` moves a complete log of another spec aside and runs the new one;
+    ``wait_s`` waits that long for a trial another process is writing.
+    """
+
+    study_dir: Path
+    rerun_changed: bool = False
+    wait_s: float = 0.0
+    warnings: list[str] = field(default_factory=list)
+
+    def __post_init__(self):
+        self.study_dir = Path(self.study_dir)
 
     def folder(self, spec) -> Path:
         return trial_folder(self.study_dir, spec)
 
-    def is_done(self, spec) -> bool:
-        """Step 1: True when ``spec``'s trial is complete already (skip it)."""
-        return is_complete(self.folder(spec))
+    # --------------------------------------------------------------- index
+    def _index(self, folder: Path, meta: dict | None = None, new_attempt: bool = False) -> None:
+        try:
+            with Catalogue(self.study_dir) as cat:
+                cat.record(folder, meta, new_attempt=new_attempt)
+        except (CatalogueError, OSError) as exc:
+            self.warnings.append(f"{folder}: not indexed: {exc}")
 
-    def open(self, spec, helm, helm_info: dict | None = None, extra_meta: dict | None = None):
-        """Step 2: move an unfinished attempt aside and open the kind's session."""
+    def _index_if_stale(self, folder: Path, meta: dict) -> None:
+        try:
+            with Catalogue(self.study_dir) as cat:
+                if not cat.is_current(folder, meta):
+                    cat.record(folder, meta)
+        except (CatalogueError, OSError) as exc:
+            self.warnings.append(f"{folder}: not indexed: {exc}")
+
+    # ------------------------------------------------------------ 1. claim
+    def peek(self, spec) -> str:
+        """What :meth:`claim` would decide, without the lock: ``skip``, ``changed``,
+        ``busy`` or ``run`` (for the station's between-trial screens)."""
         folder = self.folder(spec)
-        self.moved_aside = str(move_aside(folder)) if folder.exists() else None
-        return kinds.kind_of(spec).session(spec, folder, helm, helm_info, extra_meta).open()
+        try:
+            meta = read_sidecar(folder)
+        except TrialLogError:
+            return "run"
+        status = effective_status(folder, meta)
+        if status == "running":
+            return "busy"
+        if status != "complete":
+            return "run"
+        return "skip" if self._same_spec(meta, spec) else "changed"
 
-    def finish(self, session, status: str, **extra) -> dict:
-        """Step 4: finalise the log and index it; returns the sidecar."""
-        meta = session.finish(status, **extra)
-        with Catalogue(self.study_dir) as cat:
-            cat.record(session.folder, meta)
-        return meta
+    def _same_spec(self, meta: dict, spec) -> bool:
+        try:
+            recorded = kinds.spec_from_meta(meta)
+        except (ValueError, KeyError, TypeError):
+            return False
+        version = meta.get("software_version", "unknown")
+        return spec_fingerprint(recorded, version) == spec_fingerprint(spec)
+
+    def claim(self, spec) -> Claim:
+        """Step 1 (module docstring): the lock and the decision. Raises LockBusy or
+        SpecChanged; a ``skip`` claim holds no lock."""
+        folder = self.folder(spec)
+        lock = TrialLock(folder, self.wait_s).acquire()
+        try:
+            return self._decide(spec, folder, lock)
+        except BaseException:
+            lock.release()
+            raise
+
+    def _decide(self, spec, folder: Path, lock: TrialLock) -> Claim:
+        fp = spec_fingerprint(spec)
+        if not folder.exists():
+            return Claim(spec, folder, lock, fingerprint=fp)
+        try:
+            meta = read_sidecar(folder)
+        except TrialLogError:
+            meta = None
+        if meta is not None and meta.get("participant", spec.participant) != spec.participant:
+            raise SpecChanged(f"{folder} belongs to participant {meta.get('participant')!r}, "
+                              f"not {spec.participant!r} (the file system folded their ids "
+                              "together); use another study folder or id")
+        if meta is not None and effective_status(folder, meta) == "complete":
+            if self._same_spec(meta, spec):
+                lock.release()
+                self._index_if_stale(folder, meta)
+                return Claim(spec, folder, None, skip=True, reason="already complete",
+                             fingerprint=fp)
+            if not self.rerun_changed:
+                raise SpecChanged(self._changed_message(folder, meta, spec, fp))
+            moved = self._move_aside(folder, meta, "superseded")
+            return Claim(spec, folder, lock, moved_aside=moved, fingerprint=fp)
+        moved = self._move_aside(folder, meta, "incomplete")
+        return Claim(spec, folder, lock, moved_aside=moved, fingerprint=fp)
+
+    def _changed_message(self, folder: Path, meta: dict, spec, fp: str) -> str:
+        try:
+            old = kinds.spec_from_meta(meta).to_dict()
+            what = _changes(old, spec.to_dict())
+        except (ValueError, KeyError, TypeError):
+            what = "the recorded spec cannot be read"
+        old_fp = meta.get("fingerprint") or "none recorded"
+        version = meta.get("software_version", "unknown")
+        now = software_version()
+        if version != now:
+            what = (what + "; " if what else "") + f"software {version} -> {now}"
+        return (f"{folder}: the complete log there was made from another trial spec "
+                f"(fingerprint {old_fp[:12]}) than the one given now ({fp[:12]}): {what}. "
+                "Use --rerun-changed to keep the old log as a superseded attempt and run the "
+                "new spec, or another --out")
+
+    def _move_aside(self, folder: Path, meta: dict | None, why: str) -> str:
+        """Rename an earlier attempt beside the trial (experiments.attempts) and index it;
+        a sidecar still saying ``running`` (its writer is dead: we hold the lock) says
+        ``incomplete`` from now on."""
+        if meta is not None and meta.get("status") == "running":
+            meta = dict(meta, status="incomplete", moved_aside_utc=utc_now())
+            write_json_atomic(folder / SIDECAR, meta)
+        target = next_attempt_folder(folder, why)
+        folder.rename(target)
+        if meta is not None:
+            self._index(target, meta)
+        return str(target)
+
+    # ------------------------------------------------------------- 2. open
+    def open(self, claim: Claim, helm, helm_info: dict | None = None,
+             extra_meta: dict | None = None):
+        """Step 2: the kind's session of a claimed trial, its log open, indexed running."""
+        spec = claim.spec
+        extra = {"fingerprint": claim.fingerprint, **(extra_meta or {})}
+        if claim.moved_aside:
+            extra["previous_attempt"] = Path(claim.moved_aside).name
+        session = kinds.kind_of(spec).session(spec, claim.folder, helm, helm_info, extra).open()
+        self._index(claim.folder, session.meta, new_attempt=True)
+        return session
+
+    # ----------------------------------------------------------- 4. finish
+    def finish(self, claim: Claim, session, status: str, **extra) -> dict:
+        """Step 4: finalise the log, index it, release the lock; returns the sidecar."""
+        try:
+            meta = session.finish(status, **extra)
+            self._index(session.folder, meta)
+            return meta
+        finally:
+            claim.release()
 
 
-def run_trial(spec, study_dir: Path, helm=None) -> dict:
+def run_trial(spec, study_dir: Path, helm=None, rerun_changed: bool = False,
+              wait_s: float = 0.0) -> dict:
     """Run ``spec`` headless with ``helm`` (default: its virtual operator) into
-    ``study_dir``, record it in the catalogue, and return a summary dict
-    (``skipped`` True if a complete log was already there)."""
-    life = TrialLifecycle(study_dir)
+    ``study_dir`` through the life cycle, and return a summary dict: ``status``
+    complete (``skipped`` True if it already was), or ``busy`` (another process is
+    writing it) with ``error``; ``warnings`` when the catalogue could not be written.
+    SpecChanged propagates (the caller decides)."""
+    life = TrialLifecycle(study_dir, rerun_changed, wait_s)
     folder = life.folder(spec)
-    if life.is_done(spec):
-        return {"key": spec.key, "path": str(folder), "status": "complete", "skipped": True}
-    helm = virtual_operator(spec) if helm is None else helm
-    session = life.open(spec, helm)
+    base = {"key": spec.key, "path": str(folder)}
+    try:
+        claim = life.claim(spec)
+    except LockBusy as exc:
+        return {**base, "status": "busy", "skipped": True, "error": str(exc)}
+    if claim.skip:
+        return {**base, "status": "complete", "skipped": True, "warnings": life.warnings}
+    try:
+        session = life.open(claim, virtual_operator(spec) if helm is None else helm)
+    except BaseException:
+        claim.release()
+        raise
     try:
         while not session.done:
             session.step()
     except BaseException as exc:
-        life.finish(session, "aborted", error=f"{type(exc).__name__}: {exc}")
+        life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
         raise
-    meta = life.finish(session, "complete")
-    return {"key": spec.key, "path": str(folder), "status": "complete", "skipped": False,
-            "moved_aside": life.moved_aside, "n_samples": meta["n_samples"]}
+    meta = life.finish(claim, session, "complete")
+    return {**base, "status": "complete", "skipped": False, "moved_aside": claim.moved_aside,
+            "n_samples": meta["n_samples"], "warnings": life.warnings}

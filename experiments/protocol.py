@@ -51,9 +51,10 @@ import numpy as np
 
 from shipdata.toml_files import read_toml
 from sim.core import DEFAULT_DT
+from specs.identity import MAX_DT, MIN_DT, SpecError, check_participant
 
 from . import kinds
-from .checks import ProtocolError, check_timing, number, require_name, unknown_keys
+from .checks import ProtocolError, boolean, check_timing, number, require_name, unknown_keys
 
 __all__ = ["ProtocolError", "Study", "load_protocol", "DEFAULT_PROTOCOL", "participant_number",
            "williams_row"]
@@ -65,6 +66,8 @@ def DEFAULT_PROTOCOL() -> Path:  # noqa: N802 - a path, resolved lazily
 
 
 STUDY_KEYS = {"name", "description", "instructions", "dt", "order_seed"}
+VALIDATION_PARTICIPANT = "protocol-check"
+"""The participant id a protocol is checked with when loaded (every spec is built)."""
 BLOCK_KEYS = {"name", "practice", "order", "rest_s", "trial"}
 
 
@@ -111,8 +114,10 @@ class Study:
 
     def trials_for(self, participant: str) -> list:
         """The participant's ordered session: practice and main blocks, as typed specs."""
-        if not participant or not isinstance(participant, str):
-            raise ProtocolError("participant id must be a non-empty string")
+        try:
+            check_participant(participant)
+        except SpecError as exc:
+            raise ProtocolError(str(exc)) from None
         pnum = participant_number(participant)
         specs, seq = [], 0
         for b_index, block in enumerate(self.blocks):
@@ -132,9 +137,13 @@ class Study:
     def _spec(self, block: Block, t: dict, participant: str, seq: int):
         seed = t.get("seed", zlib.crc32(f"{self.name}/{t['name']}".encode()))
         kind = kinds.get(t["kind"])
-        return kind.build_spec(kinds.SpecContext(
-            self.name, participant, block.name, block.practice, block.rest_s, seq, t, seed,
-            self.dt, self.virtual.get(kind.name)))
+        try:
+            return kind.build_spec(kinds.SpecContext(
+                self.name, participant, block.name, block.practice, block.rest_s, seq, t, seed,
+                self.dt, self.virtual.get(kind.name)))
+        except SpecError as exc:
+            raise ProtocolError(f"protocol {str(self.path)!r} block {block.name!r} trial "
+                                f"{t['name']!r}: {exc}") from None
 
 
 def load_protocol(path: Path | str) -> Study:
@@ -148,8 +157,9 @@ def load_protocol(path: Path | str) -> Study:
     unknown_keys(f"{where} [study]", study, STUDY_KEYS)
     require_name(f"{where} [study]", study)
     dt = number(f"{where} [study]", "dt", study.get("dt", DEFAULT_DT), minimum=0, strict=True)
-    if dt > 1.0:
-        raise ProtocolError(f"{where} [study]: dt must be <= 1 s, got {dt!r}")
+    if not MIN_DT <= dt <= MAX_DT:
+        raise ProtocolError(f"{where} [study]: dt must be between {MIN_DT:g} and {MAX_DT:g} s, "
+                            f"got {dt!r}")
     order_seed = number(f"{where} [study]", "order_seed", study.get("order_seed", 0), minimum=0,
                         integer=True)
     defaults = data.get("defaults", {})
@@ -169,6 +179,7 @@ def load_protocol(path: Path | str) -> Study:
         if order not in ("fixed", "random", "latin"):
             raise ProtocolError(f"{bwhere}: order must be fixed, random or latin, got {order!r}")
         rest = number(bwhere, "rest_s", b.get("rest_s", 0.0), minimum=0)
+        practice = boolean(bwhere, "practice", b.get("practice", False))
         trials = b.get("trial", [])
         if not isinstance(trials, list) or not trials:
             raise ProtocolError(f"{bwhere}: no [[block.trial]]")
@@ -179,11 +190,12 @@ def load_protocol(path: Path | str) -> Study:
         names = [t["name"] for t in checked]
         if len(set(names)) != len(names):
             raise ProtocolError(f"{bwhere}: trial names repeat: {names}")
-        parsed.append(Block(b["name"], bool(b.get("practice", False)), order, float(rest),
-                            tuple(checked)))
-    return Study(path, study["name"], str(study.get("description", "")),
-                 str(study.get("instructions", "")), float(dt), int(order_seed), virtual,
-                 tuple(parsed))
+        parsed.append(Block(b["name"], practice, order, float(rest), tuple(checked)))
+    out = Study(path, study["name"], str(study.get("description", "")),
+                str(study.get("instructions", "")), float(dt), int(order_seed), virtual,
+                tuple(parsed))
+    out.trials_for(VALIDATION_PARTICIPANT)   # every trial's spec builds (ranges, bounds)
+    return out
 
 
 def _checked_trial(where: str, t: dict, defaults: dict, base: Path) -> dict:

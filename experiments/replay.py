@@ -4,19 +4,41 @@ kind-specific changes (``ship`` for course keeping; ``allocator``/``sector`` for
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from . import kinds
 from .trial_log import read_trial
 
-__all__ = ["replay_log"]
+__all__ = ["replay_log", "Replayed"]
+
+
+@dataclass(frozen=True)
+class Replayed:
+    """A kind's replay result (its attributes pass through) and the log's integrity
+    problems (rows that contradict the sidecar), which fail ``--check`` too."""
+
+    result: object
+    problems: tuple[str, ...] = ()
+
+    def __getattr__(self, name):
+        return getattr(self.result, name)
+
+    def to_dict(self) -> dict:
+        return {**self.result.to_dict(), "problems": list(self.problems)}
+
+    def lines(self) -> list[str]:
+        return list(self.result.lines()) + [f"  integrity: {p}" for p in self.problems]
 
 
 def replay_log(log_dir: Path, out_dir: Path | None = None, **options):
     """Replay the trial in ``log_dir``; ``options`` left None are not applied. Raises
     ValueError when the log's kind takes none of the options given."""
     log = read_trial(log_dir)
-    spec = kinds.spec_from_meta(log.meta)
+    try:
+        spec = kinds.spec_from_meta(log.meta)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{Path(log_dir) / 'trial.json'}: the spec cannot be read ({exc})") from None
     kind = kinds.kind_of(spec)
     given = {k: v for k, v in options.items() if v is not None}
     wrong = sorted(set(given) - kind.replay_options)
@@ -26,4 +48,4 @@ def replay_log(log_dir: Path, out_dir: Path | None = None, **options):
         applies = f" applies to {' and '.join(where)} logs" if where else " is not a replay option"
         raise ValueError(f"--{'/--'.join(wrong)}{applies}, not to this {kind.label} log "
                          f"(its options: {takes})")
-    return kind.replay(log, spec, out_dir, **given)
+    return Replayed(kind.replay(log, spec, out_dir, **given), tuple(log.problems))

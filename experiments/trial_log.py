@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import socket
 import time
@@ -36,7 +37,10 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+
+from .locks import is_locked, lock_path
 
 __all__ = [
     "TrialLogError",
@@ -47,6 +51,7 @@ __all__ = [
     "write_json_atomic",
     "SIDECAR",
     "SAMPLES",
+    "integrity_problems",
 ]
 
 SIDECAR = "trial.json"
@@ -235,6 +240,8 @@ class TrialLog:
     meta: dict
     status: str
     warnings: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+    """Rows that contradict the sidecar (a complete log cut short, a repeated row)."""
 
 
 def _pid_alive(pid) -> bool:
@@ -246,24 +253,70 @@ def _pid_alive(pid) -> bool:
 
 
 def read_sidecar(folder: Path) -> dict:
-    """The sidecar of a trial folder; TrialLogError if missing or not JSON."""
+    """The sidecar of a trial folder, checked for shape; TrialLogError naming the file if
+    it is missing, not JSON, not an object, or has a ``spec`` that is not an object, a
+    ``columns`` that is not a list of names, or a ``spec.dt`` that is not a positive
+    finite number."""
     path = Path(folder) / SIDECAR
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        meta = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise TrialLogError(f"{path}: no sidecar (is this a trial folder?)") from None
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise TrialLogError(f"{path}: sidecar is not valid JSON ({exc})") from None
+    except OSError as exc:
+        raise TrialLogError(f"{path}: cannot read the sidecar ({exc})") from None
+    if not isinstance(meta, dict):
+        raise TrialLogError(f"{path}: sidecar must be a JSON object, got a "
+                            f"{type(meta).__name__}")
+    spec = meta.get("spec")
+    if not isinstance(spec, dict):
+        raise TrialLogError(f"{path}: 'spec' must be a JSON object, got {type(spec).__name__}")
+    cols = meta.get("columns")
+    if not (isinstance(cols, list) and cols and all(isinstance(c, str) for c in cols)
+            and "t_s" in cols and "event" in cols):
+        raise TrialLogError(f"{path}: 'columns' must be a list of column names with t_s and "
+                            f"event, got {cols!r}")
+    dt = spec.get("dt", meta.get("dt"))
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (math.isfinite(dt)
+                                                                       and dt > 0):
+        raise TrialLogError(f"{path}: spec.dt must be a positive finite number (s), got {dt!r}")
+    return meta
 
 
 def effective_status(folder: Path, meta: dict) -> str:
-    """complete / aborted as recorded; running only while the writer lives, else incomplete."""
+    """complete / aborted as recorded; ``running`` only while a live writer holds the
+    trial's lock (experiments.locks), else ``incomplete``. Logs written before locks
+    existed fall back to the writer's PID on this host."""
     status = meta.get("status", "incomplete")
-    if status == "running":
-        same_host = meta.get("host") == socket.gethostname()
-        alive = same_host and _pid_alive(meta.get("pid")) and (Path(folder) / PART).exists()
-        return "running" if alive else "incomplete"
-    return status
+    if status != "running":
+        return status if status in ("complete", "aborted", "incomplete") else "incomplete"
+    if lock_path(folder).exists():
+        return "running" if is_locked(folder) else "incomplete"
+    same_host = meta.get("host") == socket.gethostname()
+    alive = same_host and _pid_alive(meta.get("pid")) and (Path(folder) / PART).exists()
+    return "running" if alive else "incomplete"
+
+
+def integrity_problems(frame: pd.DataFrame, meta: dict, status: str) -> list[str]:
+    """What is wrong with a log's rows against its sidecar: a complete or aborted log
+    whose row count differs from ``n_samples``; ``t_s`` that does not start at 0 and
+    advance by dt (a duplicated, missing or reordered row)."""
+    out = []
+    n = len(frame)
+    if status in ("complete", "aborted") and meta.get("n_samples") != n:
+        out.append(f"has {n} rows but the sidecar says n_samples = {meta.get('n_samples')!r}")
+    if n:
+        dt = float(meta["spec"].get("dt", meta.get("dt")))
+        t = frame["t_s"].to_numpy(float)
+        expected = np.arange(n) * dt
+        off = np.abs(t - expected) > 1e-6 * max(1.0, dt)
+        if off.any():
+            k = int(np.flatnonzero(off)[0])
+            what = ("repeats the row before it" if k and t[k] == t[k - 1] else
+                    f"is t_s = {t[k]!r} where {expected[k]:.6g} s was due")
+            out.append(f"line {k + 2} {what} (t_s must advance by dt = {dt:g} s)")
+    return out
 
 
 def read_trial(folder: Path) -> TrialLog:
@@ -271,7 +324,8 @@ def read_trial(folder: Path) -> TrialLog:
 
     A truncated last line (a crash mid-write) is dropped and reported in
     ``warnings``; a malformed row elsewhere raises TrialLogError naming the file and
-    line.
+    line; rows that contradict the sidecar are listed in ``problems``
+    (:func:`integrity_problems`).
     """
     folder = Path(folder)
     meta = read_sidecar(folder)
@@ -281,7 +335,10 @@ def read_trial(folder: Path) -> TrialLog:
         path = folder / PART
     if not path.exists():
         raise TrialLogError(f"{folder}: no {SAMPLES} (status {status})")
-    text = path.read_text(encoding="utf-8", errors="replace")
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise TrialLogError(f"{path}: cannot read ({exc})") from None
     warnings = []
     lines = text.split("\n")
     if lines and lines[-1] == "":
@@ -291,8 +348,6 @@ def read_trial(folder: Path) -> TrialLog:
         lines.pop()
     if not lines:
         raise TrialLogError(f"{path}: empty file (no header)")
-    if not isinstance(meta.get("columns"), list):
-        raise TrialLogError(f"{folder / SIDECAR}: no column list ('columns') in the sidecar")
     columns = tuple(meta["columns"])
     header = lines[0].split(",")
     if tuple(header) != columns:
@@ -319,4 +374,5 @@ def read_trial(folder: Path) -> TrialLog:
                 raise TrialLogError(f"{path}: line {row + 2}: column {c!r} has non-numeric "
                                     f"value {frame[c].iloc[row]!r}")
             frame[c] = coerced.astype(float)
-    return TrialLog(folder, frame, meta, status, warnings)
+    problems = [f"{path}: {p}" for p in integrity_problems(frame, meta, status)]
+    return TrialLog(folder, frame, meta, status, warnings, problems)

@@ -30,7 +30,7 @@ from sim.sea import SeaState
 from sim.ship import ShipParams
 from sim.units import DEG
 
-from .identity import TrialIdentity
+from .identity import SpecError, TrialIdentity
 from .operators import operator_from_dict
 
 __all__ = ["TrialSpec", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES"]
@@ -69,6 +69,12 @@ class TrialSpec(TrialIdentity):
     rest_s: float = 0.0
     operator: OperatorParams = field(default_factory=McRuerParams)
     kind = "course"
+
+    def __post_init__(self):
+        self.check_identity()
+        if self.disturbance not in DISTURBANCE_KINDS:
+            raise SpecError(f"disturbance must be one of {list(DISTURBANCE_KINDS)}, "
+                            f"got {self.disturbance!r}")
 
     def course_at(self, t: float) -> float:
         """Ordered course (rad) at time t (s): the last schedule entry at or before t."""

@@ -60,6 +60,7 @@ class DPTrialSpec(TrialIdentity):
     kind = "dp"
 
     def __post_init__(self):
+        self.check_identity()
         check_allocator(self.allocator)
 
     @property

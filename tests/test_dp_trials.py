@@ -121,7 +121,7 @@ def test_replay_with_another_allocator_and_bad_allocator(tmp_path):
     assert r.returncode == 0 and d["allocator"] == "qp 60" and d["recorded_allocator"] == "conventional"
     r = run_cli("replay", res["path"], "--allocator", "explicit", "--sector", "30", "--out",
                 tmp_path / "re")
-    again = tmp_path / "re" / "P001" / "01-main-conv_explicit30"
+    again = tmp_path / "re" / "P001" / "01-main-conv@explicit30"
     assert r.returncode == 0 and read_trial(again).meta["allocator"] == "explicit 30", r.stderr
     assert run_cli("replay", again, "--check").returncode == 0
     r = run_cli("replay", res["path"], "--allocator", "qp", "--check")

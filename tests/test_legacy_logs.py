@@ -6,10 +6,10 @@ import shutil
 
 import numpy as np
 import pytest
+from helpers import ROOT, run_cli
 
 from experiments import kinds
 from experiments.trial_log import read_trial
-from helpers import ROOT, run_cli
 from specs.course import trial_disturbance
 
 FIXTURES = ROOT / "tests" / "fixtures" / "legacy_v1"

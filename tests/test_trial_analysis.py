@@ -95,7 +95,8 @@ def test_corrupt_log_in_a_study_does_not_stop_the_others(study, tmp_path):
     shutil.copytree(study, copy, ignore=shutil.ignore_patterns("report"))
     (copy / "virtual-1" / "01-practice-practice" / "trial.json").write_text("{not json")
     p = run_cli("analyze", copy)
-    assert p.returncode == 0 and "A10-10" in p.stdout
+    assert p.returncode == 1 and "A10-10" in p.stdout      # the rest analysed; exit 1: skipped one
+    assert "skipped:" in p.stderr and "01-practice-practice" in p.stderr
     assert "not valid JSON" in p.stderr and "Traceback" not in p.stderr
 
 

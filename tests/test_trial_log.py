@@ -17,7 +17,7 @@ from experiments.trial_log import PART, SAMPLES, SIDECAR, TrialLogError, TrialLo
 def write_log(folder, n=50, seed=0, close="complete"):
     rng = np.random.default_rng(seed)
     data = rng.normal(size=(n, 7)) * [1, 0.1, 0.1, 0.01, 0.3, 0.2, 0.003]
-    w = TrialLogWriter(folder, {"spec": {"trial": "x"}}, columns=COLUMNS, dt=0.05).open()
+    w = TrialLogWriter(folder, {"spec": {"trial": "x", "dt": 0.05}}, columns=COLUMNS, dt=0.05).open()
     for k, row in enumerate(data):
         if k == 3:
             w.event("pause")
@@ -114,7 +114,7 @@ import sys, time
 from experiments.kinds.course.session import COLUMNS, course_row
 from experiments.trial_log import TrialLogWriter
 folder, start_file = sys.argv[1], sys.argv[2]
-w = TrialLogWriter(folder, {"spec": {}}, columns=COLUMNS, dt=0.05).open()
+w = TrialLogWriter(folder, {"spec": {"dt": 0.05}}, columns=COLUMNS, dt=0.05).open()
 t0 = time.monotonic()
 open(start_file, "w").write("started")
 k = 0

@@ -108,10 +108,14 @@ def test_kill_9_during_simulate_then_resume(tmp_path):
     assert read_trial(res[1]["moved_aside"]).status == "incomplete"   # kept, not lost
     with Catalogue(out) as cat:
         df = cat.frame()
-    assert list(df["status"]) == ["complete"] * 3
+    current = df[df.attempt == 0]
+    assert list(current["status"]) == ["complete"] * 3
+    attempts = df[df.attempt > 0]      # the killed attempt is indexed as attempt 1 of trial b
+    assert list(attempts.trial_key) == ["P001/02-main-b"] and list(attempts.status) == ["incomplete"]
     assert all((out / p).exists() for p in df["path"])
     listed = run_cli("trials", "list", out, "--json")
-    assert [r["trial"] for r in json.loads(listed.stdout)] == ["a", "b", "c"]
+    assert [(r["trial"], r["attempt"]) for r in json.loads(listed.stdout)] == [
+        ("a", 0), ("b", 0), ("b", 1), ("c", 0)]
 
 
 WRITER = r"""
@@ -127,7 +131,7 @@ with Catalogue(study) as cat:
     for i in range(60):
         d = study / tag / f"{i:03d}"
         d.mkdir(parents=True)
-        spec = replace(base, participant=tag, sequence=i, trial=str(i))
+        spec = replace(base, participant=tag, sequence=i + 1, trial=str(i))
         meta = {"key": f"{tag}/{i:03d}", "status": "complete", "n_samples": i,
                 "format_version": FORMAT_VERSION, "spec": spec.to_dict()}
         write_json_atomic(d / "trial.json", meta)

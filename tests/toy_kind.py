@@ -50,6 +50,9 @@ class FreeRunSpec(TrialIdentity):
     extra: dict = field(default_factory=dict)
     kind = "freerun"
 
+    def __post_init__(self):
+        self.check_identity()
+
     def to_dict(self) -> dict:
         d = {f: getattr(self, f) for f in self.__dataclass_fields__}
         return dict(d, ship=self.ship.to_dict(), kind=self.kind)

@@ -25,6 +25,7 @@ the real code under ``SDL_VIDEODRIVER=dummy`` without waiting.
 from __future__ import annotations
 
 import math
+import os
 import time
 from enum import Enum
 from pathlib import Path
@@ -32,7 +33,7 @@ from pathlib import Path
 import pygame
 
 from experiments import kinds
-from experiments.lifecycle import TrialLifecycle
+from experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
 
 from .clock import FixedStepClock
 from .drawing.instruments import COLORS, text
@@ -40,9 +41,26 @@ from .input.devices import open_joystick
 from .screens import screen_for
 from .screens.course import layout
 
-__all__ = ["Station", "State", "KEYS", "layout", "run_session"]
+__all__ = ["Station", "State", "KEYS", "layout", "run_session", "DisplayError", "check_display"]
 
 COUNTDOWN_S = 3.0
+
+
+class DisplayError(ValueError):
+    """The display the station was asked for cannot be opened."""
+
+
+def check_display() -> None:
+    """DisplayError when SDL fell back to a driver without a visible window (a stale
+    DISPLAY with no X server behind it gives the offscreen driver) unless that driver
+    was asked for (SDL_VIDEODRIVER=dummy in tests and screenshots)."""
+    driver = pygame.display.get_driver()
+    if driver in ("offscreen", "dummy") and os.environ.get("SDL_VIDEODRIVER", "") != driver:
+        where = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or "(none)"
+        pygame.display.quit()
+        raise DisplayError(f"cannot open the display {where!r}: SDL fell back to its "
+                           f"{driver!r} driver, so no window would be visible; is the X "
+                           "server running, and is DISPLAY right?")
 
 
 class State(Enum):
@@ -105,10 +123,12 @@ class Station:
     def __init__(self, study, out_dir: Path, participant: str | None = None,
                  size=(1280, 800), fullscreen: bool = False, device: int | None = None,
                  clock=time.monotonic, script=None, fps: float | None = 60.0,
-                 calibration_path: Path | None = None, dp_axes=None):
+                 calibration_path: Path | None = None, dp_axes=None,
+                 rerun_changed: bool = False):
         self.study = study
         self.out_dir = Path(out_dir)
-        self.life = TrialLifecycle(self.out_dir)
+        self.life = TrialLifecycle(self.out_dir, rerun_changed=rerun_changed)
+        self.claim = None
         self.participant = participant
         self.clock = clock
         self.script = script
@@ -118,6 +138,7 @@ class Station:
         self.dp_axes = tuple(dp_axes) if dp_axes is not None else None
         flags = pygame.RESIZABLE | (pygame.FULLSCREEN if fullscreen else 0)
         pygame.display.init()
+        check_display()
         pygame.font.init()
         pygame.joystick.init()
         self.screen = pygame.display.set_mode((0, 0) if fullscreen else size, flags)
@@ -152,16 +173,44 @@ class Station:
     def spec(self):
         return self.specs[self.index] if self.index < len(self.specs) else None
 
+    _SKIPPED = {"changed": "was recorded earlier from another spec: skipped (restart with "
+                           "--rerun-changed to run it again)",
+                "busy": "is being recorded by another process: skipped"}
+
     def _skip_complete(self) -> None:
-        while self.spec is not None and self.life.is_done(self.spec):
+        """Move past trials that are complete already (or cannot be run here: their log
+        was made from another spec, or another process is writing them; said on the
+        ready screen)."""
+        while self.spec is not None:
+            state = self.life.peek(self.spec)
+            if state == "run":
+                return
+            if state in self._SKIPPED:
+                self.message = f"trial {self.spec.trial} {self._SKIPPED[state]}"
             self.index += 1
 
     def start_trial(self) -> None:
         spec = self.spec
+        try:
+            self.claim = self.life.claim(spec)
+        except (LockBusy, SpecChanged) as exc:
+            self.message = str(exc)
+            self.index += 1
+            self._skip_complete()
+            self.state = State.READY if self.spec is not None else State.END
+            return
+        if self.claim.skip:
+            self.index += 1
+            self._begin()
+            return
         self.view = screen_for(spec)(self, spec)
         self.helm = self.view.helm
-        self.session = self.life.open(spec, self.helm, helm_info=self.view.helm_info(),
-                                      extra_meta={"interface": self.view.interface})
+        try:
+            self.session = self.life.open(self.claim, self.helm, helm_info=self.view.helm_info(),
+                                          extra_meta={"interface": self.view.interface})
+        except BaseException:
+            self.claim.release()
+            raise
         self.view.on_open(self.session)
         self.fsclock = FixedStepClock(spec.dt, target_fps=self.fps or 60.0)
         self._sq_err = [0.0, 0]
@@ -171,7 +220,7 @@ class Station:
     def finish_trial(self, status: str) -> None:
         stats = self.fsclock.stats()
         stats["max_step_lag_s"] = self._max_lag
-        self.life.finish(self.session, status, realtime=stats)
+        self.life.finish(self.claim, self.session, status, realtime=stats)
         rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else float("nan")
         self.last_feedback = rms
         spec = self.spec

@@ -15,7 +15,7 @@ from sim.units import DEG
 from specs.course import DEVICES, DISTURBANCE_KINDS, TrialSpec
 from specs.operators import operator_from_table
 
-from ...checks import ProtocolError, file_ref, number
+from ...checks import ProtocolError, boolean, file_ref, number
 from ..base import SpecContext, TrialKind, fmt_optional
 from .replay import replay_course
 from .session import COLUMNS, CourseSession
@@ -56,6 +56,8 @@ class CourseKind(TrialKind):
     def check_trial(self, where: str, t: dict, base: Path) -> dict:
         if "ship" not in t:
             raise ProtocolError(f"{where}: missing key 'ship'")
+        for key in ("rot_indicator", "feedback"):
+            boolean(where, key, t[key])
         for key, allowed in (("disturbance", DISTURBANCE_KINDS), ("device", self.devices),
                              ("multisine_lines", ("prime", "all"))):
             if t[key] not in allowed:

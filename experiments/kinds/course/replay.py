@@ -71,9 +71,10 @@ class ReplayResult:
     def lines(self) -> list[str]:
         d = self.to_dict()
         on = "" if self.ship == self.recorded_ship else f" (recorded on {self.recorded_ship})"
+        rms = "-" if d["rms_heading_deg"] is None else f"{d['rms_heading_deg']:.4f}"
         return [f"replayed {d['n_samples']} samples of {d['log']} (status {d['status']}) on "
                 f"{d['ship']}{on}",
-                f"  rms heading {d['rms_heading_deg']:.4f} deg; max |replayed - recorded "
+                f"  rms heading {rms} deg; max |replayed - recorded "
                 f"heading| = {d['max_abs_diff_deg']:.3g} deg"]
 
 

@@ -15,7 +15,7 @@ from sim.units import DEG
 from specs.dp import DP_DEVICES, DPTrialSpec, allocator_for
 from specs.operators import dp_operator_from_table
 
-from ...checks import ProtocolError, number
+from ...checks import ProtocolError, boolean, number
 from ..base import SpecContext, TrialKind, fmt_optional
 from .replay import replay_dp, with_allocator
 from .session import DPSession, dp_columns, dp_commander_for
@@ -60,6 +60,7 @@ class DPKind(TrialKind):
     def check_trial(self, where: str, t: dict, base: Path) -> dict:
         from ...checks import file_ref
 
+        boolean(where, "feedback", t["feedback"])
         try:
             check_allocator(t["allocator"])
         except AllocationError as exc:

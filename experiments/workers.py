@@ -1,0 +1,72 @@
+"""Worker processes that never outlive the process that started them.
+
+Each local worker of ``batch`` (and of report drawing) runs :func:`init_worker` first:
+
+- it asks Linux to send it SIGKILL when its parent dies (``prctl(PR_SET_PDEATHSIG)``),
+  and a watchdog thread ends it when its parent process changes (every platform), so
+  a ``kill -9`` of ``batch`` leaves no orphan writing trials;
+- Ctrl-C (SIGINT, which the terminal sends to the whole process group) is ignored:
+  the parent decides; SIGTERM ends the trial in progress as ``aborted`` (it raises
+  SystemExit inside the trial loop, which the life cycle records).
+
+:func:`stop_workers` is what the parent does on Ctrl-C: cancel what has not started,
+SIGTERM the workers, wait for them.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import sys
+import threading
+import time
+
+__all__ = ["init_worker", "stop_workers", "PARENT_POLL_S"]
+
+PARENT_POLL_S = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        except (OSError, AttributeError):
+            pass
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(PARENT_POLL_S)
+            if os.getppid() != parent:
+                os._exit(137)
+
+    threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
+def _terminate(signum, frame):
+    raise SystemExit(128 + signum)
+
+
+def init_worker() -> None:
+    """Run first in every worker process (module docstring)."""
+    _die_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _terminate)
+
+
+def stop_workers(pool, timeout_s: float = 10.0) -> None:
+    """Cancel a ProcessPoolExecutor's pending work, SIGTERM its workers (their trials
+    end as aborted) and wait for them."""
+    procs = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + timeout_s
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
