@@ -39,7 +39,8 @@ LIST_COLUMNS = ("participant", "sequence", "block", "trial", "attempt", "ship", 
 """What ``trials list`` shows of every trial; kinds add theirs (TrialKind.list_columns)."""
 _FIELDS = ("key", "study", "participant", "block", "sequence", "trial", "ship", "sea",
            "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator",
-           "trial_key", "attempt", "fingerprint", "problems")
+           "trial_key", "attempt", "fingerprint", "problems", "tlx_raw", "tlx_weighted",
+           "handling_rating")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS trials (
@@ -58,7 +59,8 @@ def _wanted_columns() -> dict[str, str]:
     """Columns every catalogue must have beyond the base schema: identity of attempts,
     integrity, and the kinds' scores (older catalogues gain them when opened)."""
     return {"kind": "TEXT", "allocator": "TEXT", "trial_key": "TEXT", "attempt": "INTEGER",
-            "fingerprint": "TEXT", "problems": "TEXT",
+            "fingerprint": "TEXT", "problems": "TEXT", "tlx_raw": "REAL",
+            "tlx_weighted": "REAL", "handling_rating": "REAL",
             **{c: "REAL" for c in kinds.score_columns()}}
 
 
@@ -72,6 +74,14 @@ def _retry_locked(fn, seconds: float = 60.0):
             if "locked" not in str(exc) or time.monotonic() > deadline:
                 raise
             time.sleep(random.uniform(0.01, 0.05))
+
+
+def questionnaire_fields(meta: dict) -> dict:
+    """The catalogue's questionnaire columns from a sidecar's ``questionnaires``."""
+    q = meta.get("questionnaires") or {}
+    tlx, hq = q.get("tlx") or {}, q.get("handling") or {}
+    return {"tlx_raw": tlx.get("raw"), "tlx_weighted": tlx.get("weighted"),
+            "handling_rating": hq.get("rating")}
 
 
 def trial_folders(study_dir: Path) -> list[Path]:
@@ -166,6 +176,7 @@ class Catalogue:
             "trial_key": str(Path(path).parent / current_name(trial_dir)),
             "attempt": attempt_of(trial_dir), "fingerprint": meta.get("fingerprint"),
             "problems": "; ".join(problems) if problems else None,
+            **questionnaire_fields(meta),
         }
 
     def record(self, trial_dir: Path, meta: dict | None = None, new_attempt: bool = False,

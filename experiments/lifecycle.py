@@ -138,18 +138,37 @@ class TrialLifecycle:
     # ------------------------------------------------------------ 1. claim
     def peek(self, spec) -> str:
         """What :meth:`claim` would decide, without the lock: ``skip``, ``changed``,
-        ``busy`` or ``run`` (for the station's between-trial screens)."""
+        ``busy``, ``rerun`` (an unfinished attempt is there) or ``run`` (for the
+        station's between-trial screens)."""
         folder = self.folder(spec)
         try:
             meta = read_sidecar(folder)
         except TrialLogError:
-            return "run"
+            return "rerun" if folder.exists() else "run"
         status = effective_status(folder, meta)
         if status == "running":
             return "busy"
         if status != "complete":
-            return "run"
+            return "rerun"
         return "skip" if self._same_spec(meta, spec) else "changed"
+
+    def previous(self, spec) -> dict | None:
+        """The sidecar of ``spec``'s unfinished earlier attempt (status, events, seed),
+        or None."""
+        try:
+            return read_sidecar(self.folder(spec))
+        except TrialLogError:
+            return None
+
+    def amend(self, folder: Path, **fields) -> dict:
+        """Add ``fields`` to a finished trial's sidecar (questionnaire answers), under
+        its lock, and re-index it; the samples are not touched."""
+        with TrialLock(folder, wait_s=5.0):
+            meta = read_sidecar(folder)
+            meta.update(fields)
+            write_json_atomic(Path(folder) / SIDECAR, meta)
+        self._index(Path(folder), meta)
+        return meta
 
     def _same_spec(self, meta: dict, spec) -> bool:
         try:
@@ -226,13 +245,17 @@ class TrialLifecycle:
 
     # ------------------------------------------------------------- 2. open
     def open(self, claim: Claim, helm, helm_info: dict | None = None,
-             extra_meta: dict | None = None):
-        """Step 2: the kind's session of a claimed trial, its log open, indexed running."""
+             extra_meta: dict | None = None, background: bool = False):
+        """Step 2: the kind's session of a claimed trial, its log open, indexed running
+        (``background``: its writer writes and fsyncs from a thread of its own)."""
         spec = claim.spec
         extra = {"fingerprint": claim.fingerprint, **(extra_meta or {})}
         if claim.moved_aside:
             extra["previous_attempt"] = Path(claim.moved_aside).name
-        session = kinds.kind_of(spec).session(spec, claim.folder, helm, helm_info, extra).open()
+        session = kinds.kind_of(spec).session(spec, claim.folder, helm, helm_info, extra)
+        if session.writer is not None:
+            session.writer.background = background
+        session.open()
         self._index(claim.folder, session.meta, new_attempt=True)
         return session
 

@@ -9,6 +9,8 @@ Schema (see ``experiments/data/default_protocol.toml`` for a commented example):
                  remnant_rms_deg, remnant_omega); an autopilot may add
                  weather_adjust = deadband | backlash | dualgain, wa_width_deg, wa_low_gain
     [[block]]    name, practice (bool), order = fixed | random | latin, rest_s
+    [station]    the volunteer's station: instrument scale, sounds, questionnaires,
+                 participant form (experiments.station_settings)
     [virtual_dp] the automatic DP controller for headless DP trials: omega_n
                  (rad/s), zeta, wind_feedforward, wind_filter_s (sim.dp.DPController)
     [[block.trial]]  a course-keeping trial (kind = "course", the default): name,
@@ -55,6 +57,7 @@ from specs.identity import MAX_DT, MIN_DT, SpecError, check_participant
 
 from . import kinds
 from .checks import ProtocolError, boolean, check_timing, number, require_name, unknown_keys
+from .station_settings import StationSettings, parse_station
 
 __all__ = ["ProtocolError", "Study", "load_protocol", "DEFAULT_PROTOCOL", "participant_number",
            "williams_row"]
@@ -111,6 +114,7 @@ class Study:
     order_seed: int
     virtual: dict
     blocks: tuple[Block, ...]
+    station: StationSettings = StationSettings()
 
     def trials_for(self, participant: str) -> list:
         """The participant's ordered session: practice and main blocks, as typed specs."""
@@ -152,7 +156,7 @@ def load_protocol(path: Path | str) -> Study:
     data = read_toml(path, "protocol", ProtocolError)
     where = f"protocol {str(path)!r}"
     sections = {k.virtual_section: k for k in kinds.kinds() if k.virtual_section}
-    unknown_keys(where, data, {"study", "defaults", "block", *sections})
+    unknown_keys(where, data, {"study", "defaults", "block", "station", *sections})
     study = data.get("study", {})
     unknown_keys(f"{where} [study]", study, STUDY_KEYS)
     require_name(f"{where} [study]", study)
@@ -167,6 +171,7 @@ def load_protocol(path: Path | str) -> Study:
                  {"kind"} | set().union(*(k.protocol_keys for k in kinds.kinds())))
     virtual = {k.name: k.parse_virtual(data.get(section), f"{where} [{section}]")
                for section, k in sections.items()}
+    station = parse_station(data.get("station"), f"{where} [station]")
     blocks = data.get("block", [])
     if not isinstance(blocks, list) or not blocks:
         raise ProtocolError(f"{where}: no [[block]]")
@@ -193,7 +198,7 @@ def load_protocol(path: Path | str) -> Study:
         parsed.append(Block(b["name"], practice, order, float(rest), tuple(checked)))
     out = Study(path, study["name"], str(study.get("description", "")),
                 str(study.get("instructions", "")), float(dt), int(order_seed), virtual,
-                tuple(parsed))
+                tuple(parsed), station)
     out.trials_for(VALIDATION_PARTICIPANT)   # every trial's spec builds (ranges, bounds)
     return out
 

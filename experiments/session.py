@@ -64,9 +64,10 @@ class LoggedSession:
             self.writer.open()
         return self
 
-    def event(self, token: str) -> None:
+    def event(self, token: str, wall_s: float | None = None) -> None:
+        """Log ``token`` on the next row (and in the sidecar, with ``wall_s``)."""
         if self.writer is not None:
-            self.writer.event(token)
+            self.writer.event(token, wall_s)
 
     def _log(self, row) -> None:
         if self.writer is not None:

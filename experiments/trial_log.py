@@ -32,6 +32,7 @@ import json
 import math
 import os
 import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -129,14 +130,24 @@ class TrialLogWriter:
         The CSV columns, ``t_s`` first; one must be ``event``.
     dt : float
         The trial's time step (s), for the time of events after the last sample.
+    background : bool
+        Write and fsync from a thread of its own (the station: no disk I/O on the frame
+        loop's thread). Rows are handed over in memory; the thread writes what it has and
+        fsyncs at least every ``sync_interval_s``, so the crash-safety rule is the same:
+        a ``kill -9`` loses at most about that much.
     """
 
     def __init__(self, folder: Path, metadata: dict, sync_interval_s: float = 0.5,
                  clock=time.monotonic, columns: tuple[str, ...] = ("t_s", "event"),
-                 dt: float = 0.0):
+                 dt: float = 0.0, background: bool = False):
         if "event" not in columns:
             raise ValueError("a trial log needs an 'event' column")
         self.dt = dt
+        self.background = background
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._failure: BaseException | None = None
         self.columns = tuple(columns)
         self._event_at = self.columns.index("event")
         self.folder = Path(folder)
@@ -166,7 +177,19 @@ class TrialLogWriter:
             self._sync()
         except OSError as exc:
             raise TrialLogError(f"cannot write trial log in {str(self.folder)!r}: {exc}") from None
+        if self.background:
+            self._thread = threading.Thread(target=self._sync_loop, name="trial-log-writer",
+                                            daemon=True)
+            self._thread.start()
         return self
+
+    def _sync_loop(self) -> None:
+        while not self._stop.wait(self.sync_interval_s / 2):
+            try:
+                self._sync()
+            except OSError as exc:       # reported by close(); the frame loop goes on
+                self._failure = exc
+                return
 
     def __enter__(self) -> "TrialLogWriter":
         return self.open() if self._fh is None else self
@@ -177,11 +200,12 @@ class TrialLogWriter:
                        error=f"{exc_type.__name__}: {exc}" if exc_type else None)
 
     # ------------------------------------------------------------------ writing
-    def event(self, token: str) -> None:
-        """Attach an event token to the next sample row (and the sidecar's list)."""
+    def event(self, token: str, wall_s: float | None = None) -> None:
+        """Attach an event token to the next sample row, and to the sidecar's list with
+        the row's simulated time and ``wall_s`` (wall-clock s since the trial started)."""
         if not token.replace("_", "").isalnum():
             raise ValueError(f"event token must be alphanumeric/underscore, got {token!r}")
-        self._events.append(token)
+        self._events.append((token, wall_s))
 
     def write_row(self, row) -> None:
         """One sample of any kind: values in ``columns`` order (``t_s`` first); the
@@ -189,20 +213,27 @@ class TrialLogWriter:
         if len(row) != len(self.columns):
             raise ValueError(f"a row needs {len(self.columns)} values, got {len(row)}")
         row = list(row)
-        row[self._event_at] = "|".join(self._events)
+        row[self._event_at] = "|".join(e for e, _ in self._events)
         if self._events:
-            self.meta.setdefault("events", []).extend({"t_s": row[0], "event": e}
-                                                      for e in self._events)
-            self._events = []
-        self._pending.append(",".join(_fmt(v) for v in row))
+            self._record_events(row[0])
+        line = ",".join(_fmt(v) for v in row)
+        with self._lock:
+            self._pending.append(line)
         self.n_samples += 1
-        if self.clock() - self._last_sync >= self.sync_interval_s:
+        if not self.background and self.clock() - self._last_sync >= self.sync_interval_s:
             self._sync()
 
+    def _record_events(self, t_s: float) -> None:
+        self.meta.setdefault("events", []).extend(
+            {"t_s": t_s, "event": e, **({} if w is None else {"wall_s": w})}
+            for e, w in self._events)
+        self._events = []
+
     def _sync(self) -> None:
-        if self._pending:
-            self._fh.write("\n".join(self._pending) + "\n")
-            self._pending = []
+        with self._lock:
+            pending, self._pending = self._pending, []
+        if pending:
+            self._fh.write("\n".join(pending) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
         self._last_sync = self.clock()
@@ -215,10 +246,14 @@ class TrialLogWriter:
         if self.closed:
             return self.meta
         if self._events:   # events after the last sample (e.g. an abort) live in the sidecar
-            t_end = self.n_samples * self.dt
-            self.meta.setdefault("events", []).extend({"t_s": t_end, "event": e}
-                                                      for e in self._events)
-            self._events = []
+            self._record_events(self.n_samples * self.dt)
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._thread = None
+        if self._failure is not None:
+            raise TrialLogError(f"cannot write trial log in {str(self.folder)!r}: "
+                                f"{self._failure}")
         self._sync()
         self._fh.close()
         os.replace(self.folder / PART, self.folder / SAMPLES)

@@ -33,10 +33,14 @@ from sim.units import DEG
 from .identity import SpecError, TrialIdentity
 from .operators import operator_from_dict
 
-__all__ = ["TrialSpec", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES"]
+__all__ = ["TrialSpec", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES", "INSTRUMENTS"]
 
 DISTURBANCE_KINDS = ("random", "multisine", "none")
 DEVICES = ("keyboard", "joystick", "mouse", "virtual")
+INSTRUMENTS = ("view", "compass", "heading_error", "rudder", "wheel", "rot")
+"""What the course-keeping station can show: forward view with its bearing strip,
+gyro-compass repeater, magnified heading-error indicator, rudder-angle indicator, helm
+wheel, rate-of-turn indicator. A trial's ``instruments`` is a subset (a condition)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,7 @@ class TrialSpec(TrialIdentity):
     feedback: bool = False
     rest_s: float = 0.0
     operator: OperatorParams = field(default_factory=McRuerParams)
+    instruments: tuple[str, ...] = INSTRUMENTS
     kind = "course"
 
     def __post_init__(self):
@@ -75,6 +80,14 @@ class TrialSpec(TrialIdentity):
         if self.disturbance not in DISTURBANCE_KINDS:
             raise SpecError(f"disturbance must be one of {list(DISTURBANCE_KINDS)}, "
                             f"got {self.disturbance!r}")
+        if not set(self.instruments) <= set(INSTRUMENTS):
+            raise SpecError(f"instruments must be names from {list(INSTRUMENTS)}, "
+                            f"got {list(self.instruments)}")
+
+    def shows(self, instrument: str) -> bool:
+        """Whether the station shows ``instrument`` (the rate of turn also needs
+        ``rot_indicator``)."""
+        return instrument in self.instruments and (instrument != "rot" or self.rot_indicator)
 
     def course_at(self, t: float) -> float:
         """Ordered course (rad) at time t (s): the last schedule entry at or before t."""
@@ -94,6 +107,7 @@ class TrialSpec(TrialIdentity):
         d["operator"] = self.operator.to_dict()
         d["course_schedule"] = [list(p) for p in self.course_schedule]
         d["multisine_band"] = list(self.multisine_band)
+        d["instruments"] = list(self.instruments)
         d["units"] = "SI; angles in rad except *_deg"
         d["kind"] = self.kind
         return d
@@ -108,6 +122,8 @@ class TrialSpec(TrialIdentity):
         d["operator"] = operator_from_dict(d.get("operator", {"kind": "mcruer"}))
         d["course_schedule"] = tuple(tuple(float(v) for v in p) for p in d["course_schedule"])
         d["multisine_band"] = tuple(d["multisine_band"])
+        if "instruments" in d:
+            d["instruments"] = tuple(d["instruments"])
         return cls(**d)
 
     def summary(self) -> str:

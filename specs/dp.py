@@ -57,6 +57,7 @@ class DPTrialSpec(TrialIdentity):
     feedback: bool = False
     rest_s: float = 0.0
     operator: DPControllerParams = field(default_factory=DPControllerParams)
+    blind: bool = True
     kind = "dp"
 
     def __post_init__(self):

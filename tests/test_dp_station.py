@@ -47,6 +47,11 @@ def key(k, down=True):
     return pygame.event.Event(pygame.KEYDOWN if down else pygame.KEYUP, key=k, mod=0, unicode="")
 
 
+START = {70: [key(pygame.K_SPACE)], 140: [key(pygame.K_SPACE)]}
+"""Past the 1 s input guard of the instructions and ready screens (60 frames/s); the
+trial runs from about frame 320."""
+
+
 def at(schedule):
     def script(frame, st):
         for ev in schedule.get(frame, []):
@@ -66,9 +71,8 @@ def run_station(tmp_path, joystick, schedule, frames):
 def test_scripted_joystick_drives_a_dp_trial_end_to_end(tmp_path):
     # stick pushed half forward (SDL: negative), a quarter right, twist a tenth clockwise
     joy = StickJoystick(3, lambda k: (0.25, -0.5, 0.1) if k < 200 else (0.0, 0.0, 0.0))
-    sched = {1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)],
-             400: [key(pygame.K_p)], 430: [key(pygame.K_p)]}
-    st, results, log = run_station(tmp_path, joy, sched, frames=1700)
+    sched = {**START, 600: [key(pygame.K_p)], 630: [key(pygame.K_p)]}
+    st, results, log = run_station(tmp_path, joy, sched, frames=1900)
     f = log.frame
     assert log.status == "complete" and len(f) == 400
     assert log.meta["helm"]["device"] == "joystick" and log.meta["interface"] == "pygame DP station"
@@ -90,10 +94,9 @@ def test_scripted_joystick_drives_a_dp_trial_end_to_end(tmp_path):
 
 def test_joystick_with_too_few_axes_falls_back_to_the_keyboard(tmp_path):
     joy = StickJoystick(2, lambda k: (0.9, -0.9))
-    sched = {1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)],
-             200: [key(pygame.K_w)], 260: [key(pygame.K_w, down=False)],
-             300: [key(pygame.K_ESCAPE)], 301: [key(pygame.K_y)]}
-    st, results, log = run_station(tmp_path, joy, sched, frames=400)
+    sched = {**START, 400: [key(pygame.K_w)], 460: [key(pygame.K_w, down=False)],
+             500: [key(pygame.K_ESCAPE)], 501: [key(pygame.K_y)]}
+    st, results, log = run_station(tmp_path, joy, sched, frames=600)
     helm = log.meta["helm"]
     assert helm["device"] == "keyboard" and helm["requested_device"] == "joystick"
     assert "has 2 axis(es); DP needs 3" in helm["device_note"]
@@ -125,8 +128,8 @@ def test_dp_screenshots_render_every_screen(tmp_path):
 
     study = load_protocol(write_protocol(tmp_path / "p.toml", TRIAL))
     paths = render_screens(study, tmp_path / "shots", sizes=((1024, 768),))
-    assert len(paths) == 11
-    trial = pygame.image.load(str(tmp_path / "shots" / "1024x768" / "05-trial.png"))
+    assert len(paths) == 19
+    trial = pygame.image.load(str(tmp_path / "shots" / "1024x768" / "07-trial.png"))
     assert trial.get_size() == (1024, 768)
     # the plan view is sea-coloured with a light hull on it; the right panel is drawn
     px = pygame.surfarray.array3d(trial)
@@ -140,10 +143,10 @@ def test_dp_axes_option_maps_a_gamepad_right_stick(tmp_path):
     joy = StickJoystick(4, lambda k: (0.0, 0.0, 0.0, -0.6))
     study = load_protocol(write_protocol(tmp_path / "p.toml", TRIAL))
     st = Station(study, tmp_path / "study", participant="P001", size=(800, 600), clock=FrameClock(),
-                 script=at({1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)]}), fps=None,
+                 script=at(START), fps=None,
                  dp_axes=(1, 0, 3))
     st.open_joystick = lambda index: joy
-    st.run(max_frames=1300)
+    st.run(max_frames=1500)
     log = read_trial(tmp_path / "study" / "P001" / "01-main-hold")
     assert log.meta["helm"]["axes"] == [1, 0, 3] and log.meta["helm"]["device"] == "joystick"
     assert log.frame.input_n.iloc[5] == pytest.approx(-(0.6 - 0.05) / 0.95)
@@ -153,12 +156,12 @@ def test_dp_axes_option_maps_a_gamepad_right_stick(tmp_path):
 
 def test_unplugged_joystick_pauses_the_dp_trial_until_the_keyboard_takes_over(tmp_path):
     joy = StickJoystick(3, lambda k: (0.0, -0.5, 0.0))
-    sched = {1: [key(pygame.K_SPACE)], 2: [key(pygame.K_SPACE)],
-             300: [pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=0)],
-             400: [key(pygame.K_k)], 700: [key(pygame.K_ESCAPE)], 701: [key(pygame.K_y)]}
-    st, results, log = run_station(tmp_path, joy, sched, frames=800)
+    sched = {**START, 500: [pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=0)],
+             600: [key(pygame.K_k)], 900: [key(pygame.K_ESCAPE)], 901: [key(pygame.K_y)]}
+    st, results, log = run_station(tmp_path, joy, sched, frames=1000)
     tokens = [e["event"] for e in log.meta["events"]]
-    assert tokens[:3] == ["device_lost", "keyboard_fallback", "resume"] and tokens[-1] == "abort"
+    assert tokens[:4] == ["device_lost", "pause", "keyboard_fallback", "resume"], tokens
+    assert tokens[-1] == "abort"
     lost = next(e["t_s"] for e in log.meta["events"] if e["event"] == "device_lost")
     after = log.frame[log.frame.t_s > lost + 0.1]
     assert (after.X_cmd_N == 0).all()            # the lost stick commands nothing any more

@@ -1,5 +1,6 @@
 """DP station instruments drawn with pygame at any size: the plan view (vessel to
-scale, thrusters, target), the offset radar, the force bars and the thruster table.
+scale, thrusters, the target with its heading, wind and current arrows, the velocity
+readout), the offset radar, the force bars and the thruster table.
 
 Plan view conventions: north up, east right, earth-fixed and centred on the target.
 A thruster's arrow points along its force direction delta_i (Ioki & Kajiwara (1):
@@ -19,11 +20,12 @@ import pygame
 from .instruments import COLORS, text
 
 __all__ = ["draw_plan_view", "draw_offset_radar", "draw_force_bars", "draw_thruster_table",
-           "dp_layout", "DP_COLORS"]
+           "draw_environment", "dp_layout", "DP_COLORS"]
 
 DP_COLORS = {"sea": (22, 48, 72), "grid": (40, 70, 98), "hull": (196, 200, 206),
              "deck": (150, 156, 166), "actual": (60, 200, 110), "slew": (250, 150, 40),
-             "sector": (50, 84, 112), "target": (230, 60, 40), "trail": (120, 170, 215)}
+             "sector": (50, 84, 112), "target": COLORS["setpoint"], "trail": (120, 170, 215),
+             "wind": (235, 235, 240), "current": (90, 190, 255)}
 
 
 def dp_layout(size) -> dict[str, pygame.Rect]:
@@ -66,9 +68,6 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
         pygame.draw.line(surface, DP_COLORS["grid"], (x, rect.top), (x, rect.bottom), 1)
         pygame.draw.line(surface, DP_COLORS["grid"], (rect.left, y), (rect.right, y), 1)
     tx, ty = pt(target[0], target[1])
-    dx, dy = _screen_dir(target[2])
-    pygame.draw.line(surface, DP_COLORS["target"], (tx, ty),
-                     (tx + dx * half_width_m * 0.9 * s, ty + dy * half_width_m * 0.9 * s), 1)
     # hull
     n0, e0, psi = eta
     c, sn = math.cos(psi), math.sin(psi)
@@ -88,6 +87,21 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
     for width, col in ((7, (20, 20, 20)), (3, DP_COLORS["target"])):
         pygame.draw.line(surface, col, (tx - arm, ty), (tx + arm, ty), width)
         pygame.draw.line(surface, col, (tx, ty - arm), (tx, ty + arm), width)
+    # target heading: a cyan arrow from the target; own heading: a yellow line ahead
+    dx, dy = _screen_dir(target[2])
+    reach = half_width_m * 0.55 * s
+    tip = (tx + dx * reach, ty + dy * reach)
+    for width, col in ((7, (20, 20, 20)), (3, DP_COLORS["target"])):
+        pygame.draw.line(surface, col, (tx, ty), tip, width)
+    nx, ny = -dy, dx
+    head = max(10, int(s * 3))
+    pygame.draw.polygon(surface, DP_COLORS["target"],
+                        [(tip[0] + dx * head, tip[1] + dy * head),
+                         (tip[0] + nx * head * 0.6, tip[1] + ny * head * 0.6),
+                         (tip[0] - nx * head * 0.6, tip[1] - ny * head * 0.6)])
+    text(surface, "target heading", (tip[0] + dx * head * 1.6, tip[1] + dy * head * 1.6),
+         fs, DP_COLORS["target"])
+    pygame.draw.line(surface, COLORS["lubber"], body(bow, 0), body(bow * 1.7, 0), 3)
     # thrusters
     L = 2 * bow
     for i, t in enumerate(thrusters):
@@ -126,6 +140,46 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
     x0 = rect.left + rect.w * 0.05
     pygame.draw.line(surface, COLORS["white"], (x0, y), (x0 + bar, y), 3)
     text(surface, "10 m", (x0 + bar / 2, y - 4), fs, COLORS["white"], anchor="midbottom")
+
+
+def _arrow(surface, start, direction, length, color, width=4) -> None:
+    dx, dy = direction
+    tip = (start[0] + dx * length, start[1] + dy * length)
+    pygame.draw.line(surface, color, start, tip, width)
+    nx, ny = -dy, dx
+    head = max(8, length * 0.3)
+    pygame.draw.polygon(surface, color, [(tip[0] + dx * head * 0.6, tip[1] + dy * head * 0.6),
+                                         (tip[0] + nx * head * 0.4, tip[1] + ny * head * 0.4),
+                                         (tip[0] - nx * head * 0.4, tip[1] - ny * head * 0.4)])
+
+
+def draw_environment(surface, rect: pygame.Rect, wind_mps: float, wind_from_deg: float,
+                     current_mps: float, current_to_deg: float, nu, heading: float) -> None:
+    """Wind (arrow blowing from its direction) and current (arrow setting towards its
+    direction) in the plan view's top right corner, and the vessel's velocity: speed,
+    surge, sway and rate of turn."""
+    fs = max(12, int(rect.h * 0.024))
+    box = pygame.Rect(0, 0, int(rect.w * 0.3), int(fs * 9.5))
+    box.topright = (rect.right - 8, rect.top + 8)
+    shade = pygame.Surface(box.size, pygame.SRCALPHA)
+    shade.fill((0, 0, 0, 140))
+    surface.blit(shade, box.topleft)
+    r = fs * 1.5
+    for k, (label, speed, towards, col) in enumerate((
+            ("WIND", wind_mps, math.radians(wind_from_deg) + math.pi, DP_COLORS["wind"]),
+            ("CURRENT", current_mps, math.radians(current_to_deg), DP_COLORS["current"]))):
+        c = (box.left + r + 10, box.top + fs * 1.2 + k * fs * 3.2 + r * 0.5)
+        d = _screen_dir(towards)
+        _arrow(surface, (c[0] - d[0] * r * 0.7, c[1] - d[1] * r * 0.7), d, r * 1.2, col, 3)
+        word = "from" if label == "WIND" else "to"
+        deg = wind_from_deg if label == "WIND" else current_to_deg
+        text(surface, f"{label} {speed:.1f} m/s {word} {deg % 360:03.0f}°",
+             (c[0] + r * 1.3, c[1]), fs, col, anchor="midleft", bold=True)
+    u, v, rr = nu
+    text(surface, f"SPEED {math.hypot(u, v):.2f} m/s", (box.left + 10, box.bottom - fs * 2.4), fs,
+         COLORS["white"], anchor="midleft", bold=True)
+    text(surface, f"surge {u:+.2f}  sway {v:+.2f} m/s  turn {math.degrees(rr) * 60:+.1f}°/min",
+         (box.left + 10, box.bottom - fs * 1.0), fs, COLORS["dim"], anchor="midleft")
 
 
 def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: float,
@@ -202,8 +256,9 @@ def draw_thruster_table(surface, rect: pygame.Rect, names, thrust, angle, thrust
     """One row per thruster: thrust (% of its maximum), azimuth actual and commanded, slew flag."""
     pygame.draw.rect(surface, COLORS["panel"], rect)
     fs = max(12, int(rect.h * 0.075))
-    text(surface, f"THRUSTERS - allocator: {allocator_label}", (rect.left + 12, rect.top + 6), fs,
-         COLORS["lubber"], anchor="topleft", bold=True)
+    title = "THRUSTERS" + (f" - allocator: {allocator_label}" if allocator_label else "")
+    text(surface, title, (rect.left + 12, rect.top + 6), fs, COLORS["white"], anchor="topleft",
+         bold=True)
     cols = (0.03, 0.36, 0.56, 0.8)
     y = rect.top + fs * 2.2
     for x, h in zip(cols, ("", "thrust %", "azimuth °", "ordered °")):

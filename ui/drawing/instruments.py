@@ -1,9 +1,14 @@
-"""Bridge instruments drawn with pygame at any size: gyro-compass repeater, helm wheel,
-rudder-angle indicator, rate-of-turn indicator, forward view, status line.
+"""Bridge instruments drawn with pygame at any size: gyro-compass repeater, magnified
+heading-error indicator with a rate-of-turn trend, helm wheel, rudder-angle indicator,
+rate-of-turn indicator, forward view with a bearing strip and a moving sea, status line.
 
-Every function draws into ``rect`` of ``surface`` from plain numbers in degrees (the
-screen is an edge: degrees here). Text surfaces are cached per (text, size, colour),
-so a frame costs lines and blits, not font rendering.
+Colours follow bridge conventions (after OpenBridge): red is port and green starboard
+only; every set-point (ordered course, ordered rudder) is the one set-point colour,
+cyan; own heading and the lubber line are yellow; warnings and cues are orange; north
+is not coloured. Every function draws into ``rect`` of ``surface`` from plain numbers in
+degrees (the screen is an edge). No text is smaller than :func:`min_text` (2.5 % of the
+window height, set by the station each frame). Text surfaces are cached per (text,
+size, colour), so a frame costs lines and blits, not font rendering.
 """
 
 from __future__ import annotations
@@ -14,15 +19,29 @@ from functools import lru_cache
 import pygame
 
 __all__ = ["COLORS", "text", "draw_compass", "draw_wheel", "draw_rudder_indicator",
-           "draw_rot_indicator", "draw_forward_view", "draw_status", "LANDMARKS"]
+           "draw_rot_indicator", "draw_forward_view", "draw_status", "draw_heading_error",
+           "draw_banner", "LANDMARKS", "set_min_text", "min_text"]
 
 COLORS = {
     "bg": (18, 22, 30), "panel": (32, 38, 50), "face": (238, 236, 226), "ink": (20, 20, 20),
-    "white": (240, 240, 240), "dim": (150, 155, 165), "port": (210, 40, 40),
-    "stbd": (30, 170, 70), "course": (230, 60, 40), "lubber": (250, 200, 40),
+    "white": (240, 240, 240), "dim": (165, 170, 180), "port": (210, 40, 40),
+    "stbd": (30, 170, 70), "setpoint": (0, 200, 230), "lubber": (250, 200, 40),
+    "alert": (255, 150, 40),
     "sky": (120, 170, 215), "sky_top": (60, 110, 175), "sea": (30, 70, 110),
-    "sea_far": (55, 95, 130), "land": (60, 75, 60), "wheel": (120, 80, 40),
+    "sea_far": (55, 95, 130), "foam": (190, 210, 225), "land": (60, 75, 60),
+    "wheel": (150, 105, 60),
 }
+
+_MIN_TEXT = [12]
+
+
+def set_min_text(window_h: int) -> None:
+    """Make 2.5 % of the window height the smallest text size."""
+    _MIN_TEXT[0] = max(12, int(round(window_h * 0.025)))
+
+
+def min_text() -> int:
+    return _MIN_TEXT[0]
 
 LANDMARKS = (  # bearing (deg true), kind, size - distant objects that sweep with the heading
     (-35.0, "island", 1.0), (-8.0, "lighthouse", 1.0), (12.0, "island", 0.6),
@@ -47,7 +66,7 @@ def _font(size: int, bold: bool) -> pygame.font.Font:
 def text(surface, msg: str, pos, size: int, color=COLORS["white"], anchor="center",
          bold=False) -> pygame.Rect:
     """Blit cached text with its ``anchor`` (a pygame.Rect attribute) at ``pos``."""
-    img = _render(str(msg), int(size), tuple(color), bold)
+    img = _render(str(msg), max(int(size), _MIN_TEXT[0]), tuple(color), bold)
     r = img.get_rect(**{anchor: (int(pos[0]), int(pos[1]))})
     surface.blit(img, r)
     return r
@@ -61,11 +80,12 @@ def _polar(c, r, deg):
 
 def draw_compass(surface, rect: pygame.Rect, heading_deg: float, course_deg: float) -> None:
     """Gyro-compass repeater: the card turns so the heading is under the lubber line
-    (top); graduations every 5 deg, numerals every 30 deg, the ordered-course mark in
-    red, and a digital heading readout."""
+    (top, yellow, inside the card); graduations every 5 deg, numerals every 30 deg; the
+    ordered course is a cyan bug on the bezel outside the card, so it stays visible when
+    the ship is on course; digital heading and ordered course below the centre."""
     c = rect.center
-    R = min(rect.w, rect.h) * 0.45
-    pygame.draw.circle(surface, COLORS["panel"], c, int(R * 1.06))
+    R = min(rect.w, rect.h) * 0.42
+    pygame.draw.circle(surface, COLORS["panel"], c, int(R * 1.16))
     pygame.draw.circle(surface, COLORS["face"], c, int(R))
     fs = max(12, int(R * 0.16))
     for d in range(0, 360, 5):
@@ -76,30 +96,70 @@ def draw_compass(surface, rect: pygame.Rect, heading_deg: float, course_deg: flo
                          2 if long else 1)
         if d % 30 == 0:
             label = {0: "N", 90: "E", 180: "S", 270: "W"}.get(d, f"{d // 10:02d}")
-            text(surface, label, _polar(c, R * 0.68, ang), fs,
-                 COLORS["port"] if d == 0 else COLORS["ink"], bold=True)
+            text(surface, label, _polar(c, R * 0.68, ang), fs, COLORS["ink"], bold=True)
     ang = course_deg - heading_deg
-    tip = _polar(c, R * 0.99, ang)
-    pygame.draw.polygon(surface, COLORS["course"], [tip, _polar(c, R * 0.82, ang - 4),
-                                                    _polar(c, R * 0.82, ang + 4)])
-    top = (c[0], c[1] - R * 1.04)
-    pygame.draw.polygon(surface, COLORS["lubber"], [(top[0], top[1] + R * 0.16),
-                                                     (top[0] - R * 0.06, top[1]),
-                                                     (top[0] + R * 0.06, top[1])])
-    box = pygame.Rect(0, 0, R * 0.78, R * 0.3)
+    bug = [_polar(c, R * 1.02, ang), _polar(c, R * 1.14, ang - 5), _polar(c, R * 1.14, ang + 5)]
+    pygame.draw.polygon(surface, COLORS["setpoint"], bug)
+    pygame.draw.line(surface, COLORS["lubber"], (c[0], c[1] - R * 0.99), (c[0], c[1] - R * 0.62),
+                     max(3, int(R * 0.03)))
+    box = pygame.Rect(0, 0, R * 0.86, R * 0.32)
     box.center = c
     pygame.draw.rect(surface, COLORS["ink"], box, border_radius=4)
-    text(surface, f"{heading_deg % 360:05.1f}°", box.center, int(R * 0.22), COLORS["lubber"],
+    text(surface, f"{heading_deg % 360:05.1f}°", box.center, int(R * 0.24), COLORS["lubber"],
          bold=True)
-    text(surface, f"course {course_deg % 360:05.1f}°", (c[0], c[1] + R * 0.3), int(R * 0.12),
-         COLORS["course"])
+    text(surface, f"ordered {course_deg % 360:05.1f}°", (c[0], c[1] + R * 0.33), int(R * 0.13),
+         (0, 110, 140), bold=True)
+
+
+def draw_heading_error(surface, rect: pygame.Rect, error_deg: float, rate_degps: float,
+                       range_deg: float = 10.0, predict_s: float = 10.0) -> None:
+    """Magnified heading error: where the ordered course lies from the heading, on a
+    +-``range_deg`` scale with 1 deg graduations (right = to starboard, steer right to
+    bring it to the centre), a cyan marker for now and an open marker with a line for
+    where it will be in ``predict_s`` at the present rate of turn."""
+    pygame.draw.rect(surface, COLORS["panel"], rect, border_radius=6)
+    fs = max(12, int(rect.h * 0.17))
+    bar = pygame.Rect(rect.left + rect.w * 0.06, rect.top + rect.h * 0.42, rect.w * 0.88,
+                      rect.h * 0.18)
+    mid, half = bar.centerx, bar.w / 2
+
+    def x_of(v):
+        return mid + half * max(-range_deg, min(range_deg, v)) / range_deg
+
+    pygame.draw.rect(surface, (44, 52, 66), bar)
+    for d in range(-int(range_deg), int(range_deg) + 1):
+        xx = x_of(d)
+        tall = d % 5 == 0
+        col = COLORS["white"] if d == 0 else (COLORS["port"] if d < 0 else COLORS["stbd"])
+        pygame.draw.line(surface, col, (xx, bar.top - (bar.h * 0.6 if tall else bar.h * 0.25)),
+                         (xx, bar.bottom), 3 if d == 0 else (2 if tall else 1))
+        if tall:
+            text(surface, f"{abs(d)}", (xx, bar.bottom + 2), fs, COLORS["dim"], anchor="midtop")
+    predicted = error_deg - rate_degps * predict_s
+    xn, xp = x_of(error_deg), x_of(predicted)
+    y = bar.centery
+    pygame.draw.line(surface, COLORS["setpoint"], (xn, y), (xp, y), 3)
+    pygame.draw.circle(surface, COLORS["setpoint"], (int(xp), int(y)), max(5, int(bar.h * 0.45)), 2)
+    pygame.draw.polygon(surface, COLORS["setpoint"],
+                        [(xn, bar.top - bar.h * 0.2), (xn - bar.h * 0.6, bar.bottom + bar.h * 0.2),
+                         (xn + bar.h * 0.6, bar.bottom + bar.h * 0.2)])
+    side = "to starboard" if error_deg > 0.05 else ("to port" if error_deg < -0.05 else "")
+    off = "" if abs(error_deg) <= range_deg else " (off scale)"
+    text(surface, f"ORDERED COURSE {abs(error_deg):.1f}° {side}{off}",
+         (rect.centerx, rect.top + 4), fs, COLORS["white"], anchor="midtop", bold=True)
+    text(surface, "PORT", (bar.left, rect.bottom - 3), fs, COLORS["port"], anchor="bottomleft",
+         bold=True)
+    text(surface, f"circle: in {predict_s:.0f} s", (rect.centerx, rect.bottom - 3), fs,
+         COLORS["dim"], anchor="midbottom")
+    text(surface, "STBD", (bar.right, rect.bottom - 3), fs, COLORS["stbd"], anchor="bottomright",
+         bold=True)
 
 
 def draw_wheel(surface, rect: pygame.Rect, helm_deg: float, helm_max_deg: float = 35.0) -> None:
     """Helm wheel turned in proportion to the helm command (full helm = 1.5 turns of
     the spokes shown as +-270 deg), with a helm readout."""
     c = (rect.centerx, rect.top + rect.h * 0.45)
-    R = min(rect.w, rect.h) * 0.33
+    R = min(rect.w, rect.h) * 0.31
     turn = 270.0 * helm_deg / helm_max_deg
     pygame.draw.circle(surface, COLORS["wheel"], c, int(R), max(3, int(R * 0.09)))
     for k in range(8):
@@ -109,7 +169,7 @@ def draw_wheel(surface, rect: pygame.Rect, helm_deg: float, helm_max_deg: float 
                            max(3, int(R * 0.06)))
     pygame.draw.circle(surface, COLORS["wheel"], c, int(R * 0.16))
     pygame.draw.circle(surface, COLORS["lubber"], [int(v) for v in _polar(c, R * 1.18, turn)],
-                       max(3, int(R * 0.06)))
+                       max(3, int(R * 0.07)))
     side = "STBD" if helm_deg > 0.05 else ("PORT" if helm_deg < -0.05 else "MID")
     col = COLORS["stbd"] if helm_deg > 0.05 else (COLORS["port"] if helm_deg < -0.05 else COLORS["white"])
     text(surface, f"helm {abs(helm_deg):4.1f}° {side}", (c[0], rect.bottom - 4), int(R * 0.2),
@@ -118,10 +178,11 @@ def draw_wheel(surface, rect: pygame.Rect, helm_deg: float, helm_max_deg: float 
 
 def draw_rudder_indicator(surface, rect: pygame.Rect, commanded_deg: float, actual_deg: float,
                           max_deg: float = 35.0) -> None:
-    """Rudder-angle indicator: arc from 35 port (red) to 35 starboard (green), needle =
-    actual rudder, hollow marker = commanded rudder."""
-    c = (rect.centerx, rect.top + rect.h * 0.85)
-    R = min(rect.w * 0.48, rect.h * 0.8)
+    """Rudder-angle indicator, all inside ``rect``: arc from 35 port (red) to 35
+    starboard (green), needle = actual rudder, cyan triangle = ordered rudder."""
+    fs = max(12, int(rect.h * 0.11))
+    c = (rect.centerx, rect.bottom - fs * 1.6)
+    R = min(rect.w * 0.42, (c[1] - rect.top) * 0.8)
     span = 70.0
 
     def at(deg, r):
@@ -132,26 +193,30 @@ def draw_rudder_indicator(surface, rect: pygame.Rect, commanded_deg: float, actu
         long = d % 10 == 0 if abs(d) != 35 else True
         pygame.draw.line(surface, col, at(d, R * (0.82 if long else 0.88)), at(d, R), 3 if long else 2)
         if d % 10 == 0 or abs(d) == 35:
-            text(surface, f"{abs(d)}", at(d, R * 0.7), max(10, int(R * 0.12)), col)
-    pygame.draw.polygon(surface, COLORS["lubber"], [at(commanded_deg, R * 1.04),
-                                                     at(commanded_deg - 2.2, R * 1.16),
-                                                     at(commanded_deg + 2.2, R * 1.16)], 2)
+            text(surface, f"{abs(d)}", at(d, R * 0.66), fs, col)
+    pygame.draw.polygon(surface, COLORS["setpoint"], [at(commanded_deg, R * 1.02),
+                                                       at(commanded_deg - 3.0, R * 1.2),
+                                                       at(commanded_deg + 3.0, R * 1.2)])
     pygame.draw.line(surface, COLORS["white"], c, at(actual_deg, R * 0.95), max(3, int(R * 0.035)))
     pygame.draw.circle(surface, COLORS["white"], c, max(4, int(R * 0.05)))
-    text(surface, "PORT", (rect.left + 4, rect.top + 2), max(10, int(R * 0.13)), COLORS["port"],
-         anchor="topleft", bold=True)
-    text(surface, "STBD", (rect.right - 4, rect.top + 2), max(10, int(R * 0.13)), COLORS["stbd"],
-         anchor="topright", bold=True)
-    text(surface, f"rudder {actual_deg:+5.1f}°  (ordered {commanded_deg:+5.1f}°)",
-         (rect.centerx, rect.bottom - 2), max(10, int(R * 0.12)), COLORS["white"], anchor="midbottom")
+    text(surface, "PORT", (rect.left + 6, rect.top + 4), fs, COLORS["port"], anchor="topleft",
+         bold=True)
+    text(surface, "STBD", (rect.right - 6, rect.top + 4), fs, COLORS["stbd"], anchor="topright",
+         bold=True)
+    text(surface, f"rudder {actual_deg:+5.1f}°", (rect.centerx - rect.w * 0.02, rect.bottom - 2),
+         fs, COLORS["white"], anchor="bottomright")
+    text(surface, f"  ordered {commanded_deg:+5.1f}°", (rect.centerx - rect.w * 0.02, rect.bottom - 2),
+         fs, COLORS["setpoint"], anchor="bottomleft")
 
 
 def draw_rot_indicator(surface, rect: pygame.Rect, rate_degpm: float, range_degpm: float = 60.0) -> None:
-    """Rate-of-turn indicator in deg/min: a horizontal scale, port to the left in red,
-    starboard to the right in green, a bar from zero to the present rate, digital value."""
+    """Rate-of-turn indicator in deg/min on a fixed scale of +-``range_degpm`` (the same
+    for every ship of a study): a bar from zero to the present rate, port to the left
+    in red, starboard to the right in green, and the digital value."""
     pygame.draw.rect(surface, COLORS["panel"], rect, border_radius=6)
-    inner = rect.inflate(-rect.w * 0.1, -rect.h * 0.45)
-    inner.top = rect.top + rect.h * 0.18
+    fs = max(12, int(rect.h * 0.14))
+    inner = pygame.Rect(rect.left + rect.w * 0.06, rect.top + fs * 1.6, rect.w * 0.88,
+                        max(8, rect.h - fs * 3.4))
     mid = inner.centerx
     half = inner.w / 2
     v = max(-range_degpm, min(range_degpm, rate_degpm))
@@ -160,36 +225,48 @@ def draw_rot_indicator(surface, rect: pygame.Rect, rate_degpm: float, range_degp
     bar = pygame.Rect(min(mid, x), inner.top, abs(x - mid), inner.h)
     pygame.draw.rect(surface, col, bar)
     pygame.draw.rect(surface, COLORS["white"], inner, 1)
-    fs = max(10, int(rect.h * 0.14))
-    for k in range(-3, 4):
-        xx = mid + half * k / 3
-        pygame.draw.line(surface, COLORS["white"], (xx, inner.bottom), (xx, inner.bottom + rect.h * 0.06), 2)
-        text(surface, f"{abs(k) * range_degpm / 3:.0f}", (xx, inner.bottom + rect.h * 0.08), fs,
+    for k in range(-2, 3):
+        xx = mid + half * k / 2
+        pygame.draw.line(surface, COLORS["white"], (xx, inner.bottom), (xx, inner.bottom + 6), 2)
+        text(surface, f"{abs(k) * range_degpm / 2:.0f}", (xx, inner.bottom + 6), fs,
              COLORS["dim"], anchor="midtop")
     side = "STBD" if rate_degpm > 0.5 else ("PORT" if rate_degpm < -0.5 else "")
-    text(surface, f"RATE OF TURN {abs(rate_degpm):5.1f} °/min {side}", (rect.centerx, rect.top + 3),
-         fs, COLORS["white"], anchor="midtop", bold=True)
+    over = "  (off scale)" if abs(rate_degpm) > range_degpm else ""
+    text(surface, f"RATE OF TURN {abs(rate_degpm):5.1f} °/min {side}{over}",
+         (rect.centerx, rect.top + 4), fs, COLORS["white"], anchor="midtop", bold=True)
+
+
+def _sea_rows(t: float, wave_m: float, period_s: float) -> list[tuple[float, float]]:
+    """(depth in [0, 1), brightness) of the wave rows now: crests that come towards the
+    ship at the waves' period; more and brighter crests in a higher sea."""
+    n = int(min(12, 4 + wave_m * 1.6))
+    phase = (t / max(period_s, 1.0)) % 1.0 if wave_m > 0 else 0.0
+    return [(((k + phase) / n) ** 1.6, min(1.0, 0.3 + 0.15 * wave_m)) for k in range(n)]
 
 
 def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: float = 60.0,
-                      t: float = 0.0) -> None:
-    """The view over the bow: sky, sea and distant landmarks at fixed bearings that sweep
-    across as the heading changes; a bow and a bearing strip for orientation."""
+                      t: float = 0.0, course_deg: float | None = None, wave_m: float = 0.0,
+                      wave_period_s: float = 6.0) -> None:
+    """The view over the bow: sky, a sea whose crests run towards the ship at the
+    waves' period (more of them, and foam, in a higher sea), distant landmarks at fixed
+    bearings that sweep across as the heading changes, a bow, and a bearing strip with
+    the ordered course as a cyan marker."""
     horizon = rect.top + rect.h * 0.55
     pygame.draw.rect(surface, COLORS["sky"], (rect.left, rect.top, rect.w, horizon - rect.top))
     pygame.draw.rect(surface, COLORS["sky_top"], (rect.left, rect.top, rect.w, (horizon - rect.top) * 0.35))
     pygame.draw.rect(surface, COLORS["sea"], (rect.left, horizon, rect.w, rect.bottom - horizon))
     px = rect.w / fov_deg
-    # wave streaks at fixed bearings and ranges, so that yaw is seen in the sea too
-    for k in range(36):
-        b = k * 10.0
-        for row, (depth, length) in enumerate(((0.15, 0.6), (0.4, 1.0), (0.75, 1.6))):
-            rel = ((b + row * 3.7 - heading_deg + 180) % 360) - 180
+    for row, (depth, bright) in enumerate(_sea_rows(t, wave_m, wave_period_s)):
+        y = horizon + (rect.bottom - horizon) * depth
+        col = tuple(int(a + (b - a) * bright * depth) for a, b in zip(COLORS["sea_far"], COLORS["foam"]))
+        spacing = 10.0 if row % 2 else 7.0
+        for k in range(int(360 / spacing)):
+            b = k * spacing + row * 3.7
+            rel = ((b - heading_deg + 180) % 360) - 180
             if abs(rel) < fov_deg / 2 + 5:
                 x = rect.centerx + rel * px
-                y = horizon + (rect.bottom - horizon) * depth
-                w = px * length * (1 + depth)
-                pygame.draw.line(surface, COLORS["sea_far"], (x - w, y), (x + w, y), 2)
+                w = px * (0.5 + 2.5 * depth)
+                pygame.draw.line(surface, col, (x - w, y), (x + w, y), max(1, int(1 + 3 * depth)))
     for bearing, kind, size in LANDMARKS:
         rel = ((bearing - heading_deg + 180) % 360) - 180
         if abs(rel) > fov_deg / 2 + 10:
@@ -202,27 +279,48 @@ def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: f
             pygame.draw.polygon(surface, COLORS["land"], pts)
         elif kind == "lighthouse":
             pygame.draw.rect(surface, COLORS["white"], (x - 0.15 * h, horizon - 1.6 * h, 0.3 * h, 1.6 * h))
-            pygame.draw.rect(surface, COLORS["port"], (x - 0.15 * h, horizon - 1.1 * h, 0.3 * h, 0.3 * h))
+            pygame.draw.rect(surface, (90, 90, 100), (x - 0.15 * h, horizon - 1.1 * h, 0.3 * h, 0.3 * h))
             pygame.draw.circle(surface, COLORS["lubber"], (int(x), int(horizon - 1.7 * h)), max(2, int(0.2 * h)))
         else:
             pygame.draw.polygon(surface, (70, 70, 80), [(x - 1.5 * h, horizon - 0.3 * h), (x + 1.5 * h, horizon - 0.3 * h),
                                                         (x + 1.2 * h, horizon), (x - 1.2 * h, horizon)])
             pygame.draw.rect(surface, (90, 90, 100), (x - 0.3 * h, horizon - 0.8 * h, 0.6 * h, 0.5 * h))
     pygame.draw.line(surface, COLORS["white"], (rect.left, horizon), (rect.right, horizon), 1)
-    # bearing strip
-    fs = max(10, int(rect.h * 0.05))
-    for d in range(0, 360, 10):
+    strip = pygame.Rect(rect.left, rect.top, rect.w, max(min_text() * 2, int(rect.h * 0.11)))
+    pygame.draw.rect(surface, (20, 30, 45), strip)
+    for d in range(0, 360, 5):
         rel = ((d - heading_deg + 180) % 360) - 180
         if abs(rel) <= fov_deg / 2:
             x = rect.centerx + rel * px
-            pygame.draw.line(surface, COLORS["white"], (x, rect.top), (x, rect.top + rect.h * 0.03), 1)
+            tall = d % 10 == 0
+            pygame.draw.line(surface, COLORS["white"], (x, strip.bottom - (strip.h * (0.35 if tall else 0.18))),
+                             (x, strip.bottom), 1)
             if d % 30 == 0:
-                text(surface, f"{d:03d}", (x, rect.top + rect.h * 0.035), fs, COLORS["white"], anchor="midtop")
+                text(surface, f"{d:03d}", (x, strip.top + 2), strip.h * 0.5, COLORS["white"],
+                     anchor="midtop")
+    if course_deg is not None:
+        rel = ((course_deg - heading_deg + 180) % 360) - 180
+        x = rect.centerx + max(-fov_deg / 2, min(fov_deg / 2, rel)) * px
+        y = strip.bottom
+        pygame.draw.polygon(surface, COLORS["setpoint"],
+                            [(x, y), (x - strip.h * 0.3, y + strip.h * 0.45),
+                             (x + strip.h * 0.3, y + strip.h * 0.45)])
+    pygame.draw.line(surface, COLORS["lubber"], (rect.centerx, strip.top), (rect.centerx, strip.bottom), 2)
     bow = [(rect.centerx, horizon + rect.h * 0.12), (rect.centerx - rect.w * 0.18, rect.bottom),
            (rect.centerx + rect.w * 0.18, rect.bottom)]
     pygame.draw.polygon(surface, (45, 45, 50), bow)
     pygame.draw.line(surface, COLORS["lubber"], (rect.centerx, horizon + rect.h * 0.12),
                      (rect.centerx, horizon - rect.h * 0.04), 2)
+
+
+def draw_banner(surface, rect: pygame.Rect, msg: str, color=None) -> None:
+    """A cue across the top of ``rect`` (under the bearing strip): dark band, bold text."""
+    size = max(min_text() * 1.3, rect.h * 0.09)
+    band = pygame.Rect(rect.left, rect.top + rect.h * 0.13, rect.w, size * 1.5)
+    shade = pygame.Surface(band.size, pygame.SRCALPHA)
+    shade.fill((0, 0, 0, 170))
+    surface.blit(shade, band.topleft)
+    text(surface, msg, band.center, size, color or COLORS["alert"], bold=True)
 
 
 def draw_status(surface, rect: pygame.Rect, left: str, right: str, alert: str = "") -> None:
@@ -231,4 +329,4 @@ def draw_status(surface, rect: pygame.Rect, left: str, right: str, alert: str = 
     text(surface, left, (rect.left + 10, rect.centery), fs, COLORS["white"], anchor="midleft")
     text(surface, right, (rect.right - 10, rect.centery), fs, COLORS["white"], anchor="midright")
     if alert:
-        text(surface, alert, rect.center, fs, COLORS["lubber"], bold=True)
+        text(surface, alert, rect.center, fs, COLORS["alert"], bold=True)

@@ -20,6 +20,7 @@ class DeviceChoice:
     device: str
     joystick: object | None = None
     note: str | None = None
+    requested: str = "keyboard"
 
     @property
     def fell_back(self) -> bool:
@@ -43,14 +44,14 @@ def choose_device(requested: str, index: int | None, axes_needed: int, purpose: 
     person does: "steering", "commanding"). ``opener(index)`` opens the joystick
     (default :func:`open_joystick`; tests hand in fakes)."""
     if index is None and requested != "joystick":
-        return DeviceChoice(requested)
+        return DeviceChoice(requested, requested=requested)
     joy = (opener or open_joystick)(index)
     if joy is None:
         return DeviceChoice("keyboard", None,
-                            f"no joystick found: {verb} with the keyboard")
+                            f"no joystick found: {verb} with the keyboard", "joystick")
     n = joy.get_numaxes()
     if n < axes_needed:
         return DeviceChoice("keyboard", None,
                             f"joystick '{joy.get_name()}' has {n} axis(es); {purpose} needs "
-                            f"{axes_needed}{axes_detail}: {verb} with the keyboard")
-    return DeviceChoice("joystick", joy)
+                            f"{axes_needed}{axes_detail}: {verb} with the keyboard", "joystick")
+    return DeviceChoice("joystick", joy, requested="joystick")

@@ -23,6 +23,8 @@ import math
 import numpy as np
 import pygame
 
+from .live import JOYSTICK_MOVE, LiveInput
+
 __all__ = ["DPHumanInput", "AXES", "axes_needed"]
 
 AXES = (1, 0, 2)
@@ -39,54 +41,46 @@ _KEYS = {pygame.K_w: (0, 1), pygame.K_UP: (0, 1), pygame.K_s: (0, -1), pygame.K_
          pygame.K_e: (2, 1), pygame.K_q: (2, -1)}
 
 
-class DPHumanInput:
-    """Force command from a person (module docstring). ``raw`` holds the three
-    deflections in [-1, 1] last sampled (what the log records)."""
+class DPHumanInput(LiveInput):
+    """Force command from a person (module docstring; ui.input.live: keys and the
+    joystick both live, the last one used wins). ``raw`` holds the three deflections in
+    [-1, 1] last sampled (what the log records)."""
 
     kind = "human"
 
     def __init__(self, tau_max, dt: float, device: str = "keyboard", joystick=None,
                  axes=AXES, dead_zone: float = 0.05, key_rate: float = 0.5):
         self.tau_max = np.asarray(tau_max, float)
-        self.dt, self.device, self.joystick = dt, device, joystick
+        self.dt = dt
         self.axes, self.dead_zone, self.key_rate = tuple(axes), dead_zone, key_rate
         self.deflection = np.zeros(3)
         self._held = np.zeros(3)
+        self._last_stick = None
         self.raw = (math.nan,) * 3
+        self._init_live(device, joystick)
 
     # ------------------------------------------------------------------ events
-    def handle_event(self, ev, rect=None) -> str | None:
-        """Update the device state; returns 'device_lost' / 'device_restored' or None."""
+    def handle_event(self, ev, rect=None) -> None:
+        """Update the device state (tokens to log: take_events)."""
         if ev.type in (pygame.KEYDOWN, pygame.KEYUP) and ev.key in _KEYS:
             axis, sign = _KEYS[ev.key]
             if ev.type == pygame.KEYDOWN:
                 self._held[axis] = sign
+                self._use("keyboard")
             elif self._held[axis] == sign:
                 self._held[axis] = 0
         elif ev.type == pygame.KEYDOWN and ev.key == pygame.K_x:
+            self._use("keyboard")
             self.deflection[:] = 0.0
-        elif ev.type == pygame.JOYDEVICEREMOVED and self.device == "joystick":
-            if self.joystick is None or getattr(ev, "instance_id", None) in (
-                    None, getattr(self.joystick, "get_instance_id", lambda: None)()):
-                self.joystick = None
+        else:
+            lost = self.joystick is not None
+            self._joystick_event(ev, lambda joy: joy.get_numaxes() >= axes_needed(self.axes))
+            if lost and self.joystick is None:
                 self.deflection[:] = 0.0
-                return "device_lost"
-        elif ev.type == pygame.JOYDEVICEADDED and self.device == "joystick" and self.joystick is None:
-            try:
-                joy = pygame.joystick.Joystick(ev.device_index)
-            except (pygame.error, AttributeError):
-                return None
-            if joy.get_numaxes() >= axes_needed(self.axes):
-                self.joystick = joy
-                return "device_restored"
-        return None
 
-    def use_keyboard(self) -> None:
-        self.device, self.joystick = "keyboard", None
-
-    @property
-    def connected(self) -> bool:
-        return self.device != "joystick" or self.joystick is not None
+    def release_all(self) -> None:
+        """Forget held keys (pause, dialogs, focus loss); the levers stay where they are."""
+        self._held[:] = 0
 
     # ---------------------------------------------------------------- sampling
     def _axis(self, i: int, invert: bool) -> float:
@@ -98,16 +92,23 @@ class DPHumanInput:
 
     def command(self, obs=None) -> np.ndarray:
         """tau (N, N, N m) now; called once per physics step."""
-        if self.device == "joystick" and self.joystick is not None:
-            self.deflection = np.array([self._axis(a, inv) for a, inv in zip(self.axes, INVERT)])
-        elif self.device == "keyboard":
+        if self.joystick is not None:
+            stick = np.array([self._axis(a, inv) for a, inv in zip(self.axes, INVERT)])
+            if self._last_stick is None or np.max(np.abs(stick - self._last_stick)) > 2 * JOYSTICK_MOVE:
+                if self._last_stick is not None or self.device == "joystick":
+                    self._use("joystick")
+                self._last_stick = stick
+            if self.device == "joystick":
+                self.deflection = stick
+                self._last_stick = stick
+        if self.device == "keyboard":
             self.deflection = np.clip(self.deflection + self._held * self.key_rate * self.dt,
                                       -1.0, 1.0)
         self.raw = tuple(float(v) for v in self.deflection)
         return self.deflection * self.tau_max
 
     def params(self) -> dict:
-        d = {"kind": "human", "device": self.device, "tau_max": self.tau_max.tolist(),
+        d = {"kind": "human", "device": self.requested, "tau_max": self.tau_max.tolist(),
              "key_rate_per_s": self.key_rate}
         if self.joystick is not None:
             d.update(joystick=getattr(self.joystick, "get_name", lambda: "?")(),

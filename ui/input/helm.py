@@ -17,16 +17,20 @@ import pygame
 from sim.units import DEG
 
 from .calibration import Calibration
+from .live import JOYSTICK_MOVE, LiveInput
 
 __all__ = ["HumanHelm"]
 
 
-class HumanHelm:
-    """Helm command from a person. ``device``: keyboard | mouse | joystick.
+class HumanHelm(LiveInput):
+    """Helm command from a person (ui.input.live: every device live, the last one used
+    wins).
 
     Keyboard: LEFT/RIGHT move the helm at ``key_rate_degps`` while held, C centres.
     Mouse: drag the wheel; the angle swept around the wheel centre turns the helm
-    (full helm = 270 deg of wheel). Joystick: an axis through its calibration.
+    (full helm = 270 deg of wheel). Joystick: an axis through its calibration; it takes
+    over when it moves. ``raw`` is the active device's raw value (key direction -1/0/1,
+    wheel angle in deg, joystick axis), and every switch is logged.
     """
 
     kind = "human"
@@ -35,54 +39,49 @@ class HumanHelm:
                  key_rate_degps: float = 10.0, joystick=None, axis: int = 0,
                  calibration: Calibration | None = None):
         self.dt = dt
-        self.device = device
         self.helm_max = helm_max_deg
         self.key_rate = key_rate_degps
-        self.joystick = joystick
         self.axis = axis
         self.calibration = calibration or Calibration()
         self.helm_deg = 0.0
         self.raw = math.nan
         self._keys = {"left": False, "right": False}
         self._drag_angle = None
+        self._last_axis = None
+        self._init_live(device, joystick)
 
     # ------------------------------------------------------------------ events
-    def handle_event(self, ev, wheel_rect: pygame.Rect | None = None) -> str | None:
-        """Update device state from a pygame event; returns an event token to log
-        ('device_lost', 'device_restored') or None."""
+    def handle_event(self, ev, wheel_rect: pygame.Rect | None = None) -> None:
+        """Update device state from a pygame event (tokens to log: take_events)."""
         if ev.type in (pygame.KEYDOWN, pygame.KEYUP):
             down = ev.type == pygame.KEYDOWN
-            if ev.key == pygame.K_LEFT:
-                self._keys["left"] = down
-            elif ev.key == pygame.K_RIGHT:
-                self._keys["right"] = down
+            if ev.key in (pygame.K_LEFT, pygame.K_RIGHT):
+                self._keys["left" if ev.key == pygame.K_LEFT else "right"] = down
+                if down:
+                    self._use("keyboard")
             elif ev.key == pygame.K_c and down:
+                self._use("keyboard")
                 self.helm_deg = 0.0
         elif ev.type == pygame.MOUSEBUTTONDOWN and ev.button == 1 and wheel_rect is not None \
                 and wheel_rect.collidepoint(ev.pos):
             self._drag_angle = self._angle(ev.pos, wheel_rect)
-            if self.device == "keyboard":
-                self.device = "mouse"
+            self._use("mouse")
         elif ev.type == pygame.MOUSEBUTTONUP and ev.button == 1:
             self._drag_angle = None
         elif ev.type == pygame.MOUSEMOTION and self._drag_angle is not None and wheel_rect is not None:
             a = self._angle(ev.pos, wheel_rect)
             delta = (a - self._drag_angle + 180) % 360 - 180
             self._drag_angle = a
+            self._use("mouse")
             self._set(self.helm_deg + delta * self.helm_max / 270.0)
             self.raw = self.helm_deg * 270.0 / self.helm_max
-        elif ev.type == pygame.JOYDEVICEREMOVED and self.device == "joystick":
-            if self.joystick is None or getattr(ev, "instance_id", None) in (
-                    None, getattr(self.joystick, "get_instance_id", lambda: None)()):
-                self.joystick = None
-                return "device_lost"
-        elif ev.type == pygame.JOYDEVICEADDED and self.device == "joystick" and self.joystick is None:
-            try:
-                self.joystick = pygame.joystick.Joystick(ev.device_index)
-            except (pygame.error, AttributeError):
-                return None
-            return "device_restored"
-        return None
+        else:
+            self._joystick_event(ev, lambda joy: joy.get_numaxes() > self.axis)
+
+    def release_all(self) -> None:
+        """Forget held keys and a drag (pause, dialogs, focus loss)."""
+        self._keys = {"left": False, "right": False}
+        self._drag_angle = None
 
     @staticmethod
     def _angle(pos, rect) -> float:
@@ -92,31 +91,33 @@ class HumanHelm:
     def _set(self, deg: float) -> None:
         self.helm_deg = max(-self.helm_max, min(self.helm_max, deg))
 
-    def use_keyboard(self) -> None:
-        """Fall back to the keyboard (e.g. after the joystick was unplugged)."""
-        self.device = "keyboard"
-        self.joystick = None
-
-    @property
-    def connected(self) -> bool:
-        return self.device != "joystick" or self.joystick is not None
-
     # ---------------------------------------------------------------- sampling
     def command(self, obs=None) -> float:
         """The helm command now (rad); called once per physics step."""
-        if self.device == "joystick" and self.joystick is not None:
+        if self.joystick is not None:
             raw = float(self.joystick.get_axis(self.axis))
-            self.raw = raw
-            self._set(self.calibration.normalise(raw) * self.helm_max)
-        elif self.device == "keyboard":
+            travel = abs(self.calibration.right - self.calibration.left)
+            moved = self._last_axis is not None and abs(raw - self._last_axis) > JOYSTICK_MOVE * travel
+            if self._last_axis is None and self.device == "joystick":
+                moved = True
+            if moved:
+                self._use("joystick")
+            if self.device == "joystick":
+                self._last_axis = raw
+                self.raw = raw
+                self._set(self.calibration.normalise(raw) * self.helm_max)
+            elif self._last_axis is None:
+                self._last_axis = raw
+        if self.device == "keyboard":
             direction = int(self._keys["right"]) - int(self._keys["left"])
             self._set(self.helm_deg + direction * self.key_rate * self.dt)
             self.raw = float(direction)
         return self.helm_deg * DEG
 
     def params(self) -> dict:
-        d = {"kind": "human", "device": self.device, "helm_max_deg": self.helm_max,
-             "key_rate_degps": self.key_rate}
+        d = {"kind": "human", "device": self.requested, "helm_max_deg": self.helm_max,
+             "key_rate_degps": self.key_rate, "inputs": "keyboard, mouse and joystick live; "
+             "the last used wins (input_* events)"}
         if self.joystick is not None:
             d.update(joystick=getattr(self.joystick, "get_name", lambda: "?")(), axis=self.axis,
                      calibration=asdict(self.calibration))

@@ -1,6 +1,6 @@
 """What every trial screen shares: the device choice (ui.input.devices) and how a
 fallback is recorded (sidecar ``device_note``, ``keyboard_fallback`` event, banner),
-and the status line."""
+the status line, and the hooks the station calls after every physics step."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ from ..drawing.instruments import COLORS, draw_status, text
 from ..input.devices import DeviceChoice
 
 __all__ = ["TrialScreen"]
+
+DEVICE_NAMES = {"keyboard": "keyboard", "mouse": "mouse", "joystick": "joystick"}
 
 
 class TrialScreen:
@@ -18,11 +20,12 @@ class TrialScreen:
     countdown_hint = ""
     feedback_label = "{:.2f}"
     result_label = "{:.2f}"
+    screenshot_keys: tuple = ()
 
     def __init__(self, station, spec, choice: DeviceChoice):
         self.station, self.spec, self.choice = station, spec, choice
-        if choice.note:
-            station.message = choice.note
+        self._shown_device = None
+        self._device_banner_until = -1.0
 
     @property
     def device_note(self) -> str | None:
@@ -31,23 +34,39 @@ class TrialScreen:
     def helm_info(self) -> dict:
         info = self.helm.params()
         if self.choice.note:
-            info.update(requested_device="joystick", device_note=self.choice.note)
+            info.update(requested_device=self.choice.requested, device_note=self.choice.note)
         return info
 
     def on_open(self, session) -> None:
         """The session is open: log a fallback at its start."""
         if self.choice.note:
-            session.event("keyboard_fallback")
+            session.event("keyboard_fallback", wall_s=0.0)
 
-    def draw_status(self, surface, rect, spec, time_left_s: float, paused: bool,
-                    participant: str, label: str) -> None:
-        left = f"{spec.trial}{' (practice)' if spec.practice else ''} - {participant}"
+    def after_step(self, obs) -> list[str]:
+        """Event tokens to log after a physics step (course changes and the like)."""
+        return []
+
+    def hum_level(self) -> float:
+        """The steering-gear hum's loudness now, 0..1 (0: none)."""
+        return 0.0
+
+    def draw_status(self, surface, rect, time_left_s: float, paused: bool, label: str,
+                    device_word: str) -> None:
         mins, secs = divmod(int(time_left_s), 60)
-        right = f"{label}: {self.helm.device}   time left {mins}:{secs:02d}"
-        draw_status(surface, rect, left, right, "PAUSED" if paused else "")
+        right = f"{device_word}: {DEVICE_NAMES.get(self.helm.device, self.helm.device)}   " \
+                f"time left {mins}:{secs:02d}"
+        draw_status(surface, rect, label, right, "PAUSED" if paused else "")
 
-    def draw_note(self, surface, rect) -> None:
-        """The fallback banner at the top of ``rect``."""
-        if self.choice.note:
-            text(surface, self.choice.note, (rect.centerx, rect.top + 8),
-                 max(12, int(rect.h * 0.026)), COLORS["lubber"], anchor="midtop", bold=True)
+    def draw_device_note(self, surface, rect, t: float) -> None:
+        """The fallback note, or for a few seconds which device now steers."""
+        if self.helm.device != self._shown_device:
+            if self._shown_device is not None:
+                self._device_banner_until = t + 3.0
+            self._shown_device = self.helm.device
+        msg = self.choice.note if self.choice.note and self.helm.device == self.choice.device \
+            else None
+        if t < self._device_banner_until:
+            msg = f"now using the {self.helm.device}"
+        if msg:
+            text(surface, msg, (rect.centerx, rect.bottom - 8), max(14, int(rect.h * 0.05)),
+                 COLORS["alert"], anchor="midbottom", bold=True)

@@ -1,8 +1,10 @@
 """The DP trial screen of the station: plan view of the vessel and its thrusters
-around the target, the magnified offset radar with position and heading offsets,
-the force bars (tau commanded and delivered) and the thruster table with the
-allocator in use. The person commands tau with ui.input.dp; it draws the session's
-view (experiments.kinds.dp.session)."""
+around the target (with the target heading, wind and current arrows and a velocity
+readout), the magnified offset radar with position and heading offsets, the force bars
+(tau commanded and delivered) and the thruster table. With ``blind = true`` in the
+trial (the default) the allocator is not named anywhere on screen; it is still logged.
+The person commands tau with ui.input.dp; it draws the session's view
+(experiments.kinds.dp.session)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import pygame
 
 from ..drawing.dp_view import (
     dp_layout,
+    draw_environment,
     draw_force_bars,
     draw_offset_radar,
     draw_plan_view,
@@ -33,7 +36,7 @@ class DPScreen(TrialScreen):
 
     interface = "pygame DP station"
     countdown_hint = "keep the vessel on the target"
-    feedback_label = "your rms position offset: {:.2f} m"
+    feedback_label = "your average distance from the target: {:.2f} m"
     result_label = "rms position offset {:.2f} m"
     screenshot_keys = ((pygame.K_w, 0.6, 0.0), (pygame.K_d, 0.4, 0.0), (pygame.K_e, 0.3, 14.0))
     """(key, seconds held, seconds after) the screenshots press before the trial shot."""
@@ -50,10 +53,10 @@ class DPScreen(TrialScreen):
         self.hull = spec.vessel.hull_outline()
         self.half_width_m = 0.8 * spec.vessel.length_m
 
-    def handle_event(self, ev, size) -> str | None:
-        return self.helm.handle_event(ev)
+    def handle_event(self, ev, size) -> None:
+        self.helm.handle_event(ev)
 
-    def draw(self, surface, view, paused: bool, participant: str) -> None:
+    def draw(self, surface, view, paused: bool, label: str) -> None:
         r = dp_layout(surface.get_size())
         spec = self.spec
         obs = view.observation
@@ -63,13 +66,16 @@ class DPScreen(TrialScreen):
         draw_plan_view(surface, r["plan"], self.hull, spec.layout.thrusters, obs.eta, obs.target,
                        view.thrust, view.angle, view.thrust_cmd, view.angle_cmd,
                        view.at_slew_limit, view.thrust_limit, self.trail, self.half_width_m)
+        w = spec.weather
+        draw_environment(surface, r["plan"], view.wind_mps, w.wind_from_deg, view.current_mps,
+                         w.current_to_deg, obs.nu, obs.eta[2])
         off = obs.offset
         draw_offset_radar(surface, r["radar"], off, math.degrees(off[2]),
                           [(a - obs.target[0], b - obs.target[1]) for a, b in self.trail])
         draw_force_bars(surface, r["bars"], view.tau_cmd, view.tau_act, spec.vessel.tau_max)
         draw_thruster_table(surface, r["thrusters"], [t.name for t in spec.layout.thrusters],
                             view.thrust, view.angle, view.thrust_cmd, view.angle_cmd,
-                            view.at_slew_limit, view.thrust_limit, spec.allocator_label)
-        self.draw_status(surface, r["status"], spec, view.time_left_s, paused, participant,
-                         "input")
-        self.draw_note(surface, r["plan"])
+                            view.at_slew_limit, view.thrust_limit,
+                            "" if spec.blind else spec.allocator_label)
+        self.draw_status(surface, r["status"], view.time_left_s, paused, label, "input")
+        self.draw_device_note(surface, r["plan"], obs.t)

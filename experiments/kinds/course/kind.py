@@ -12,7 +12,7 @@ from shipdata.ships import legacy_wind_f_deg, load_ship
 from sim.sea_spectra import SpectrumError
 from sim.ship import ShipParamError
 from sim.units import DEG
-from specs.course import DEVICES, DISTURBANCE_KINDS, TrialSpec
+from specs.course import DEVICES, DISTURBANCE_KINDS, INSTRUMENTS, TrialSpec
 from specs.operators import operator_from_table
 
 from ...checks import ProtocolError, boolean, file_ref, number
@@ -32,11 +32,11 @@ class CourseKind(TrialKind):
     spec_type = TrialSpec
     protocol_keys = frozenset({"ship", "sea", "disturbance", "seed", "multisine_band",
                                "multisine_lines", "duration_s", "run_in_s", "course_deg",
-                               "rot_indicator", "device", "feedback"})
+                               "rot_indicator", "device", "feedback", "instruments"})
     protocol_defaults = {"sea": "calm", "disturbance": "random", "multisine_band": [0.01, 1.0],
                          "multisine_lines": "prime", "duration_s": 300.0, "run_in_s": 30.0,
                          "course_deg": 0.0, "rot_indicator": True, "device": "keyboard",
-                         "feedback": False}
+                         "feedback": False, "instruments": list(INSTRUMENTS)}
     devices = DEVICES[:3]
     virtual_section = "virtual"
     screen = "ui.screens.course:CourseKeepingScreen"
@@ -58,6 +58,11 @@ class CourseKind(TrialKind):
             raise ProtocolError(f"{where}: missing key 'ship'")
         for key in ("rot_indicator", "feedback"):
             boolean(where, key, t[key])
+        inst = t["instruments"]
+        if not isinstance(inst, list) or not set(inst) <= set(INSTRUMENTS) or \
+                len(set(inst)) != len(inst):
+            raise ProtocolError(f"{where}: instruments must be a list of distinct names from "
+                                f"{list(INSTRUMENTS)}, got {inst!r}")
         for key, allowed in (("disturbance", DISTURBANCE_KINDS), ("device", self.devices),
                              ("multisine_lines", ("prime", "all"))):
             if t[key] not in allowed:
@@ -95,7 +100,8 @@ class CourseKind(TrialKind):
             **ctx.common(), ship=t["_ship"], sea=t["_sea"], disturbance=t["disturbance"],
             multisine_band=tuple(float(v) for v in t["multisine_band"]),
             multisine_lines=t["multisine_lines"], course_schedule=schedule,
-            rot_indicator=bool(t["rot_indicator"]), operator=ctx.virtual)
+            rot_indicator=bool(t["rot_indicator"]), operator=ctx.virtual,
+            instruments=tuple(t["instruments"]))
 
     def spec_from_dict(self, d: dict, format_version: int) -> TrialSpec:
         if format_version < 2 and isinstance(d.get("ship"), dict) \

@@ -37,11 +37,11 @@ class DPKind(TrialKind):
     spec_type = DPTrialSpec
     protocol_keys = frozenset({"vessel", "layout", "sector_deg", "allocator", "weather", "seed",
                                "duration_s", "run_in_s", "start_offset", "target", "device",
-                               "feedback"})
+                               "feedback", "blind"})
     protocol_defaults = {"vessel": "DP60", "layout": "dp60", "allocator": "explicit",
                          "weather": "calm", "duration_s": 300.0, "run_in_s": 30.0,
                          "start_offset": [0.0, 0.0, 0.0], "target": [0.0, 0.0, 0.0],
-                         "device": "keyboard", "feedback": False}
+                         "device": "keyboard", "feedback": False, "blind": True}
     devices = DP_DEVICES[:2]
     virtual_section = "virtual_dp"
     screen = "ui.screens.dp:DPScreen"
@@ -61,6 +61,7 @@ class DPKind(TrialKind):
         from ...checks import file_ref
 
         boolean(where, "feedback", t["feedback"])
+        boolean(where, "blind", t["blind"])
         try:
             check_allocator(t["allocator"])
         except AllocationError as exc:
@@ -91,7 +92,8 @@ class DPKind(TrialKind):
         return DPTrialSpec(**ctx.common(), vessel=t["_vessel"], layout=t["_layout"],
                            allocator=t["allocator"], weather=t["_weather"],
                            sector_deg=t.get("sector_deg"), target=t["_target"],
-                           start_offset=t["_start_offset"], operator=ctx.virtual)
+                           start_offset=t["_start_offset"], operator=ctx.virtual,
+                           blind=t["blind"])
 
     # -------------------------------------------------------------- running
     def columns(self, spec) -> tuple[str, ...]:

@@ -73,6 +73,8 @@ class DPView:
     tau_cmd: tuple
     tau_act: tuple
     time_left_s: float
+    wind_mps: float = 0.0
+    current_mps: float = 0.0
 
 
 class DPSession(LoggedSession):
@@ -115,13 +117,15 @@ class DPSession(LoggedSession):
 
     def view(self) -> DPView:
         bank, act, n = self.plant.bank, self.last, self.spec.layout.n
+        k = min(self.k, max(self.gust.size - 1, 0))
         zero = (0.0, 0.0, 0.0)
         return DPView(self.observation(), bank.thrust.copy(), bank.angle.copy(),
                       act.thrust_cmd if act else np.zeros(n),
                       act.angle_cmd if act else bank.angle.copy(),
                       bank.at_slew_limit.copy(), np.asarray(bank.thrust_limit, float),
                       tuple(act.tau_cmd) if act else zero, tuple(act.tau_act) if act else zero,
-                      self.time_left_s)
+                      self.time_left_s, self.spec.weather.wind_mps + float(self.gust[k]),
+                      float(self.current[k]))
 
     def _row(self, obs: DPObservation, act: Actuation, wall_s: float) -> list:
         off = obs.offset

@@ -1,0 +1,426 @@
+"""A station you can seat a volunteer at: every symptom found by driving the station
+as a volunteer would, replayed with posted events in the order a person produces them
+(dummy video and audio drivers)."""
+import json
+import os
+import threading
+
+os.environ["SDL_VIDEODRIVER"] = "dummy"
+os.environ["SDL_AUDIODRIVER"] = "dummy"
+
+import numpy as np  # noqa: E402
+import pygame  # noqa: E402
+import pytest  # noqa: E402
+from helpers import write_protocol  # noqa: E402
+
+from experiments.catalogue import Catalogue  # noqa: E402
+from experiments.protocol import load_protocol  # noqa: E402
+from experiments.trial_log import read_trial  # noqa: E402
+from ui.clock import FrameClock  # noqa: E402
+from ui.screens.course import layout  # noqa: E402
+from ui.station import State, Station  # noqa: E402
+
+ONE = ('[[block.trial]]\nname = "one"\nship = "A10-10"\nsea = "heavy"\nduration_s = {d}\n'
+       'run_in_s = 2.0\ndevice = "{device}"\nfeedback = {feedback}\n{extra}')
+START = {70: ["SPACE"], 140: ["SPACE"]}      # instructions, ready (past the 1 s guard)
+T0 = 322                                      # first frame of the trial (3 s countdown)
+
+
+def key(k, down=True, unicode=""):
+    return pygame.event.Event(pygame.KEYDOWN if down else pygame.KEYUP, key=k, mod=0,
+                              unicode=unicode)
+
+
+def events(spec):
+    """'SPACE' -> KEYDOWN, '-LEFT' -> KEYUP, or a ready pygame event."""
+    if isinstance(spec, str):
+        up = spec.startswith("-")
+        return key(getattr(pygame, f"K_{spec.lstrip('-')}"), down=not up)
+    return spec
+
+
+def at(schedule):
+    def script(frame, st):
+        for ev in schedule.get(frame, []):
+            pygame.event.post(events(ev))
+    return script
+
+
+def make(tmp_path, schedule, trials=None, station_toml="", participant="P001", **kw):
+    trials = trials or ONE.format(d=20.0, device="keyboard", feedback="false", extra="")
+    study = load_protocol(write_protocol(tmp_path / "p.toml", trials, station_toml))
+    return Station(study, tmp_path / "study", participant=participant, size=(800, 600),
+                   clock=FrameClock(), script=at(schedule), fps=None, **kw)
+
+
+def log_of(tmp_path, name="01-main-one", who="P001"):
+    return read_trial(tmp_path / "study" / who / name)
+
+
+def tokens(log):
+    return [e["event"] for e in log.meta["events"]]
+
+
+def row_at(log, frame):
+    """The log row sampled around station frame ``frame`` (60 frames/s, 20 Hz)."""
+    return log.frame.iloc[max(0, int((frame - T0) / 3))]
+
+
+# ------------------------------------------------------------------ inputs
+def test_clicking_the_wheel_then_keys_still_steers(tmp_path):
+    """A click on the wheel used to switch the helm to the mouse for good: ~90 key
+    presses later did nothing."""
+    wheel = layout((800, 600))["wheel"]
+    c, r = wheel.center, min(wheel.w, wheel.h) * 0.3
+    drag = [pygame.event.Event(pygame.MOUSEBUTTONDOWN, button=1, pos=(c[0], c[1] - r)),
+            pygame.event.Event(pygame.MOUSEMOTION, pos=(c[0] + 5, c[1] - r), buttons=(1, 0, 0),
+                               rel=(5, 0)),
+            pygame.event.Event(pygame.MOUSEBUTTONUP, button=1, pos=(c[0] + 5, c[1] - r))]
+    st = make(tmp_path, {**START, 400: drag, 500: ["LEFT"], 620: ["-LEFT"]})
+    st.run(max_frames=700)
+    log = log_of(tmp_path)
+    before, after = row_at(log, 495).helm_cmd_deg, row_at(log, 615).helm_cmd_deg
+    assert after == pytest.approx(before - 2 * 10.0, abs=0.6)     # 2 s of LEFT at 10 deg/s
+    assert tokens(log)[:2] == ["input_mouse", "input_keyboard"]   # the switches are logged
+
+
+def test_a_key_released_in_the_abort_dialog_reaches_the_helm(tmp_path):
+    """Hold LEFT, ESC, release LEFT, N: the helm used to run on to 35 deg port."""
+    st = make(tmp_path, {**START, 400: ["LEFT"], 460: ["ESCAPE"], 500: ["-LEFT"], 540: ["n"]})
+    st.run(max_frames=800)
+    log = log_of(tmp_path)
+    assert tokens(log)[:3] == ["abort_dialog", "pause", "resume"]
+    held = row_at(log, 458).helm_cmd_deg
+    assert held == pytest.approx(-10.0, abs=0.6)
+    assert log.frame.helm_cmd_deg.iloc[-1] == pytest.approx(held, abs=1e-9)   # no phantom key
+
+
+def test_keys_held_when_the_dialog_opens_are_cleared(tmp_path):
+    """The KEYUP may never come (released while another window had the keys): pausing
+    forgets held keys, so the helm does not run on after the resume."""
+    st = make(tmp_path, {**START, 400: ["RIGHT"], 460: ["p"], 520: ["p"]})
+    st.run(max_frames=800)
+    log = log_of(tmp_path)
+    assert log.frame.helm_cmd_deg.iloc[-1] == pytest.approx(row_at(log, 458).helm_cmd_deg,
+                                                            abs=1e-9)
+
+
+class Stick:
+    def __init__(self, value=0.4):
+        self.value = value
+
+    def get_axis(self, i):
+        return self.value
+
+    def get_numaxes(self):
+        return 1
+
+    def get_name(self):
+        return "fake wheel"
+
+    def get_instance_id(self):
+        return 0
+
+
+def test_a_joystick_unplugged_while_paused_refuses_resume(tmp_path):
+    """Unplugged in the pause, then P: the helm used to be dead after the resume."""
+    trials = ONE.format(d=20.0, device="joystick", feedback="false", extra="")
+    removed = pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=0)
+    st = make(tmp_path, {**START, 400: ["p"], 430: [removed], 460: ["p"], 500: ["k"]},
+              trials=trials)
+    st.open_joystick = lambda index: Stick()
+    states = {}
+
+    def watch(frame, s, inner=st.script):
+        inner(frame, s)
+        states[frame] = s.state
+    st.script = watch
+    st.run(max_frames=700)
+    assert states[470] == State.DEVICE_LOST          # P did not resume a dead helm
+    assert states[520] == State.RUNNING              # K continued on the keyboard
+    t = tokens(log_of(tmp_path))
+    assert t[:4] == ["pause", "device_lost", "keyboard_fallback", "resume"], t
+
+
+def test_a_joystick_asked_for_and_absent_is_said_and_logged(tmp_path):
+    """The course screen used to fall back to the keyboard silently (nothing logged;
+    the message appeared on the next trial's ready screen)."""
+    trials = ONE.format(d=20.0, device="joystick", feedback="false", extra="")
+    st = make(tmp_path, {**START}, trials=trials)
+    st.open_joystick = lambda index: None
+    frames = {}
+
+    def grab(frame, s, inner=st.script):
+        inner(frame, s)
+        if frame == 400:
+            s.draw()
+            frames["view"] = pygame.surfarray.array3d(s.screen)[:, :layout((800, 600))["view"].bottom]
+    st.script = grab
+    st.run(max_frames=450)
+    log = log_of(tmp_path)
+    assert log.meta["helm"]["device_note"] == "no joystick found: steering with the keyboard"
+    assert log.frame.event.iloc[0] == "keyboard_fallback" and tokens(log)[0] == "keyboard_fallback"
+    alert = np.all(np.abs(frames["view"] - np.array([255, 150, 40])) < 30, axis=2)
+    assert alert.sum() > 50                          # the note is on the trial screen
+
+
+def test_losing_the_window_focus_pauses_and_is_logged(tmp_path):
+    st = make(tmp_path, {**START, 400: ["RIGHT", pygame.event.Event(pygame.WINDOWFOCUSLOST)],
+                         500: ["SPACE"]})
+    st.run(max_frames=700)
+    log = log_of(tmp_path)
+    t = tokens(log)
+    assert t[:3] == ["focus_lost", "pause", "resume"], t
+    pause = log.meta["pauses"][0]
+    assert pause["reason"] == "focus_lost" and pause["duration_s"] == pytest.approx(100 / 60, abs=0.05)
+    assert log.frame.helm_cmd_deg.max() < 0.6        # RIGHT was held for an instant only
+
+
+def test_space_pressed_as_a_trial_ends_does_not_skip_the_feedback(tmp_path):
+    trials = ONE.format(d=5.0, device="keyboard", feedback="true", extra="")
+    end = T0 + 5 * 60
+    st = make(tmp_path, {**START, **{f: ["SPACE"] for f in range(end - 5, end + 30)}},
+              trials=trials)
+    seen = {}
+
+    def watch(frame, s, inner=st.script):
+        inner(frame, s)
+        seen[frame] = s.state
+    st.script = watch
+    st.run(max_frames=end + 40)
+    assert seen[end + 35] == State.FEEDBACK
+
+
+# --------------------------------------------------------------- provenance
+def test_every_event_has_simulated_and_wall_time(tmp_path):
+    st = make(tmp_path, {**START, 400: ["p"], 460: ["p"], 600: ["ESCAPE"], 640: ["y"]})
+    st.run(max_frames=700)
+    log = log_of(tmp_path)
+    assert all({"t_s", "wall_s", "event"} <= set(e) for e in log.meta["events"])
+    assert [p["reason"] for p in log.meta["pauses"]] == ["pause", "abort_dialog"]
+    assert log.meta["pause_total_s"] == pytest.approx((60 + 40) / 60, abs=0.05)
+
+
+def test_a_rerun_after_an_abort_is_announced_and_chosen_by_the_experimenter(tmp_path):
+    first = make(tmp_path, {**START, 400: ["ESCAPE"], 410: ["y"]})
+    first.run(max_frames=450)
+    old = log_of(tmp_path)
+    assert old.status == "aborted"
+    seen = {}
+    second = make(tmp_path, {70: ["SPACE"], 140: ["n"], 210: ["SPACE"]})
+
+    def watch(frame, s, inner=second.script):
+        inner(frame, s)
+        seen[frame] = s.state
+    second.script = watch
+    second.run(max_frames=700)
+    assert seen[100] == State.RERUN                   # announced, not rerun silently
+    new = log_of(tmp_path)
+    rerun = new.meta["rerun"]
+    assert rerun["disturbance"] == "new" and rerun["previous_status"] == "aborted"
+    assert new.meta["spec"]["seed"] == rerun["seed"] != rerun["previous_seed"]
+    assert not np.array_equal(new.frame.disturbance_radps.to_numpy()[:100],
+                              old.frame.disturbance_radps.to_numpy()[:100])
+    kept = read_trial(tmp_path / "study" / "P001" / "01-main-one.incomplete-1")
+    assert kept.status == "aborted"                   # the earlier attempt is kept
+
+
+def test_the_practice_trial_can_be_repeated(tmp_path):
+    trials = ('[[block]]\nname = "practice"\npractice = true\n' + ONE.format(
+        d=5.0, device="keyboard", feedback="false", extra="").replace('"one"', '"warm-up"')
+              + '[[block]]\nname = "main"\n' + ONE.format(d=5.0, device="keyboard",
+                                                         feedback="false", extra=""))
+    path = tmp_path / "p.toml"
+    path.write_text('[study]\nname = "t"\n' + trials)
+    end = T0 + 5 * 60
+    st = Station(load_protocol(path), tmp_path / "study", participant="P001", size=(800, 600),
+                 clock=FrameClock(), fps=None,
+                 script=at({**START, end + 80: ["r"], end + 150: ["SPACE"]}))
+    st.run(max_frames=end + 700)
+    folders = sorted(p.name for p in (tmp_path / "study" / "P001").iterdir() if p.is_dir())
+    assert folders[:2] == ["01-practice-warm-up", "01-practice-warm-up-repeat1"]
+    assert log_of(tmp_path, "01-practice-warm-up-repeat1").status == "complete"
+
+
+# -------------------------------------------------------------- questionnaires
+STATION = '[station]\nquestionnaires = ["tlx", "handling"]\ntlx_pairwise = true\n' \
+          'participant_form = ["age_band", "handedness", "note"]\n'
+
+
+def answers_script(end):
+    """Form: age 20-29 (2), handedness skipped (S), note typed; TLX all six with RIGHT
+    presses; 15 pairs (always the first); handling: yes, yes, no -> band 4-6, rating 5."""
+    f, plan = 70, {}
+
+    def add(*evs, gap=70):
+        nonlocal f
+        plan[f] = list(evs)
+        f += gap
+    add("2")
+    add("s")
+    add(*[key(ord(c), unicode=c) for c in "ok"], "RETURN")
+    add("SPACE")                                           # instructions
+    add("SPACE")                                           # ready
+    f = end + 80
+    for i in range(6):
+        add(*(["RIGHT"] * (i + 1)), "DOWN", gap=2)         # ratings 55, 60, ..., 80
+    f += 70
+    add("RETURN")
+    for _ in range(15):
+        add("1")
+    add("1")
+    add("1")
+    add("2")
+    add("2")                                               # rating 5
+    return plan
+
+
+def test_questionnaires_and_the_participant_form(tmp_path):
+    trials = ONE.format(d=5.0, device="keyboard", feedback="false", extra="")
+    start = 70 * 5
+    end = start + 183 + 5 * 60
+    st = make(tmp_path, answers_script(end), trials=trials, station_toml=STATION)
+    st.run(max_frames=end + 80 + 12 + 70 * 22)
+    log = log_of(tmp_path)
+    q = log.meta["questionnaires"]
+    ratings = q["tlx"]["ratings"]
+    assert list(ratings.values()) == [55, 60, 65, 70, 75, 80]
+    assert q["tlx"]["raw"] == pytest.approx(67.5)
+    assert sum(q["tlx"]["weights"].values()) == 15 and q["tlx"]["weights"]["mental"] == 5
+    assert q["tlx"]["weighted"] == pytest.approx(sum(w * ratings[k] for k, w in
+                                                     q["tlx"]["weights"].items()) / 15)
+    assert q["handling"]["rating"] == 5
+    assert q["handling"]["answers"] == {"controllable": True, "adequate": True, "satisfactory": False}
+    row = Catalogue(tmp_path / "study").frame().iloc[0]
+    assert row.tlx_raw == pytest.approx(67.5) and row.handling_rating == 5
+    form = json.loads((tmp_path / "study" / "P001" / "participant.json").read_text())
+    assert form["answers"] == {"age_band": "20-29", "handedness": "skipped", "note": "ok"}
+    assert "age_band" not in json.dumps(log.meta)           # not in the trial's log
+
+
+def test_a_skipped_questionnaire_is_recorded_as_skipped(tmp_path):
+    trials = ONE.format(d=5.0, device="keyboard", feedback="false", extra="")
+    end = T0 + 5 * 60
+    st = make(tmp_path, {**START, end + 80: ["s"], end + 160: ["s"]}, trials=trials,
+              station_toml='[station]\nquestionnaires = ["tlx", "handling"]\n')
+    st.run(max_frames=end + 250)
+    q = log_of(tmp_path).meta["questionnaires"]
+    assert q["tlx"] == {"skipped": True} and q["handling"]["skipped"] is True
+
+
+# ------------------------------------------------------------- what is seen
+def drawn_texts(monkeypatch):
+    import ui.drawing.instruments as ins
+
+    seen = []
+    real = ins._render
+
+    def render(msg, size, color, bold):
+        seen.append((msg, size))
+        return real(msg, size, color, bold)
+    monkeypatch.setattr(ins, "_render", render)
+    ins._render.cache_clear = real.cache_clear
+    return seen
+
+
+def test_no_text_below_2_5_percent_of_the_screen_and_no_internals(tmp_path, monkeypatch):
+    from ui.screenshots import render_screens
+
+    real = __import__("ui.drawing.instruments", fromlist=["_render"])._render
+    real.cache_clear()
+    seen = drawn_texts(monkeypatch)
+    study = load_protocol(write_protocol(tmp_path / "p.toml", ONE.format(
+        d=60.0, device="keyboard", feedback="true", extra='course_deg = [[0.0, 0.0], [30.0, 10.0]]\n')))
+    render_screens(study, tmp_path / "shots", sizes=((1024, 768),))
+    assert min(size for _, size in seen) >= round(0.025 * 768)
+    words = " ".join(m for m, _ in seen).lower()
+    for internal in ("rms", "fig.", "(practice)", str(tmp_path).lower(), "one   ("):
+        assert internal not in words, internal
+    assert "new course 010.0" in words                  # the course-change cue was shown
+
+
+def test_the_rate_of_turn_scale_is_the_study_s_for_every_ship(tmp_path):
+    trials = ONE.format(d=5.0, device="keyboard", feedback="false", extra="") + ONE.format(
+        d=5.0, device="keyboard", feedback="false", extra="").replace('"one"', '"two"').replace(
+        "A10-10", "D5-5'")
+    study = load_protocol(write_protocol(tmp_path / "p.toml", trials,
+                                         "[station]\nrot_scale_degpm = 90\n"))
+    from ui.screens.course import CourseKeepingScreen
+
+    st = Station(study, tmp_path / "s", participant="P1", size=(800, 600), fps=None)
+    scales = {CourseKeepingScreen(st, s).rot_range for s in st.specs}
+    assert scales == {90.0}
+
+
+def test_a_protocol_can_hide_instruments(tmp_path, monkeypatch):
+    import ui.screens.course as screen
+
+    drawn = []
+    for name in ("draw_forward_view", "draw_compass", "draw_rudder_indicator", "draw_wheel",
+                 "draw_heading_error", "draw_rot_indicator"):
+        monkeypatch.setattr(screen, name, lambda *a, _n=name, **k: drawn.append(_n))
+    trials = ONE.format(d=5.0, device="keyboard", feedback="false",
+                        extra='instruments = ["compass", "rudder"]\n')
+    st = make(tmp_path, {**START}, trials=trials)
+    st.run(max_frames=400)
+    assert set(drawn) == {"draw_compass", "draw_rudder_indicator"}
+
+
+def test_the_dp_allocator_is_hidden_from_the_volunteer(tmp_path, monkeypatch):
+    seen = drawn_texts(monkeypatch)
+    trials = ('[[block.trial]]\nname = "qp-60"\nkind = "dp"\nallocator = "qp"\nsector_deg = 60.0\n'
+              'weather = "moderate"\nduration_s = 5.0\nrun_in_s = 1.0\nfeedback = true\n')
+    st = make(tmp_path, {**START}, trials=trials)
+    st.run(max_frames=T0 + 5 * 60 + 40)
+    words = " ".join(m for m, _ in seen).lower()
+    assert "qp" not in words and "allocator" not in words
+    assert "wind" in words and "current" in words and "speed" in words
+    log = log_of(tmp_path, "01-main-qp-60")
+    assert log.meta["allocator"] == "qp 60"               # still logged
+
+
+# ---------------------------------------------------------------- sound, I/O
+def test_sound_cues(tmp_path, monkeypatch):
+    from ui.sound import Sounds
+
+    played = []
+    monkeypatch.setattr(Sounds, "play", lambda self, cue: played.append(cue))
+    trials = ONE.format(d=12.0, device="keyboard", feedback="false",
+                        extra='course_deg = [[0.0, 0.0], [11.0, 10.0]]\n')
+    st = make(tmp_path, {**START}, trials=trials)
+    assert st.sounds.available
+    st.run(max_frames=T0 + 12 * 60 + 30)
+    assert played == ["countdown"] * 3 + ["start", "course_change", "course_change", "end"]
+    assert "course_change" in tokens(log_of(tmp_path))
+
+
+def test_without_an_audio_device_the_station_is_silent_and_says_so(tmp_path):
+    import subprocess
+    import sys
+
+    from helpers import ROOT
+    code = ("import os; os.environ['SDL_VIDEODRIVER'] = 'dummy'; "
+            "os.environ['SDL_AUDIODRIVER'] = 'no-such-driver'\n"
+            "from ui.sound import Sounds\nfrom experiments.station_settings import StationSettings\n"
+            "s = Sounds(StationSettings()); print(s.available, s.note); s.play('start')")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0 and "False no audio device" in r.stdout, r.stderr
+
+
+def test_no_disk_io_on_the_frame_loop_thread_during_a_trial(tmp_path, monkeypatch):
+    calls = []
+    real_fsync, real_replace = os.fsync, os.replace
+    main = threading.main_thread()
+
+    def spy(name, fn):
+        def wrapped(*a, **k):
+            calls.append((name, threading.current_thread() is main, st.state))
+            return fn(*a, **k)
+        return wrapped
+    st = make(tmp_path, {**START, 400: ["p"], 460: ["p"]})
+    monkeypatch.setattr(os, "fsync", spy("fsync", real_fsync))
+    monkeypatch.setattr(os, "replace", spy("replace", real_replace))
+    st.run(max_frames=T0 + 20 * 60 + 60)
+    assert log_of(tmp_path).status == "complete"
+    assert calls and not [c for c in calls if c[1]], [c for c in calls if c[1]][:5]
