@@ -19,27 +19,13 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 
+from benchmarks.common import DP_PROTOCOL  # noqa: E402
+from experiments.lifecycle import run_trial  # noqa: E402
 from experiments.protocol import load_protocol  # noqa: E402
-from experiments.runner import run_trial  # noqa: E402
 from ui.clock import FrameClock  # noqa: E402
-from ui.station import Station  # noqa: E402
+from ui.station import INPUT_GUARD_S, State, Station  # noqa: E402
 
 FRAMES = 3000
-PROTOCOL = """[study]
-name = "bench-dp"
-[[block]]
-name = "main"
-[[block.trial]]
-name = "dp"
-kind = "dp"
-allocator = "{allocator}"
-sector_deg = 60.0
-weather = "moderate"
-duration_s = {duration}
-run_in_s = 10.0
-start_offset = [4.0, -3.0, 3.0]
-device = "joystick"
-"""
 
 
 class SweepStick:
@@ -64,7 +50,7 @@ class SweepStick:
 
 def study(tmp, allocator, duration):
     path = Path(tmp) / f"{allocator}.toml"
-    path.write_text(PROTOCOL.format(allocator=allocator, duration=duration))
+    path.write_text(DP_PROTOCOL.format(allocator=allocator, duration=duration, device="joystick"))
     return load_protocol(path)
 
 
@@ -72,7 +58,8 @@ def station_frames(allocator: str) -> np.ndarray:
     """Per-frame ms of update (physics steps) + draw + flip over the trial frames."""
     with tempfile.TemporaryDirectory() as tmp:
         def script(frame, st):
-            if frame in (1, 2):
+            if st.state in (State.INSTRUCTIONS, State.READY) and \
+                    st.now - st._entered > INPUT_GUARD_S:
                 pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_SPACE,
                                                      mod=0, unicode=" "))
 
@@ -88,10 +75,18 @@ def station_frames(allocator: str) -> np.ndarray:
             update_ms.append((time.perf_counter() - t0) * 1e3)
 
         st.update = timed_update
-        st.run(max_frames=200 + FRAMES)
+        running = []
+        inner = st.script
+
+        def watch(frame, s):
+            inner(frame, s)
+            running.append(s.state == State.RUNNING)
+        st.script = watch
+        st.run(max_frames=400 + FRAMES)
         pygame.display.quit()
         draw = np.array(st.frame_times) * 1e3
-        return (np.array(update_ms) + draw)[200:]
+        keep = np.array(running[:draw.size])
+        return (np.array(update_ms)[:draw.size] + draw)[keep][-FRAMES:]
 
 
 def headless(allocator: str, n: int = 3, duration: float = 300.0) -> float:

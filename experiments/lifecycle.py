@@ -245,9 +245,10 @@ class TrialLifecycle:
 
     # ------------------------------------------------------------- 2. open
     def open(self, claim: Claim, helm, helm_info: dict | None = None,
-             extra_meta: dict | None = None, background: bool = False):
+             extra_meta: dict | None = None, background: bool = False, index: bool = True):
         """Step 2: the kind's session of a claimed trial, its log open, indexed running
-        (``background``: its writer writes and fsyncs from a thread of its own)."""
+        (``background``: its writer writes and fsyncs from a thread of its own;
+        ``index=False`` leaves the indexing to :meth:`index_running`)."""
         spec = claim.spec
         extra = {"fingerprint": claim.fingerprint, **(extra_meta or {})}
         if claim.moved_aside:
@@ -256,8 +257,13 @@ class TrialLifecycle:
         if session.writer is not None:
             session.writer.background = background
         session.open()
-        self._index(claim.folder, session.meta, new_attempt=True)
+        if index:
+            self.index_running(session)
         return session
+
+    def index_running(self, session) -> None:
+        """Index a just-opened trial as ``running`` (a new attempt: old scores cleared)."""
+        self._index(session.folder, session.meta, new_attempt=True)
 
     # ----------------------------------------------------------- 4. finish
     def finish(self, claim: Claim, session, status: str, **extra) -> dict:

@@ -11,7 +11,7 @@ os.environ["SDL_AUDIODRIVER"] = "dummy"
 import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 import pytest  # noqa: E402
-from helpers import write_protocol  # noqa: E402
+from helpers import run_cli, write_protocol  # noqa: E402
 
 from experiments.catalogue import Catalogue  # noqa: E402
 from experiments.protocol import load_protocol  # noqa: E402
@@ -296,6 +296,12 @@ def test_questionnaires_and_the_participant_form(tmp_path):
     form = json.loads((tmp_path / "study" / "P001" / "participant.json").read_text())
     assert form["answers"] == {"age_band": "20-29", "handedness": "skipped", "note": "ok"}
     assert "age_band" not in json.dumps(log.meta)           # not in the trial's log
+    # and the study report shows them
+    r = run_cli("analyze", tmp_path / "study", "--report", tmp_path / "rep", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)[0]["tlx_raw"] == pytest.approx(67.5)
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "workload and handling ratings" in page and (tmp_path / "rep" / "ratings.png").exists()
 
 
 def test_a_skipped_questionnaire_is_recorded_as_skipped(tmp_path):
@@ -424,3 +430,38 @@ def test_no_disk_io_on_the_frame_loop_thread_during_a_trial(tmp_path, monkeypatc
     st.run(max_frames=T0 + 20 * 60 + 60)
     assert log_of(tmp_path).status == "complete"
     assert calls and not [c for c in calls if c[1]], [c for c in calls if c[1]][:5]
+
+
+def test_a_catalogue_locked_by_another_process_does_not_stall_the_frames(tmp_path):
+    """The old frame loop wrote the catalogue itself when a trial ended (and fsynced the
+    log every 0.5 s): another process holding the catalogue (a batch, analyze) stalled
+    the screen for as long as it held it."""
+    import subprocess
+    import sys
+    import time
+
+    from helpers import ROOT
+    st = make(tmp_path, {**START}, trials=ONE.format(d=5.0, device="keyboard",
+                                                     feedback="false", extra=""))
+    end = T0 + 5 * 60
+    stamps = []
+    holder = {}
+
+    def script(frame, s, inner=st.script):
+        inner(frame, s)
+        stamps.append(time.perf_counter())
+        if frame == end - 30:           # lock the catalogue for 3 s around the trial's end
+            holder["p"] = subprocess.Popen([sys.executable, "-c", (
+                "import sqlite3, sys, time; db = sqlite3.connect(sys.argv[1], isolation_level=None); "
+                "db.execute('BEGIN IMMEDIATE'); print('locked', flush=True); time.sleep(3)"),
+                str(tmp_path / "study" / "catalogue.sqlite")], cwd=ROOT, stdout=subprocess.PIPE,
+                text=True)
+            holder["p"].stdout.readline()
+    st.script = script
+    t0 = time.perf_counter()
+    st.run(max_frames=end + 200)
+    frames = np.diff(stamps[end - 20:end + 150])
+    holder["p"].wait(30)
+    assert frames.max() < 0.1, frames.max()             # no frame waited for the lock
+    assert time.perf_counter() - t0 > 2.5                # the close() did wait for it
+    assert Catalogue(tmp_path / "study").frame().status.tolist() == ["complete"]

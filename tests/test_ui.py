@@ -137,6 +137,7 @@ def start_directly(st):
         st.handle(key(pygame.K_SPACE))
     st.clock.t += 3.1
     st.tick()
+    st.wait_io()
     st.update(3.1)
 
 

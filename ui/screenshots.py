@@ -89,6 +89,7 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             shot("06-countdown")
             clock.t += 3.0
             st.tick()
+            st.wait_io()
             st.update(3.0)
             for k, held, after in screen_for(st.spec).screenshot_keys:
                 st.handle(key(k))
@@ -127,9 +128,6 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             press(pygame.K_2)
             shot("16-questionnaire-handling-rating")
             press(pygame.K_2)
-            if st.state == State.FEEDBACK:
-                shot("17-feedback")
-                press(pygame.K_SPACE)
             st.last_feedback = 1.23
             st._go(State.FEEDBACK)
             st.previous_feedback[st._finished[0].kind] = 1.5

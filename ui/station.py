@@ -43,6 +43,7 @@ import math
 import os
 import time
 import zlib
+from concurrent.futures import wait
 from dataclasses import replace
 from enum import Enum
 from pathlib import Path
@@ -307,11 +308,13 @@ class Station:
         if claim.skip:
             return claim, None
         try:
-            return claim, self.life.open(claim, helm, helm_info=helm_info, extra_meta=extra,
-                                         background=True)
+            session = self.life.open(claim, helm, helm_info=helm_info, extra_meta=extra,
+                                     background=True, index=False)
         except BaseException:
             claim.release()
             raise
+        self.io.submit(self.life.index_running, session)    # after this job, before finish
+        return claim, session
 
     def _start_countdown(self) -> None:
         spec = self.spec
@@ -324,6 +327,13 @@ class Station:
         self.countdown = COUNTDOWN_S
         self._beeps = 0
         self._go(State.COUNTDOWN)
+
+    def _opening_ready(self) -> bool:
+        """Whether the I/O thread has opened the trial; waits at most 50 ms for it (the
+        frame loop goes on drawing "preparing" while a slow disk keeps it longer, and the
+        wait hands the interpreter to the I/O thread, which an unpaced loop would starve)."""
+        wait([self._opening], timeout=0.05)
+        return self._opening.done()
 
     def start_trial(self) -> None:
         """The countdown is over: run the trial the I/O thread opened."""
@@ -570,7 +580,7 @@ class Station:
             while self._beeps < min(beeps, int(COUNTDOWN_S)):
                 self._beeps += 1
                 self.sounds.play("countdown")
-            if self.countdown <= 0:
+            if self.countdown <= 0 and self._opening_ready():
                 self.start_trial()
         elif self.state == State.REST:
             self.rest_left = max(0.0, self.rest_left - elapsed)
@@ -600,12 +610,14 @@ class Station:
     # -------------------------------------------------------------------- draw
     def draw(self) -> None:
         s = self.screen
-        s.fill(COLORS["bg"])
         w, h = s.get_size()
         set_min_text(h)
         if self.state in IN_TRIAL and self.session:
+            if not self.view.covers_screen:    # a screen that paints every pixel needs no clear
+                s.fill(COLORS["bg"])
             self._draw_trial_and_overlay()
             return
+        s.fill(COLORS["bg"])
         if self.state in (State.FORM, State.QUESTIONNAIRE):
             self.flow.draw(s)
             return
@@ -675,6 +687,9 @@ class Station:
         text(s, "the earlier attempt is kept", (w / 2, h * 0.8), small, COLORS["dim"])
 
     def _draw_countdown(self, s, w, h, big, mid, small) -> None:
+        if self.countdown <= 0:
+            text(s, "preparing the trial ...", (w / 2, h / 2), mid)
+            return
         text(s, f"{max(1, math.ceil(self.countdown))}", (w / 2, h / 2), int(h * 0.3), bold=True)
         text(s, self.view.countdown_hint if self.view else "", (w / 2, h * 0.8), mid)
 
@@ -729,6 +744,11 @@ class Station:
         finally:
             self.close()
         return self.results
+
+    def wait_io(self) -> None:
+        """Wait for the I/O thread's pending jobs (screenshots and tests that drive the
+        station by hand, without frames, use this)."""
+        self.io.drain()
 
     def close(self) -> None:
         """Wait for the I/O thread (logs finalised and indexed) and stop the sound."""

@@ -172,6 +172,30 @@ def plot_study_scores(rows: list[dict], path: Path) -> Path:
     return _save(fig, path)
 
 
+def plot_ratings(rows: list[dict], path: Path) -> Path:
+    """The volunteers' ratings - raw NASA-TLX (0-100) and the handling-qualities rating
+    (1-10) - against the required lead -theta_c and against the rms heading error."""
+    plt = _plt()
+    fig, ax = plt.subplots(2, 2, figsize=(10, 7), dpi=100)
+    for j, (key, label, top) in enumerate((("tlx_raw", "NASA-TLX, raw (0-100)", 100),
+                                           ("handling_rating", "handling rating (1-10)", 10))):
+        sel = [r for r in rows if r.get(key) is not None]
+        for i, (xkey, xlabel) in enumerate((("theta_c_deg", "required phase lead -theta_c (deg)"),
+                                            ("rms_heading_deg", "rms heading error (deg)"))):
+            x = [(-r[xkey] if xkey == "theta_c_deg" else r[xkey]) for r in sel]
+            ax[j, i].plot(x, [r[key] for r in sel], "o", color="tab:purple")
+            ax[j, i].set_xlabel(xlabel)
+            ax[j, i].set_ylabel(label)
+            ax[j, i].set_ylim(0 if top == 100 else 0.5, top + (0 if top == 100 else 0.5))
+            if xkey == "rms_heading_deg":
+                ax[j, i].set_xlim(left=0, right=max([1.0] + [v * 1.15 for v in x]))
+            if top == 10:
+                ax[j, i].set_yticks(range(1, 11))
+            ax[j, i].grid(alpha=0.3)
+    ax[0, 0].set_title("workload and handling ratings after each trial", fontsize=10)
+    return _save(fig, path)
+
+
 def plot_learning_curves(curves, path: Path, score: str = "rms_heading_deg") -> Path:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..report.html import fmt as _fmt
 from ..report.html import page as _page
 from ..report.html import table
-from .figures import plot_learning_curves, plot_study_scores, trial_figures
+from .figures import plot_learning_curves, plot_ratings, plot_study_scores, trial_figures
 from .scores import learning_curves
 from .trial import TrialAnalysis
 
@@ -66,6 +66,12 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
         extra = "<h2>learning curves</h2><img src='learning.png' alt='learning curves'>"
     cols = ("sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s", "phase_margin_deg",
             "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg", "coherence_mean")
+    rated = [r for r in rows if r.get("tlx_raw") is not None or r.get("handling_rating") is not None]
+    if rated:
+        cols += ("tlx_raw", "handling_rating")
+        plot_ratings(rated, folder / "ratings.png")
+        extra += ("<h2>workload and handling ratings (NASA-TLX, Cooper-Harper style)</h2>"
+                  "<img src='ratings.png' alt='ratings against theta_c and scores'>")
     cells = []
     for r, page in zip(rows, trial_pages):
         link = f"<a href='{html.escape(os.path.relpath(page, folder))}'>{_fmt(r['participant'])}</a>"

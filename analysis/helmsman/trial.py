@@ -97,6 +97,7 @@ class TrialAnalysis:
             "scores": self.scores.to_dict(),
             "mcruer_fit": self.fit.to_dict() if self.fit else None,
             "notes": list(self.notes),
+            **questionnaire_scores(self.meta),
         }
         d["loop_width_deg"] = loop_width(self.ship.K, self.ship.alpha) / DEG
         if arrays:
@@ -105,6 +106,15 @@ class TrialAnalysis:
                      gain_db=df.get("gain_db", []), phase_deg=df.get("phase_deg", []),
                      coherence=df.get("coherence", []))
         return json_safe(d)
+
+
+def questionnaire_scores(meta: dict) -> dict:
+    """The subjective ratings a station stored in a sidecar (None where not asked or
+    skipped): raw and weighted NASA-TLX (0-100), handling-qualities rating (1-10)."""
+    q = meta.get("questionnaires") or {}
+    tlx, hq = q.get("tlx") or {}, q.get("handling") or {}
+    return {"tlx_raw": tlx.get("raw"), "tlx_weighted": tlx.get("weighted"),
+            "handling_rating": hq.get("rating")}
 
 
 def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None,

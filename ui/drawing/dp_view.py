@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pygame
 
-from .instruments import COLORS, text
+from .instruments import COLORS, static_layer, text
 
 __all__ = ["draw_plan_view", "draw_offset_radar", "draw_force_bars", "draw_thruster_table",
            "draw_environment", "dp_layout", "DP_COLORS"]
@@ -54,19 +54,31 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
                    trail=(), half_width_m: float = 45.0) -> None:
     """The vessel (``hull`` polygon, body m) at ``eta`` = (north, east, psi) around the
     ``target``; ``thrusters`` are sim.thrusters.Thruster (positions, sectors)."""
-    pygame.draw.rect(surface, DP_COLORS["sea"], rect)
     s = min(rect.w, rect.h) / (2 * half_width_m)
     cx, cy = rect.center
+    fs = max(11, int(rect.h * 0.022))
 
     def pt(north, east):
         return (cx + (east - target[1]) * s, cy - (north - target[0]) * s)
 
-    fs = max(11, int(rect.h * 0.022))
-    step = 10.0
-    for k in range(-int(half_width_m // step) - 1, int(half_width_m // step) + 2):
-        x, y = cx + k * step * s, cy - k * step * s
-        pygame.draw.line(surface, DP_COLORS["grid"], (x, rect.top), (x, rect.bottom), 1)
-        pygame.draw.line(surface, DP_COLORS["grid"], (rect.left, y), (rect.right, y), 1)
+    def paint(layer, r):        # sea, 10 m grid, north arrow and scale bar: static
+        layer.fill(DP_COLORS["sea"])
+        lx, ly = r.center
+        step = 10.0
+        for k in range(-int(half_width_m // step) - 1, int(half_width_m // step) + 2):
+            x, y = lx + k * step * s, ly - k * step * s
+            pygame.draw.line(layer, DP_COLORS["grid"], (x, r.top), (x, r.bottom), 1)
+            pygame.draw.line(layer, DP_COLORS["grid"], (r.left, y), (r.right, y), 1)
+        nx0, ny0 = r.left + r.w * 0.06, r.top + r.h * 0.1
+        pygame.draw.polygon(layer, COLORS["white"], [(nx0, ny0 - fs * 1.6), (nx0 - fs * 0.5, ny0),
+                                                     (nx0 + fs * 0.5, ny0)])
+        text(layer, "N", (nx0, ny0 + 2), fs, COLORS["white"], anchor="midtop", bold=True)
+        y = r.bottom - fs * 1.6
+        x0 = r.left + r.w * 0.05
+        pygame.draw.line(layer, COLORS["white"], (x0, y), (x0 + 10.0 * s, y), 3)
+        text(layer, "10 m", (x0 + 5.0 * s, y - 4), fs, COLORS["white"], anchor="midbottom")
+
+    static_layer(surface, "plan", rect, paint, half_width_m)
     tx, ty = pt(target[0], target[1])
     # hull
     n0, e0, psi = eta
@@ -89,7 +101,7 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
         pygame.draw.line(surface, col, (tx, ty - arm), (tx, ty + arm), width)
     # target heading: a cyan arrow from the target; own heading: a yellow line ahead
     dx, dy = _screen_dir(target[2])
-    reach = half_width_m * 0.55 * s
+    reach = half_width_m * 0.8 * s
     tip = (tx + dx * reach, ty + dy * reach)
     for width, col in ((7, (20, 20, 20)), (3, DP_COLORS["target"])):
         pygame.draw.line(surface, col, (tx, ty), tip, width)
@@ -99,8 +111,8 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
                         [(tip[0] + dx * head, tip[1] + dy * head),
                          (tip[0] + nx * head * 0.6, tip[1] + ny * head * 0.6),
                          (tip[0] - nx * head * 0.6, tip[1] - ny * head * 0.6)])
-    text(surface, "target heading", (tip[0] + dx * head * 1.6, tip[1] + dy * head * 1.6),
-         fs, DP_COLORS["target"])
+    text(surface, "target heading", (tip[0] + dx * head * 1.3 + fs * 0.4, tip[1] + dy * head * 1.3),
+         fs, DP_COLORS["target"], anchor="midleft", bold=True)
     pygame.draw.line(surface, COLORS["lubber"], body(bow, 0), body(bow * 1.7, 0), 3)
     # thrusters
     L = 2 * bow
@@ -130,16 +142,6 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
         pygame.draw.line(surface, COLORS["white"], p, (p[0] + dc[0] * lc, p[1] + dc[1] * lc), 1)
         pygame.draw.circle(surface, (30, 30, 30), [int(v) for v in p], max(4, int(s * 1.3)))
         pygame.draw.circle(surface, col, [int(v) for v in p], max(4, int(s * 1.3)), 2)
-    # north arrow and scale bar
-    nx0, ny0 = rect.left + rect.w * 0.06, rect.top + rect.h * 0.1
-    pygame.draw.polygon(surface, COLORS["white"], [(nx0, ny0 - fs * 1.6), (nx0 - fs * 0.5, ny0),
-                                                   (nx0 + fs * 0.5, ny0)])
-    text(surface, "N", (nx0, ny0 + 2), fs, COLORS["white"], anchor="midtop", bold=True)
-    bar = 10.0 * s
-    y = rect.bottom - fs * 1.6
-    x0 = rect.left + rect.w * 0.05
-    pygame.draw.line(surface, COLORS["white"], (x0, y), (x0 + bar, y), 3)
-    text(surface, "10 m", (x0 + bar / 2, y - 4), fs, COLORS["white"], anchor="midbottom")
 
 
 def _arrow(surface, start, direction, length, color, width=4) -> None:
@@ -156,30 +158,32 @@ def _arrow(surface, start, direction, length, color, width=4) -> None:
 def draw_environment(surface, rect: pygame.Rect, wind_mps: float, wind_from_deg: float,
                      current_mps: float, current_to_deg: float, nu, heading: float) -> None:
     """Wind (arrow blowing from its direction) and current (arrow setting towards its
-    direction) in the plan view's top right corner, and the vessel's velocity: speed,
+    direction) in the plan view's bottom right corner, and the vessel's velocity: speed,
     surge, sway and rate of turn."""
-    fs = max(12, int(rect.h * 0.024))
-    box = pygame.Rect(0, 0, int(rect.w * 0.3), int(fs * 9.5))
-    box.topright = (rect.right - 8, rect.top + 8)
-    shade = pygame.Surface(box.size, pygame.SRCALPHA)
-    shade.fill((0, 0, 0, 140))
-    surface.blit(shade, box.topleft)
-    r = fs * 1.5
+    fs = max(12, int(rect.h * 0.022))
+    box = pygame.Rect(0, 0, int(max(rect.w * 0.36, fs * 17)), int(fs * 10.5))
+    box.bottomright = (rect.right - 8, rect.bottom - 8)
+    pygame.draw.rect(surface, (12, 28, 44), box, border_radius=6)
+    r = fs * 1.4
     for k, (label, speed, towards, col) in enumerate((
             ("WIND", wind_mps, math.radians(wind_from_deg) + math.pi, DP_COLORS["wind"]),
             ("CURRENT", current_mps, math.radians(current_to_deg), DP_COLORS["current"]))):
-        c = (box.left + r + 10, box.top + fs * 1.2 + k * fs * 3.2 + r * 0.5)
-        d = _screen_dir(towards)
-        _arrow(surface, (c[0] - d[0] * r * 0.7, c[1] - d[1] * r * 0.7), d, r * 1.2, col, 3)
+        c = (box.left + r + 10, box.top + fs * 1.6 + k * fs * 3.0)
+        if speed > 0.05:
+            d = _screen_dir(towards)
+            _arrow(surface, (c[0] - d[0] * r * 0.7, c[1] - d[1] * r * 0.7), d, r * 1.2, col, 3)
         word = "from" if label == "WIND" else "to"
         deg = wind_from_deg if label == "WIND" else current_to_deg
-        text(surface, f"{label} {speed:.1f} m/s {word} {deg % 360:03.0f}°",
-             (c[0] + r * 1.3, c[1]), fs, col, anchor="midleft", bold=True)
+        what = f"{speed:.1f} m/s {word} {deg % 360:03.0f}°" if speed > 0.05 else "none"
+        text(surface, f"{label} {what}", (c[0] + r * 1.3, c[1]), fs, col, anchor="midleft",
+             bold=True)
     u, v, rr = nu
-    text(surface, f"SPEED {math.hypot(u, v):.2f} m/s", (box.left + 10, box.bottom - fs * 2.4), fs,
+    text(surface, f"SPEED {math.hypot(u, v):.2f} m/s", (box.left + 10, box.bottom - fs * 3.3), fs,
          COLORS["white"], anchor="midleft", bold=True)
-    text(surface, f"surge {u:+.2f}  sway {v:+.2f} m/s  turn {math.degrees(rr) * 60:+.1f}°/min",
-         (box.left + 10, box.bottom - fs * 1.0), fs, COLORS["dim"], anchor="midleft")
+    text(surface, f"surge {u:+.2f}  sway {v:+.2f} m/s", (box.left + 10, box.bottom - fs * 1.9),
+         fs, COLORS["dim"], anchor="midleft")
+    text(surface, f"turning {math.degrees(rr) * 60:+.1f}°/min", (box.left + 10,
+         box.bottom - fs * 0.7), fs, COLORS["dim"], anchor="midleft")
 
 
 def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: float,
@@ -188,7 +192,7 @@ def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: fl
     the readouts of position and heading offset."""
     pygame.draw.rect(surface, COLORS["panel"], rect)
     fs = max(12, int(rect.h * 0.06))
-    R = min(rect.w * 0.55, rect.h * 0.78) / 2
+    R = min(rect.w * 0.46, rect.h * 0.78) / 2
     c = (rect.left + rect.w * 0.04 + R + fs, rect.top + rect.h * 0.1 + R)
     dist = math.hypot(offset[0], offset[1])
     recent = max([dist] + [math.hypot(n, e) for n, e in trail_offsets])
@@ -225,22 +229,29 @@ def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: fl
 
 def draw_force_bars(surface, rect: pygame.Rect, tau_cmd, tau_act, tau_max, labels=None) -> None:
     """Commanded (hollow marker) and delivered (bar) X, Y, N as fractions of tau_max."""
-    pygame.draw.rect(surface, COLORS["panel"], rect)
     labels = labels or ("surge X", "sway Y", "yaw N")
     fs = max(12, int(rect.h * 0.1))
-    text(surface, "FORCE: delivered (bar), commanded (marker)", (rect.left + 12, rect.top + 6), fs,
-         COLORS["dim"], anchor="topleft")
-    top = rect.top + fs * 2
-    row_h = (rect.bottom - top - 6) / 3
-    left = rect.left + rect.w * 0.22
-    width = rect.w * 0.56
+
+    def rows(r):
+        top = r.top + fs * 2
+        row_h = (r.bottom - top - 6) / 3
+        left, width = r.left + r.w * 0.22, r.w * 0.56
+        return [(top + k * row_h + row_h * 0.2, row_h * 0.5) for k in range(3)], left, width
+
+    def paint(layer, r):
+        layer.fill(COLORS["panel"])
+        text(layer, "FORCE: delivered (bar), commanded (marker)", (r.left + 12, r.top + 6), fs,
+             COLORS["dim"], anchor="topleft")
+        spans, left, width = rows(r)
+        for k, (y, hgt) in enumerate(spans):
+            text(layer, labels[k], (r.left + 12, y + hgt / 2), fs, COLORS["white"], anchor="midleft")
+            pygame.draw.rect(layer, COLORS["bg"], (left, y, width, hgt))
+
+    static_layer(surface, "force_bars", rect, paint, tuple(labels))
+    spans, left, width = rows(rect)
     mid = left + width / 2
     units = ("kN", "kN", "kN m")
-    for k in range(3):
-        y = top + k * row_h + row_h * 0.2
-        hgt = row_h * 0.5
-        text(surface, labels[k], (rect.left + 12, y + hgt / 2), fs, COLORS["white"], anchor="midleft")
-        pygame.draw.rect(surface, COLORS["bg"], (left, y, width, hgt))
+    for k, (y, hgt) in enumerate(spans):
         a = max(-1.0, min(1.0, tau_act[k] / tau_max[k]))
         x = mid + a * width / 2
         pygame.draw.rect(surface, DP_COLORS["actual"], (min(mid, x), y, abs(x - mid), hgt))
@@ -254,15 +265,19 @@ def draw_force_bars(surface, rect: pygame.Rect, tau_cmd, tau_act, tau_max, label
 def draw_thruster_table(surface, rect: pygame.Rect, names, thrust, angle, thrust_cmd, angle_cmd,
                         at_slew_limit, thrust_limit, allocator_label: str) -> None:
     """One row per thruster: thrust (% of its maximum), azimuth actual and commanded, slew flag."""
-    pygame.draw.rect(surface, COLORS["panel"], rect)
     fs = max(12, int(rect.h * 0.075))
-    title = "THRUSTERS" + (f" - allocator: {allocator_label}" if allocator_label else "")
-    text(surface, title, (rect.left + 12, rect.top + 6), fs, COLORS["white"], anchor="topleft",
-         bold=True)
     cols = (0.03, 0.36, 0.56, 0.8)
+
+    def paint(layer, r):
+        layer.fill(COLORS["panel"])
+        title = "THRUSTERS" + (f" - allocator: {allocator_label}" if allocator_label else "")
+        text(layer, title, (r.left + 12, r.top + 6), fs, COLORS["white"], anchor="topleft",
+             bold=True)
+        for x, h in zip(cols, ("", "thrust %", "azimuth °", "ordered °")):
+            text(layer, h, (r.left + r.w * x, r.top + fs * 2.2), fs, COLORS["dim"], anchor="topleft")
+
+    static_layer(surface, "thrusters", rect, paint, allocator_label)
     y = rect.top + fs * 2.2
-    for x, h in zip(cols, ("", "thrust %", "azimuth °", "ordered °")):
-        text(surface, h, (rect.left + rect.w * x, y), fs, COLORS["dim"], anchor="topleft")
     row = fs * 1.5
     for i, name in enumerate(names):
         yy = y + row * (i + 1)

@@ -18,7 +18,7 @@ from functools import lru_cache
 
 import pygame
 
-__all__ = ["COLORS", "text", "draw_compass", "draw_wheel", "draw_rudder_indicator",
+__all__ = ["COLORS", "text", "static_layer", "draw_compass", "draw_wheel", "draw_rudder_indicator",
            "draw_rot_indicator", "draw_forward_view", "draw_status", "draw_heading_error",
            "draw_banner", "LANDMARKS", "set_min_text", "min_text"]
 
@@ -33,6 +33,26 @@ COLORS = {
 }
 
 _MIN_TEXT = [12]
+
+
+_LAYERS: dict = {}
+
+
+def static_layer(surface, name: str, rect: pygame.Rect, paint, *key, background=None) -> None:
+    """Blit the unchanging part of an instrument at ``rect``: ``paint(layer, local_rect)``
+    draws it once per (name, size, key) into a cached opaque surface filled with
+    ``background`` (default: the screen's), so a frame costs one plain blit instead of
+    the panel, its graduations and labels."""
+    k = (name, rect.size, _MIN_TEXT[0], key, background)
+    layer = _LAYERS.get(k)
+    if layer is None:
+        if len(_LAYERS) > 256:
+            _LAYERS.clear()
+        layer = pygame.Surface(rect.size, 0, surface)
+        layer.fill(background or COLORS["bg"])
+        paint(layer, pygame.Rect(0, 0, *rect.size))
+        _LAYERS[k] = layer
+    surface.blit(layer, rect.topleft)
 
 
 def set_min_text(window_h: int) -> None:
@@ -111,30 +131,46 @@ def draw_compass(surface, rect: pygame.Rect, heading_deg: float, course_deg: flo
          (0, 110, 140), bold=True)
 
 
+def _heading_error_bar(rect: pygame.Rect) -> pygame.Rect:
+    return pygame.Rect(rect.left + rect.w * 0.06, rect.top + rect.h * 0.42, rect.w * 0.88,
+                       rect.h * 0.18)
+
+
 def draw_heading_error(surface, rect: pygame.Rect, error_deg: float, rate_degps: float,
                        range_deg: float = 10.0, predict_s: float = 10.0) -> None:
     """Magnified heading error: where the ordered course lies from the heading, on a
     +-``range_deg`` scale with 1 deg graduations (right = to starboard, steer right to
     bring it to the centre), a cyan marker for now and an open marker with a line for
     where it will be in ``predict_s`` at the present rate of turn."""
-    pygame.draw.rect(surface, COLORS["panel"], rect, border_radius=6)
     fs = max(12, int(rect.h * 0.17))
-    bar = pygame.Rect(rect.left + rect.w * 0.06, rect.top + rect.h * 0.42, rect.w * 0.88,
-                      rect.h * 0.18)
+
+    def paint(layer, r):
+        pygame.draw.rect(layer, COLORS["panel"], r, border_radius=6)
+        bar = _heading_error_bar(r)
+        pygame.draw.rect(layer, (44, 52, 66), bar)
+        mid, half = bar.centerx, bar.w / 2
+        for d in range(-int(range_deg), int(range_deg) + 1):
+            xx = mid + half * d / range_deg
+            tall = d % 5 == 0
+            col = COLORS["white"] if d == 0 else (COLORS["port"] if d < 0 else COLORS["stbd"])
+            pygame.draw.line(layer, col, (xx, bar.top - (bar.h * 0.6 if tall else bar.h * 0.25)),
+                             (xx, bar.bottom), 3 if d == 0 else (2 if tall else 1))
+            if tall:
+                text(layer, f"{abs(d)}", (xx, bar.bottom + 2), fs, COLORS["dim"], anchor="midtop")
+        text(layer, "PORT", (bar.left, r.bottom - 3), fs, COLORS["port"], anchor="bottomleft",
+             bold=True)
+        text(layer, f"circle: in {predict_s:.0f} s", (r.centerx, r.bottom - 3), fs,
+             COLORS["dim"], anchor="midbottom")
+        text(layer, "STBD", (bar.right, r.bottom - 3), fs, COLORS["stbd"], anchor="bottomright",
+             bold=True)
+
+    static_layer(surface, "heading_error", rect, paint, range_deg, predict_s)
+    bar = _heading_error_bar(rect)
     mid, half = bar.centerx, bar.w / 2
 
     def x_of(v):
         return mid + half * max(-range_deg, min(range_deg, v)) / range_deg
 
-    pygame.draw.rect(surface, (44, 52, 66), bar)
-    for d in range(-int(range_deg), int(range_deg) + 1):
-        xx = x_of(d)
-        tall = d % 5 == 0
-        col = COLORS["white"] if d == 0 else (COLORS["port"] if d < 0 else COLORS["stbd"])
-        pygame.draw.line(surface, col, (xx, bar.top - (bar.h * 0.6 if tall else bar.h * 0.25)),
-                         (xx, bar.bottom), 3 if d == 0 else (2 if tall else 1))
-        if tall:
-            text(surface, f"{abs(d)}", (xx, bar.bottom + 2), fs, COLORS["dim"], anchor="midtop")
     predicted = error_deg - rate_degps * predict_s
     xn, xp = x_of(error_deg), x_of(predicted)
     y = bar.centery
@@ -147,12 +183,6 @@ def draw_heading_error(surface, rect: pygame.Rect, error_deg: float, rate_degps:
     off = "" if abs(error_deg) <= range_deg else " (off scale)"
     text(surface, f"ORDERED COURSE {abs(error_deg):.1f}° {side}{off}",
          (rect.centerx, rect.top + 4), fs, COLORS["white"], anchor="midtop", bold=True)
-    text(surface, "PORT", (bar.left, rect.bottom - 3), fs, COLORS["port"], anchor="bottomleft",
-         bold=True)
-    text(surface, f"circle: in {predict_s:.0f} s", (rect.centerx, rect.bottom - 3), fs,
-         COLORS["dim"], anchor="midbottom")
-    text(surface, "STBD", (bar.right, rect.bottom - 3), fs, COLORS["stbd"], anchor="bottomright",
-         bold=True)
 
 
 def draw_wheel(surface, rect: pygame.Rect, helm_deg: float, helm_max_deg: float = 35.0) -> None:
@@ -185,24 +215,27 @@ def draw_rudder_indicator(surface, rect: pygame.Rect, commanded_deg: float, actu
     R = min(rect.w * 0.42, (c[1] - rect.top) * 0.8)
     span = 70.0
 
-    def at(deg, r):
-        return _polar(c, r, span * deg / max_deg)   # 0 deg straight up
+    def at(deg, r, centre=c):
+        return _polar(centre, r, span * deg / max_deg)   # 0 deg straight up
 
-    for d in range(-35, 36, 5):
-        col = COLORS["port"] if d < 0 else (COLORS["stbd"] if d > 0 else COLORS["white"])
-        long = d % 10 == 0 if abs(d) != 35 else True
-        pygame.draw.line(surface, col, at(d, R * (0.82 if long else 0.88)), at(d, R), 3 if long else 2)
-        if d % 10 == 0 or abs(d) == 35:
-            text(surface, f"{abs(d)}", at(d, R * 0.66), fs, col)
+    def paint(layer, local):
+        lc = (c[0] - rect.left, c[1] - rect.top)
+        for d in range(-35, 36, 5):
+            col = COLORS["port"] if d < 0 else (COLORS["stbd"] if d > 0 else COLORS["white"])
+            long = d % 10 == 0 if abs(d) != 35 else True
+            pygame.draw.line(layer, col, at(d, R * (0.82 if long else 0.88), lc), at(d, R, lc),
+                             3 if long else 2)
+            if d % 10 == 0 or abs(d) == 35:
+                text(layer, f"{abs(d)}", at(d, R * 0.66, lc), fs, col)
+        text(layer, "PORT", (6, 4), fs, COLORS["port"], anchor="topleft", bold=True)
+        text(layer, "STBD", (local.right - 6, 4), fs, COLORS["stbd"], anchor="topright", bold=True)
+
+    static_layer(surface, "rudder", rect, paint, max_deg)
     pygame.draw.polygon(surface, COLORS["setpoint"], [at(commanded_deg, R * 1.02),
                                                        at(commanded_deg - 3.0, R * 1.2),
                                                        at(commanded_deg + 3.0, R * 1.2)])
     pygame.draw.line(surface, COLORS["white"], c, at(actual_deg, R * 0.95), max(3, int(R * 0.035)))
     pygame.draw.circle(surface, COLORS["white"], c, max(4, int(R * 0.05)))
-    text(surface, "PORT", (rect.left + 6, rect.top + 4), fs, COLORS["port"], anchor="topleft",
-         bold=True)
-    text(surface, "STBD", (rect.right - 6, rect.top + 4), fs, COLORS["stbd"], anchor="topright",
-         bold=True)
     text(surface, f"rudder {actual_deg:+5.1f}°", (rect.centerx - rect.w * 0.02, rect.bottom - 2),
          fs, COLORS["white"], anchor="bottomright")
     text(surface, f"  ordered {commanded_deg:+5.1f}°", (rect.centerx - rect.w * 0.02, rect.bottom - 2),
@@ -213,10 +246,22 @@ def draw_rot_indicator(surface, rect: pygame.Rect, rate_degpm: float, range_degp
     """Rate-of-turn indicator in deg/min on a fixed scale of +-``range_degpm`` (the same
     for every ship of a study): a bar from zero to the present rate, port to the left
     in red, starboard to the right in green, and the digital value."""
-    pygame.draw.rect(surface, COLORS["panel"], rect, border_radius=6)
     fs = max(12, int(rect.h * 0.14))
-    inner = pygame.Rect(rect.left + rect.w * 0.06, rect.top + fs * 1.6, rect.w * 0.88,
-                        max(8, rect.h - fs * 3.4))
+
+    def frame(r):
+        return pygame.Rect(r.left + r.w * 0.06, r.top + fs * 1.6, r.w * 0.88, max(8, r.h - fs * 3.4))
+
+    def paint(layer, r):
+        pygame.draw.rect(layer, COLORS["panel"], r, border_radius=6)
+        inner = frame(r)
+        for k in range(-2, 3):
+            xx = inner.centerx + inner.w / 2 * k / 2
+            pygame.draw.line(layer, COLORS["white"], (xx, inner.bottom), (xx, inner.bottom + 6), 2)
+            text(layer, f"{abs(k) * range_degpm / 2:.0f}", (xx, inner.bottom + 6), fs,
+                 COLORS["dim"], anchor="midtop")
+
+    static_layer(surface, "rot", rect, paint, range_degpm)
+    inner = frame(rect)
     mid = inner.centerx
     half = inner.w / 2
     v = max(-range_degpm, min(range_degpm, rate_degpm))
@@ -225,11 +270,6 @@ def draw_rot_indicator(surface, rect: pygame.Rect, rate_degpm: float, range_degp
     bar = pygame.Rect(min(mid, x), inner.top, abs(x - mid), inner.h)
     pygame.draw.rect(surface, col, bar)
     pygame.draw.rect(surface, COLORS["white"], inner, 1)
-    for k in range(-2, 3):
-        xx = mid + half * k / 2
-        pygame.draw.line(surface, COLORS["white"], (xx, inner.bottom), (xx, inner.bottom + 6), 2)
-        text(surface, f"{abs(k) * range_degpm / 2:.0f}", (xx, inner.bottom + 6), fs,
-             COLORS["dim"], anchor="midtop")
     side = "STBD" if rate_degpm > 0.5 else ("PORT" if rate_degpm < -0.5 else "")
     over = "  (off scale)" if abs(rate_degpm) > range_degpm else ""
     text(surface, f"RATE OF TURN {abs(rate_degpm):5.1f} °/min {side}{over}",
@@ -252,21 +292,27 @@ def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: f
     bearings that sweep across as the heading changes, a bow, and a bearing strip with
     the ordered course as a cyan marker."""
     horizon = rect.top + rect.h * 0.55
-    pygame.draw.rect(surface, COLORS["sky"], (rect.left, rect.top, rect.w, horizon - rect.top))
-    pygame.draw.rect(surface, COLORS["sky_top"], (rect.left, rect.top, rect.w, (horizon - rect.top) * 0.35))
-    pygame.draw.rect(surface, COLORS["sea"], (rect.left, horizon, rect.w, rect.bottom - horizon))
+
+    def paint(layer, r):
+        hz = r.top + r.h * 0.55
+        pygame.draw.rect(layer, COLORS["sky"], (r.left, r.top, r.w, hz - r.top))
+        pygame.draw.rect(layer, COLORS["sky_top"], (r.left, r.top, r.w, (hz - r.top) * 0.35))
+        pygame.draw.rect(layer, COLORS["sea"], (r.left, hz, r.w, r.bottom - hz))
+
+    static_layer(surface, "forward_view", rect, paint)
     px = rect.w / fov_deg
     for row, (depth, bright) in enumerate(_sea_rows(t, wave_m, wave_period_s)):
         y = horizon + (rect.bottom - horizon) * depth
         col = tuple(int(a + (b - a) * bright * depth) for a, b in zip(COLORS["sea_far"], COLORS["foam"]))
         spacing = 10.0 if row % 2 else 7.0
-        for k in range(int(360 / spacing)):
-            b = k * spacing + row * 3.7
-            rel = ((b - heading_deg + 180) % 360) - 180
-            if abs(rel) < fov_deg / 2 + 5:
-                x = rect.centerx + rel * px
-                w = px * (0.5 + 2.5 * depth)
-                pygame.draw.line(surface, col, (x - w, y), (x + w, y), max(1, int(1 + 3 * depth)))
+        offset = row * 3.7
+        first = math.ceil((heading_deg - fov_deg / 2 - 5 - offset) / spacing)
+        last = math.floor((heading_deg + fov_deg / 2 + 5 - offset) / spacing)
+        w = px * (0.5 + 2.5 * depth)
+        thick = max(1, int(1 + 3 * depth))
+        for k in range(first, last + 1):
+            x = rect.centerx + (k * spacing + offset - heading_deg) * px
+            pygame.draw.line(surface, col, (x - w, y), (x + w, y), thick)
     for bearing, kind, size in LANDMARKS:
         rel = ((bearing - heading_deg + 180) % 360) - 180
         if abs(rel) > fov_deg / 2 + 10:

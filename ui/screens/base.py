@@ -21,6 +21,8 @@ class TrialScreen:
     feedback_label = "{:.2f}"
     result_label = "{:.2f}"
     screenshot_keys: tuple = ()
+    covers_screen = False
+    """True when ``draw`` paints every pixel (the station then skips clearing the frame)."""
 
     def __init__(self, station, spec, choice: DeviceChoice):
         self.station, self.spec, self.choice = station, spec, choice
@@ -57,8 +59,9 @@ class TrialScreen:
                 f"time left {mins}:{secs:02d}"
         draw_status(surface, rect, label, right, "PAUSED" if paused else "")
 
-    def draw_device_note(self, surface, rect, t: float) -> None:
-        """The fallback note, or for a few seconds which device now steers."""
+    def draw_device_note(self, surface, rect, t: float, top: bool = False) -> None:
+        """The fallback note, or for a few seconds which device now steers (at the
+        bottom of ``rect``, or its top)."""
         if self.helm.device != self._shown_device:
             if self._shown_device is not None:
                 self._device_banner_until = t + 3.0
@@ -68,5 +71,6 @@ class TrialScreen:
         if t < self._device_banner_until:
             msg = f"now using the {self.helm.device}"
         if msg:
-            text(surface, msg, (rect.centerx, rect.bottom - 8), max(14, int(rect.h * 0.05)),
-                 COLORS["alert"], anchor="midbottom", bold=True)
+            size = max(14, int(rect.h * (0.03 if top else 0.05)))
+            text(surface, msg, (rect.centerx, rect.top + 8) if top else (rect.centerx, rect.bottom - 8),
+                 size, COLORS["alert"], anchor="midtop" if top else "midbottom", bold=True)

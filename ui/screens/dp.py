@@ -35,6 +35,7 @@ class DPScreen(TrialScreen):
     """One DP trial at the station."""
 
     interface = "pygame DP station"
+    covers_screen = True
     countdown_hint = "keep the vessel on the target"
     feedback_label = "your average distance from the target: {:.2f} m"
     result_label = "rms position offset {:.2f} m"
@@ -57,7 +58,7 @@ class DPScreen(TrialScreen):
         self.helm.handle_event(ev)
 
     def draw(self, surface, view, paused: bool, label: str) -> None:
-        r = dp_layout(surface.get_size())
+        r = dp_layout(surface.get_size())          # the rects tile the whole window
         spec = self.spec
         obs = view.observation
         if obs.t - self._last_trail_t >= TRAIL_EVERY_S:
@@ -78,4 +79,4 @@ class DPScreen(TrialScreen):
                             view.at_slew_limit, view.thrust_limit,
                             "" if spec.blind else spec.allocator_label)
         self.draw_status(surface, r["status"], view.time_left_s, paused, label, "input")
-        self.draw_device_note(surface, r["plan"], obs.t)
+        self.draw_device_note(surface, r["plan"], obs.t, top=True)
