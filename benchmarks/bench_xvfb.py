@@ -5,6 +5,11 @@ at 60 fps against the wall clock for 30 s of trial, late frames (> 1.5 frame tim
 stalls over 100 ms. Targets: the station adds at most 3 ms median over the blank
 present; no stall over 100 ms.
 
+Two controls say whose a late frame is: the same paced run presenting a blank screen,
+and, with no pygame, X server or I/O at all, a pure-Python loop doing 2 ms of arithmetic
+per 60 fps frame (``machine_control``). Late frames and stalls the control shows too are
+the machine's (a virtual machine's scheduler), not the station's.
+
 Needs Xvfb (``apt-get install xvfb``); each measurement runs in a child process with its
 own X server (``python -m benchmarks xvfb``).
 """
@@ -25,6 +30,41 @@ def _free_display() -> int:
     return n
 
 
+def machine_control(seconds: float = 30.0, work_ms: float = 2.0, fps: float = 60.0) -> dict:
+    """Late frames of a loop paced like the station but doing only pure-Python arithmetic."""
+    period = 1.0 / fps
+
+    def work(n):
+        x = 0.0
+        for i in range(n):
+            x += i * 0.5
+        return x
+
+    n, t0 = 1000, time.perf_counter()
+    work(n)
+    n = max(1000, int(n * work_ms * 1e-3 / max(time.perf_counter() - t0, 1e-6)))
+    stamps, deadline = [], time.perf_counter()
+    end = deadline + seconds
+    while deadline < end:
+        work(n)
+        stamps.append(time.perf_counter())
+        deadline += period
+        pause = deadline - time.perf_counter()
+        if pause > 0:
+            time.sleep(pause)
+        else:
+            deadline = time.perf_counter()
+    gaps = [(b - a) * 1e3 for a, b in zip(stamps, stamps[1:])]
+    return {"frames": len(gaps), "late_frames": sum(g > 1.5e3 * period for g in gaps),
+            "stalls_over_100ms": sum(g > 100 for g in gaps), "interval_max_ms": max(gaps)}
+
+
+def _paced_summary(p: dict) -> str:
+    return (f"{p['late_frames']} late of {p['frames']} frames "
+            f"({100 * p['late_frames'] / max(p['frames'], 1):.1f} %), longest frame "
+            f"{p['interval_max_ms']:.0f} ms, {p['stalls_over_100ms']} stalls > 100 ms")
+
+
 def _child(display: int, w: int, h: int, mode: str, kind: str) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in ("SDL_VIDEODRIVER", "WAYLAND_DISPLAY")}
     env.update(DISPLAY=f":{display}", SDL_AUDIODRIVER="dummy", PYGAME_HIDE_SUPPORT_PROMPT="1")
@@ -39,6 +79,9 @@ def main():
     if shutil.which("Xvfb") is None:
         print("Xvfb is not installed (apt-get install -y xvfb): no real-window figures")
         return
+    control = machine_control()
+    print(f"machine control (pure Python, 2 ms of work per frame, paced 60 fps for 30 s, no "
+          f"pygame or X): {_paced_summary(control)}")
     for w, h in SIZES:
         display = _free_display()
         server = subprocess.Popen(["Xvfb", f":{display}", "-screen", "0", f"{w}x{h}x24", "-nolisten",
@@ -46,19 +89,18 @@ def main():
         try:
             time.sleep(1.0)
             blank = _child(display, w, h, "blank", "course")
+            blank_paced = _child(display, w, h, "blank-paced", "course")
             print(f"{w}x{h} Xvfb, blank present: median {blank['draw_median_ms']:.1f} ms, "
-                  f"p99 {blank['draw_p99_ms']:.1f} ms")
+                  f"p99 {blank['draw_p99_ms']:.1f} ms; paced 60 fps for 30 s: "
+                  f"{_paced_summary(blank_paced)}")
             for kind in ("course", "dp"):
                 res = _child(display, w, h, "station", kind)
                 paced = _child(display, w, h, "station-paced", kind)
                 print(f"{w}x{h} Xvfb, {kind} station: median {res['draw_median_ms']:.1f} ms "
                       f"(+{res['draw_median_ms'] - blank['draw_median_ms']:.1f} ms over blank; "
                       f"target +3), p99 {res['draw_p99_ms']:.1f} ms, max {res['draw_max_ms']:.0f} ms; "
-                      f"paced 60 fps for 30 s: {paced['late_frames']} late of {paced['frames']} "
-                      f"frames ({100 * paced['late_frames'] / max(paced['frames'], 1):.1f} %), "
-                      f"longest frame {paced['interval_max_ms']:.0f} ms (trial frame "
-                      f"{paced['longest_frame_at']}; longest GC pause {paced['gc_max_ms']:.0f} ms), "
-                      f"{paced['stalls_over_100ms']} stalls > 100 ms")
+                      f"paced 60 fps for 30 s: {_paced_summary(paced)} (longest at trial frame "
+                      f"{paced['longest_frame_at']}; longest GC pause {paced['gc_max_ms']:.0f} ms)")
         finally:
             server.terminate()
             server.wait(10)

@@ -44,6 +44,10 @@ def dp_layout(size) -> dict[str, pygame.Rect]:
             "status": pygame.Rect(0, h - status_h, w, status_h)}
 
 
+_WEDGE = tuple(-1.0 + 2.0 * k / 11 for k in range(12))
+"""Fractions of a sector's half-width at which its wedge is drawn (12 points)."""
+
+
 def _screen_dir(angle: float) -> tuple[float, float]:
     """Screen vector of an earth direction (rad clockwise from north)."""
     return math.sin(angle), -math.cos(angle)
@@ -119,9 +123,9 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
     for i, t in enumerate(thrusters):
         p = body(t.x, t.y)
         if t.theta_max < math.pi / 2 - 1e-9:
-            wedge = [p] + [(p[0] + _screen_dir(psi + a)[0] * L * 0.09 * s,
-                            p[1] + _screen_dir(psi + a)[1] * L * 0.09 * s)
-                           for a in np.linspace(t.center - t.theta_max, t.center + t.theta_max, 12)]
+            reach = L * 0.09 * s
+            wedge = [p] + [(p[0] + math.sin(a) * reach, p[1] - math.cos(a) * reach)
+                           for a in (psi + t.center + t.theta_max * f for f in _WEDGE)]
             pygame.draw.polygon(surface, DP_COLORS["sector"], wedge)
         frac = min(1.0, thrust[i] / thrust_limit[i])
         frac_cmd = min(1.0, thrust_cmd[i] / thrust_limit[i])
@@ -190,22 +194,35 @@ def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: fl
                       trail_offsets=()) -> None:
     """The offset of midships from the target, magnified: rings, a dot, a trail and
     the readouts of position and heading offset."""
-    pygame.draw.rect(surface, COLORS["panel"], rect)
     fs = max(12, int(rect.h * 0.06))
     R = min(rect.w * 0.46, rect.h * 0.78) / 2
-    c = (rect.left + rect.w * 0.04 + R + fs, rect.top + rect.h * 0.1 + R)
     dist = math.hypot(offset[0], offset[1])
     recent = max([dist] + [math.hypot(n, e) for n, e in trail_offsets])
     rng = next((r for r in (2.0, 5.0, 10.0, 20.0, 50.0) if r >= recent * 1.1), 100.0)
-    for k in (1, 2):
-        pygame.draw.circle(surface, COLORS["dim"], [int(v) for v in c], int(R * k / 2), 1)
-    pygame.draw.line(surface, COLORS["dim"], (c[0] - R, c[1]), (c[0] + R, c[1]), 1)
-    pygame.draw.line(surface, COLORS["dim"], (c[0], c[1] - R), (c[0], c[1] + R), 1)
-    text(surface, f"{rng / 2:g} m", (c[0] + R * 0.5 * 0.72, c[1] - R * 0.5 * 0.72), fs - 2,
-         COLORS["dim"], anchor="bottomleft")
-    text(surface, f"{rng:g} m", (c[0] + R * 0.72, c[1] - R * 0.72), fs - 2, COLORS["dim"],
-         anchor="bottomleft")
-    text(surface, "N", (c[0], c[1] - R - 2), fs - 2, COLORS["dim"], anchor="midbottom")
+
+    def centre(r):
+        return (r.left + r.w * 0.04 + R + fs, r.top + r.h * 0.1 + R)
+
+    def paint(layer, r):        # panel, rings, axes and their labels: static per range
+        layer.fill(COLORS["panel"])
+        c = centre(r)
+        for k in (1, 2):
+            pygame.draw.circle(layer, COLORS["dim"], [int(v) for v in c], int(R * k / 2), 1)
+        pygame.draw.line(layer, COLORS["dim"], (c[0] - R, c[1]), (c[0] + R, c[1]), 1)
+        pygame.draw.line(layer, COLORS["dim"], (c[0], c[1] - R), (c[0], c[1] + R), 1)
+        text(layer, f"{rng / 2:g} m", (c[0] + R * 0.5 * 0.72, c[1] - R * 0.5 * 0.72), fs - 2,
+             COLORS["dim"], anchor="bottomleft")
+        text(layer, f"{rng:g} m", (c[0] + R * 0.72, c[1] - R * 0.72), fs - 2, COLORS["dim"],
+             anchor="bottomleft")
+        text(layer, "N", (c[0], c[1] - R - 2), fs - 2, COLORS["dim"], anchor="midbottom")
+        x = c[0] + R + fs * 1.5
+        text(layer, "POSITION OFFSET", (x, r.top + r.h * 0.12), fs, COLORS["dim"],
+             anchor="topleft")
+        text(layer, "HEADING OFFSET", (x, r.top + r.h * 0.52), fs, COLORS["dim"],
+             anchor="topleft")
+
+    static_layer(surface, "radar", rect, paint, rng)
+    c = centre(rect)
     k = R / rng
     if len(trail_offsets) > 1:
         pts = [(c[0] + max(-rng, min(rng, e)) * k, c[1] - max(-rng, min(rng, n)) * k)
@@ -215,14 +232,12 @@ def draw_offset_radar(surface, rect: pygame.Rect, offset, heading_offset_deg: fl
     pygame.draw.circle(surface, COLORS["lubber"], [int(v) for v in dot], max(5, int(R * 0.05)))
     x = c[0] + R + fs * 1.5
     col = COLORS["stbd"] if dist < 1.0 else (COLORS["lubber"] if dist < 3.0 else COLORS["port"])
-    text(surface, "POSITION OFFSET", (x, rect.top + rect.h * 0.12), fs, COLORS["dim"], anchor="topleft")
     text(surface, f"{dist:5.2f} m", (x, rect.top + rect.h * 0.2), int(fs * 1.8), col,
          anchor="topleft", bold=True)
     text(surface, f"N {offset[0]:+6.2f}  E {offset[1]:+6.2f}", (x, rect.top + rect.h * 0.36), fs,
          COLORS["white"], anchor="topleft")
     hcol = COLORS["stbd"] if abs(heading_offset_deg) < 1 else (
         COLORS["lubber"] if abs(heading_offset_deg) < 3 else COLORS["port"])
-    text(surface, "HEADING OFFSET", (x, rect.top + rect.h * 0.52), fs, COLORS["dim"], anchor="topleft")
     text(surface, f"{heading_offset_deg:+5.1f}°", (x, rect.top + rect.h * 0.6), int(fs * 1.8), hcol,
          anchor="topleft", bold=True)
 
