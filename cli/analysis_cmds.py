@@ -7,14 +7,15 @@ import sys
 from .common import _print_json, number
 
 
-def analyze_and_print(paths, report: str | None, as_json: bool) -> int:
+def analyze_and_print(paths, report: str | None, as_json: bool, options=None) -> int:
     """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
     study summary. Exit 1 when a trial was skipped or its rows contradict its sidecar,
     2 when the catalogue could not be written."""
+    from analysis.helmsman.trial import AnalysisOptions
     from experiments import kinds
     from experiments.analyze import analyze_paths
 
-    res = analyze_paths(paths, report_dir=report)
+    res = analyze_paths(paths, report_dir=report, options=options or AnalysisOptions())
     for f in res.failures:
         print(f"skipped: {f}", file=sys.stderr)
     for f in res.flagged:
@@ -41,7 +42,11 @@ def analyze_and_print(paths, report: str | None, as_json: bool) -> int:
 
 
 def cmd_analyze(args) -> int:
-    return analyze_and_print(args.logdir, args.report, args.json)
+    from analysis.helmsman.trial import AnalysisOptions
+
+    options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
+                              overlap=args.overlap, prewhiten=args.prewhiten)
+    return analyze_and_print(args.logdir, args.report, args.json, options)
 
 
 def cmd_chart(args) -> int:
@@ -66,6 +71,18 @@ def register(sub) -> None:
     a.add_argument("logdir", nargs="+", help="trial or study folders")
     a.add_argument("--report", metavar="DIR", help="write HTML reports here")
     a.add_argument("--json", action="store_true", help="print JSON (one object per trial)")
+    est = a.add_argument_group("estimator of the describing function (course keeping)")
+    est.add_argument("--method", choices=("auto", "welch", "multitaper", "fc"), default="auto",
+                     help="auto (default): fc on a multisine trial, else welch; welch: "
+                     "Welch cross-spectra; multitaper: DPSS tapers over the whole record; fc: "
+                     "Fourier coefficients at a multisine's lines")
+    est.add_argument("--segment-s", type=number(above=0, maximum=1e6, unit="s"), default=None,
+                     metavar="S", help="Welch segment length, s (default: chosen from the "
+                     "trial length and the ship; see the README)")
+    est.add_argument("--overlap", type=number(minimum=0, maximum=0.95), default=0.75,
+                     help="Welch segment overlap, 0-0.95 (default 0.75)")
+    est.add_argument("--prewhiten", action="store_true",
+                     help="flatten the disturbance spectrum first (a narrow sea peak)")
     a.set_defaults(func=cmd_analyze)
 
     c = sub.add_parser("chart", help="the difficulty chart of Fig. 2.19",

@@ -53,11 +53,15 @@ def test_remnant_lowers_coherence_and_shows_in_remnant_share(tmp_path):
 
 
 def test_remnant_share_matches_injected_remnant_power(tmp_path):
-    """The incoherent share of delta* power equals the closed-loop remnant power
-    S_nn/|1 + L|^2 over the band, computed from the injected remnant's spectrum."""
-    log, op, spec = synthetic_trial(tmp_path, sea="heavy", seed=4, remnant_deg=1.5)
-    i, e, d = analysed(log)
-    df, cs = estimate_describing_function(i, e, d, 0.05, band=(0.05, 0.5))
+    """The incoherent share of delta* power grows by the closed-loop remnant power
+    S_nn/|1 + L|^2 over the band, computed from the injected remnant's spectrum. The
+    same seed without remnant gives the estimator's own incoherence (smoothing of G
+    across a segment's resolution, about 0.015 on 10-minute trials), subtracted."""
+    shares = []
+    for rem in (0.0, 1.5):
+        log, op, spec = synthetic_trial(tmp_path, sea="heavy", seed=4, remnant_deg=rem)
+        df, cs = estimate_describing_function(*analysed(log), 0.05, band=(0.05, 0.5))
+        shares.append(df.remnant_share)
     m = df.in_band()
     w = df.omega[m]
     L = op.describing_function(w) * plant_response(spec.ship, w)
@@ -66,7 +70,8 @@ def test_remnant_share_matches_injected_remnant_power(tmp_path):
     S_nn = rms**2 * (1 - a**2) * 0.05 / np.pi / np.abs(1 - a * np.exp(-1j * w * 0.05)) ** 2
     S_dd = cs("d", "d")[np.searchsorted(cs.omega, w)]
     expected = np.sum(S_nn / np.abs(1 + L) ** 2) / np.sum(S_dd)
-    assert df.remnant_share == pytest.approx(expected, rel=0.35)
+    assert shares[0] < 0.5 * shares[1]
+    assert shares[1] - shares[0] == pytest.approx(expected, rel=0.35)
 
 
 @pytest.mark.slow

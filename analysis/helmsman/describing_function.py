@@ -30,9 +30,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cross_spectra import CrossSpectra, SpectralError, cross_spectra
+from .resolution import FIRST_BIN, Resolution, choose_segment
 
 __all__ = ["DescribingFunction", "estimate_describing_function", "multisine_describing_function",
-           "IdentificationError", "unwrap_from_low"]
+           "IdentificationError", "unwrap_from_low", "PRECISE_RELATIVE_RADIUS"]
+
+PRECISE_RELATIVE_RADIUS = 1 - 10 ** (-1 / 20)
+"""A bin is *resolved* when its confidence disc is at most this fraction of |G| (0.109):
+its gain band then lies within +-1 dB and its phase band within +-6.3 deg."""
 
 
 class IdentificationError(ValueError):
@@ -51,8 +56,10 @@ class DescribingFunction:
 
     ``radius`` is the confidence-disc radius |G_hat - G| at probability ``confidence``.
     ``coherence`` is gamma^2 between i and delta*. ``remnant_share`` is the share of
-    delta* power (in ``band``) not coherent with i. ``method`` is "spectral" or
-    "fourier" (multisine).
+    delta* power (in ``band``) not coherent with i. ``method`` is "welch",
+    "multitaper" or "fourier" (multisine). ``resolution`` is the Welch segment used
+    (None for the other methods); ``band`` starts no lower than the lowest frequency
+    the estimate resolves.
     """
 
     omega: np.ndarray
@@ -68,6 +75,14 @@ class DescribingFunction:
     n_averages: float
     vaf: float | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    resolution: Resolution | None = None
+    n_segments: int | None = None
+
+    @property
+    def resolved(self) -> np.ndarray:
+        """Bins whose 95 % band lies within about +-1 dB (PRECISE_RELATIVE_RADIUS)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self.radius / np.abs(self.G) <= PRECISE_RELATIVE_RADIUS
 
     @property
     def gain_db(self) -> np.ndarray:
@@ -100,7 +115,12 @@ class DescribingFunction:
         return float(np.mean(self.coherence[m])) if m.any() else float("nan")
 
     def to_dict(self) -> dict:
+        """Per bin inside the band: omega (rad/s), gain_db, phase_deg, coherence,
+        radius (of the confidence disc, in |G| units), gain_lo_db / gain_hi_db and
+        phase_halfwidth_deg (the band), resolved; and the estimate's settings."""
         m = self.in_band()
+        lo, hi = self.gain_band_db()
+        res = self.resolution
         return {
             "method": self.method,
             "omega": self.omega[m].tolist(),
@@ -108,8 +128,16 @@ class DescribingFunction:
             "phase_deg": np.degrees(self.phase[m]).tolist(),
             "coherence": self.coherence[m].tolist(),
             "radius": self.radius[m].tolist(),
+            "gain_lo_db": lo[m].tolist(),
+            "gain_hi_db": hi[m].tolist(),
+            "phase_halfwidth_deg": np.degrees(self.phase_band()[m]).tolist(),
+            "resolved": self.resolved[m].tolist(),
             "confidence": self.confidence,
             "n_averages": self.n_averages,
+            "n_segments": self.n_segments,
+            "segment_s": res.segment_s if res else None,
+            "segment_chosen_by": res.chosen_by if res else None,
+            "lowest_resolvable_rad_s": res.lowest_rad_s if res else float(self.band[0]),
             "remnant_share": self.remnant_share,
             "vaf": self.vaf,
             "band_rad_s": list(self.band),
@@ -165,21 +193,34 @@ def estimate_describing_function(
     i, e, d, dt: float, *, method: str = "welch", nperseg: int | None = None,
     window: str = "hann", overlap: float = 0.75, NW: float = 2.0,
     band: tuple[float, float] = (0.05, 1.0), confidence: float = 0.95, prewhiten: bool = False,
+    segment_s: float | None = None, omega_ship: float | None = None,
 ) -> tuple[DescribingFunction, CrossSpectra]:
     """G_H by (2.6) from disturbance ``i``, error ``e`` and helm command ``d``.
 
-    Returns the estimate and the cross-spectra it came from (for plots). Welch
-    segments default to about 200 s (see analysis.spectral.default_nperseg) with 75%
-    overlap (measured: halves the worst no-remnant gain error of 10-minute trials
-    next to a narrow disturbance peak, 2.3 -> 1.1 dB, against 50%); the
-    first two bins above DC are not reported: the heading error's steep
-    low-frequency spectrum leaks into them through the Hann main lobe (+-2 bins)
-    and biases the ratio (measured: +0.9 to +1.5 dB at bin 2 on A10-10 in the heavy
-    sea, whatever the trial length).
+    Returns the estimate and the cross-spectra it came from (for plots). The Welch
+    segment is ``nperseg`` samples or ``segment_s`` seconds when given, otherwise
+    chosen from the record and the ship's omega_theta_c ``omega_ship``
+    (analysis.helmsman.resolution.choose_segment), with 75 % overlap (measured:
+    halves the worst no-remnant gain error of 10-minute trials next to a narrow
+    disturbance peak, 2.3 -> 1.1 dB, against 50 %); the first two bins above DC are
+    not reported: the heading error's steep low-frequency spectrum leaks into them
+    through the Hann main lobe (+-2 bins) and biases the ratio (measured: +0.9 to
+    +1.5 dB at bin 2 on A10-10 in the heavy sea, whatever the trial length).
     ``method="multitaper"`` (NW tapers over the whole window) is the alternative
-    for short records: finer resolution, fewer averages.
+    for short records: finer resolution, fewer averages; its lowest
+    (NW + 1) bins are not reported.
     """
     _check_signals(i, e, d)
+    n = min(np.asarray(x).size for x in (i, e, d))
+    resolution = None
+    if method == "welch":
+        try:
+            resolution = (choose_segment(n, dt, omega_ship, segment_s) if nperseg is None
+                          else Resolution(int(nperseg), nperseg * dt,
+                                          FIRST_BIN * 2 * np.pi / (nperseg * dt), "explicit"))
+        except ValueError as exc:
+            raise IdentificationError(str(exc)) from None
+        nperseg = resolution.nperseg
     if prewhiten:
         F = prewhitening_filter(i)
         i, e, d = (_filtered(x, F) for x in (i, e, d))
@@ -196,19 +237,23 @@ def estimate_describing_function(
         sigma2_1 = S_nn / (g_ie * cs("e", "e"))
     radius = error_radius(np.nan_to_num(sigma2_1, nan=np.inf, posinf=np.inf), cs.dof, confidence)
     coh = cs.coherence("i", "d")
-    keep = w > (w[1] if method == "welch" else 0.0) * 2.5    # Welch: bins k >= 3 only
+    first = FIRST_BIN if method == "welch" else int(NW) + 1
+    keep = np.arange(w.size) >= first
+    band = (max(float(band[0]), float(w[first]) if first < w.size else np.inf), float(band[1]))
     m = keep & (w >= band[0]) & (w <= band[1])
     notes = []
     if cs.n_segments < 4:
-        notes.append(f"only {cs.n_segments} segments averaged: wide confidence band")
+        what = "tapers" if method == "multitaper" else "segments"
+        notes.append(f"only {cs.n_segments} {what} averaged: wide confidence band")
     if not m.any():
         raise IdentificationError(f"no estimate frequencies inside the band {band} rad/s "
                                   f"(resolution {w[1]:.4f} rad/s)")
     Sdd = cs("d", "d")
     share = float(np.sum((1 - coh[m]) * Sdd[m]) / np.sum(Sdd[m])) if np.sum(Sdd[m]) > 0 else float("nan")
     df = DescribingFunction(w[keep], G[keep], coh[keep], g_ie[keep], radius[keep],
-                            S_nn[keep], share, band, confidence, "spectral", cs.dof,
-                            notes=tuple(notes))
+                            S_nn[keep], share, band, confidence, method, cs.dof,
+                            notes=tuple(notes), resolution=resolution,
+                            n_segments=cs.n_segments)
     return df, cs
 
 

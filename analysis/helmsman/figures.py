@@ -81,17 +81,29 @@ def plot_describing_function(a: TrialAnalysis, path: Path, truth=None) -> Path:
     lo, hi = df.gain_band_db()
     ph = np.degrees(df.phase[m])
     half = np.degrees(df.phase_band()[m])
-    style = dict(marker="o", ms=3, lw=1) if df.method == "spectral" else dict(marker="o", ms=4, lw=0)
+    style = dict(marker="o", ms=3, lw=1) if df.method != "fourier" else dict(marker="o", ms=4, lw=0)
     ax[0].fill_between(w, np.maximum(lo[m], df.gain_db[m] - 30), hi[m], color="tab:blue", alpha=0.2,
                        label=f"{100 * df.confidence:.0f}% band")
     ax[0].semilogx(w, df.gain_db[m], color="tab:blue", label=f"G_H ({df.method})", **style)
     ax[1].fill_between(w, ph - half, ph + half, color="tab:blue", alpha=0.2)
     ax[1].semilogx(w, ph, color="tab:blue", **style)
+    loose = ~df.resolved[m]
+    if loose.any():
+        for axis, y in ((ax[0], df.gain_db[m]), (ax[1], ph)):
+            axis.plot(w[loose], y[loose], "o", ms=6, mfc="white", mec="tab:blue",
+                      label="not resolved to +-1 dB" if axis is ax[0] else None)
+    loop = a.loop
+    if loop is not None and loop.crossover_ci_rad_s:
+        for axis in ax[:2]:
+            axis.axvspan(*loop.crossover_ci_rad_s, color="tab:orange", alpha=0.15,
+                         label="crossover interval" if axis is ax[0] else None)
+            axis.axvline(loop.crossover_rad_s, color="tab:orange", lw=1)
     wf = np.logspace(np.log10(w[0]), np.log10(w[-1]), 200)
     if a.fit is not None:
         G = a.fit.response(wf)
         p = a.fit.params
-        lab = f"McRuer fit Kp={p['Kp']:.2f} TL={p['TL']:.1f} TI={p['TI']:.2f} tau={p['tau']:.2f}"
+        lab = (f"McRuer fit ({a.fit.model}) Kp={p['Kp']:.2f} TL={p['TL']:.1f} TI={p['TI']:.2f} "
+               f"tau+TN={a.fit.tau_effective:.2f} s")
         ax[0].semilogx(wf, 20 * np.log10(np.abs(G)), color="tab:red", lw=1, label=lab)
         ax[1].semilogx(wf, np.degrees(np.unwrap(np.angle(G))), color="tab:red", lw=1)
     if truth is not None:

@@ -24,13 +24,43 @@ KEY_ROWS = (("ship", "ship"), ("sea state", "sea"), ("theta_c (deg)", "theta_c_d
             ("mean coherence i-delta*", "coherence_mean"), ("remnant share of delta* power", "remnant_share"),
             ("VAF (multisine)", "vaf"))
 
+ESTIMATOR_ROWS = (("estimator", "describing_function_method"), ("Welch segment (s)", "segment_s"),
+                  ("segment chosen by", "segment_chosen_by"), ("segments averaged", "n_segments"),
+                  ("equivalent averages", "n_averages"),
+                  ("lowest resolvable frequency (rad/s)", "lowest_resolvable_rad_s"),
+                  ("analysed band (rad/s)", "band_rad_s"), ("confidence", "confidence"))
+
+
+def _interval(d: dict, key: str) -> str:
+    v = d.get(key)
+    return "" if not v else f" [{_fmt(v[0])}, {_fmt(v[1])}]"
+
+
+def _estimator_table(d: dict) -> str:
+    def cell(key):
+        v = d.get(key)
+        return f"{v[0]:.3f} - {v[1]:.3f}" if isinstance(v, list) and len(v) == 2 else _fmt(v)
+
+    rows = "".join(f"<tr><th class='l'>{k}</th><td>{cell(v)}</td></tr>" for k, v in ESTIMATOR_ROWS)
+    lin = d.get("linearity") or {}
+    if lin:
+        rows += (f"<tr><th class='l'>linearity test: nonlinear share</th>"
+                 f"<td>{_fmt(lin.get('nonlinear_share'))} (flagged over "
+                 f"{_fmt(lin.get('threshold'))})</td></tr>")
+    flags = ", ".join(d.get("flags") or []) or "none"
+    return (f"<h2>estimate</h2><table>{rows}<tr><th class='l'>quality flags</th>"
+            f"<td>{html.escape(flags)}</td></tr></table>")
+
 
 def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
     """``folder/index.html`` with the trial's numbers, notes and four figures."""
     folder = Path(folder)
     figs = trial_figures(a, folder)
     d = a.to_dict(arrays=False)
-    rows = "".join(f"<tr><th class='l'>{k}</th><td>{_fmt(d.get(v))}</td></tr>" for k, v in KEY_ROWS)
+    ci = {"crossover_rad_s": "crossover_ci_rad_s", "phase_margin_deg": "phase_margin_ci_deg",
+          "helmsman_lead_deg": "helmsman_lead_ci_deg"}
+    rows = "".join(f"<tr><th class='l'>{k}</th><td>{_fmt(d.get(v))}"
+                   f"{_interval(d, ci[v]) if v in ci else ''}</td></tr>" for k, v in KEY_ROWS)
     sc = "".join(f"<tr><th class='l'>{html.escape(k)}</th><td>{_fmt(v)}</td></tr>"
                  for k, v in d["scores"].items())
     fit = ""
@@ -38,12 +68,16 @@ def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
         f = d["mcruer_fit"]
         fit = "<h2>McRuer fit</h2><table>" + "".join(
             f"<tr><th class='l'>{k}</th><td>{_fmt(v)} &plusmn; {_fmt(f['std'][k])}</td></tr>"
-            for k, v in f["params"].items()) + "</table>"
+            for k, v in f["params"].items()) + (
+            f"<tr><th class='l'>tau + TN (effective delay)</th><td>{_fmt(f['tau_effective_s'])}"
+            f" &plusmn; {_fmt(f['tau_effective_std_s'])}</td></tr>"
+            f"<tr><th class='l'>model (by AIC)</th><td>{html.escape(f['model'])}</td></tr>"
+            "</table>")
     notes = "".join(f"<li class='note'>{html.escape(n)}</li>" for n in d["notes"]) or "<li>none</li>"
     imgs = "".join(f"<h2>{html.escape(k)}</h2><img src='{p.name}' alt='{html.escape(k)}'>"
                    for k, p in figs.items())
     body = (f"<p>log: <code>{html.escape(a.key)}</code>, status {_fmt(d['status'])}</p>"
-            f"<table>{rows}</table><h2>scores</h2><table>{sc}</table>{fit}"
+            f"<table>{rows}</table>{_estimator_table(d)}<h2>scores</h2><table>{sc}</table>{fit}"
             f"<h2>notes</h2><ul>{notes}</ul>{imgs}")
     path = folder / "index.html"
     path.write_text(_page(f"Trial {d['trial']} ({d['participant']})", body), encoding="utf-8")

@@ -2,15 +2,25 @@
 access here).
 
 Order: scores (always), then the helmsman's describing function (2.6) (the Fourier
-method for multisine trials, else Welch cross-spectra), loop measures and a
-McRuer fit. Whatever cannot be estimated is explained in ``notes`` and the rest is
-still reported.
+method for multisine trials, else Welch cross-spectra, or as chosen), loop measures
+with their intervals, a McRuer fit, a linearity test, and the quality flags. Whatever
+cannot be estimated is explained in ``notes`` and the rest is still reported.
+
+Flags (codes in ``flags``, each with a sentence in ``notes``): ``low_coherence``
+(i - delta* coherence under ``LOW_COHERENCE`` at some frequencies), ``high_remnant``
+(over half of delta* power not coherent with i), ``nonlinear`` (analysis.helmsman.
+linearity), ``crossover_below_band`` / ``crossover_above_band`` /
+``crossover_at_band_edge``, ``crossover_imprecise`` (the bins around it are not
+resolved to +-1 dB), ``trial_too_short`` (the ship's expected crossover,
+omega_theta_c, is below what the trial resolves; the note gives the trial length
+needed).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 import pandas as pd
 
 from sim.disturbance import MultisineDesign
@@ -27,27 +37,45 @@ from .describing_function import (
     estimate_describing_function,
     multisine_describing_function,
 )
+from .linearity import LinearityTest, linearity_test
 from .loop import LoopMeasures, loop_measures
 from .operator_fit import McRuerFit, fit_mcruer
+from .resolution import CROSSOVER_MARGIN, needed_trial_s
 from .scores import Scores, course_keeping_scores
 
-__all__ = ["TrialAnalysis", "analyze_trial", "AnalysisOptions"]
+__all__ = ["TrialAnalysis", "analyze_trial", "AnalysisOptions", "METHODS", "LOW_COHERENCE"]
+
+METHODS = ("auto", "welch", "multitaper", "fc")
+"""Estimators: ``auto`` (fc on a multisine trial, else welch), Welch cross-spectra,
+multitaper, and the Fourier-coefficient method of a multisine trial."""
+
+LOW_COHERENCE = 0.5
+"""i - delta* coherence under which a frequency is flagged."""
 
 
 @dataclass(frozen=True)
 class AnalysisOptions:
-    """Spectral settings (Welch segment length in samples, window, overlap), the band
-    (rad/s) and confidence of the describing function, and the heading tolerance."""
+    """Spectral settings (Welch segment in samples ``nperseg`` or seconds
+    ``segment_s``, default chosen from the trial and ship; window, overlap), the
+    estimator ``method`` (METHODS), the band (rad/s; its lower end is raised to the
+    lowest frequency the estimate resolves) and confidence of the describing
+    function, and the heading tolerance."""
 
     nperseg: int | None = None
     window: str = "hann"
     overlap: float = 0.75
-    method: str = "welch"
-    band: tuple[float, float] = (0.05, 1.0)
+    method: str = "auto"
+    band: tuple[float, float] = (0.0, 1.0)
     confidence: float = 0.95
     tolerance_deg: float = 2.0
     fit: bool = True
     prewhiten: bool = False
+    segment_s: float | None = None
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "segment_s": self.segment_s, "overlap": self.overlap,
+                "window": self.window, "prewhiten": self.prewhiten, "band": list(self.band),
+                "confidence": self.confidence}
 
 
 @dataclass
@@ -66,8 +94,18 @@ class TrialAnalysis:
     spectra: CrossSpectra | None = None
     loop: LoopMeasures | None = None
     fit: McRuerFit | None = None
+    linearity: LinearityTest | None = None
+    flags: list[str] = field(default_factory=list)
+    needed_trial_s: float | None = None
+    options: AnalysisOptions | None = None
     notes: list[str] = field(default_factory=list)
     kind = "course"
+
+    def flag(self, code: str, message: str) -> None:
+        """Raise quality flag ``code`` with its sentence in the notes."""
+        if code not in self.flags:
+            self.flags.append(code)
+            self.notes.append(f"{code}: {message}")
 
     def to_dict(self, arrays: bool = True) -> dict:
         spec = self.spec
@@ -89,6 +127,11 @@ class TrialAnalysis:
             "helmsman_lead_deg": loop.get("helmsman_lead_deg"),
             "required_lead_at_crossover_deg": loop.get("required_lead_at_crossover_deg"),
             "crossover_at_min_lead": loop.get("crossover_at_min_lead"),
+            "crossover_ci_rad_s": loop.get("crossover_ci_rad_s"),
+            "phase_margin_ci_deg": loop.get("phase_margin_ci_deg"),
+            "helmsman_lead_ci_deg": loop.get("helmsman_lead_ci_deg"),
+            "crossover_position": loop.get("crossover_position"),
+            "crossover_resolved": loop.get("crossover_resolved"),
             "rms_heading_deg": self.scores.rms_heading_deg,
             "rms_rudder_deg": self.scores.rms_rudder_deg,
             "coherence_mean": self.df.coherence_mean() if self.df else None,
@@ -96,16 +139,28 @@ class TrialAnalysis:
             "vaf": self.df.vaf if self.df else None,
             "scores": self.scores.to_dict(),
             "mcruer_fit": self.fit.to_dict() if self.fit else None,
+            "linearity": self.linearity.to_dict() if self.linearity else None,
+            "flags": list(self.flags),
+            "needed_trial_s": self.needed_trial_s,
             "notes": list(self.notes),
             **questionnaire_scores(self.meta),
         }
         d["loop_width_deg"] = loop_width(self.ship.K, self.ship.alpha) / DEG
+        df = self.df.to_dict() if self.df else {}
+        d.update(describing_function_method=df.get("method"), band_rad_s=df.get("band_rad_s"),
+                 segment_s=df.get("segment_s"), segment_chosen_by=df.get("segment_chosen_by"),
+                 n_segments=df.get("n_segments"), n_averages=df.get("n_averages"),
+                 lowest_resolvable_rad_s=df.get("lowest_resolvable_rad_s"),
+                 confidence=df.get("confidence"),
+                 estimator_options=self.options.to_dict() if self.options else None)
         if arrays:
-            df = self.df.to_dict() if self.df else {}
-            d.update(describing_function_method=df.get("method"), omega=df.get("omega", []),
-                     gain_db=df.get("gain_db", []), phase_deg=df.get("phase_deg", []),
-                     coherence=df.get("coherence", []))
+            d.update({k: df.get(k, []) for k in _BIN_FIELDS})
         return json_safe(d)
+
+
+_BIN_FIELDS = ("omega", "gain_db", "phase_deg", "coherence", "radius", "gain_lo_db",
+               "gain_hi_db", "phase_halfwidth_deg", "resolved")
+"""Per-frequency fields of the JSON (inside the band)."""
 
 
 def questionnaire_scores(meta: dict) -> dict:
@@ -136,42 +191,95 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
     scores = course_keeping_scores(part, dt, options.tolerance_deg)
     pc = phase_compensation(ship)
     out = TrialAnalysis(key, spec, meta, ship, frame, scores, pc.theta_c / DEG, pc.omega,
-                        notes=notes)
+                        notes=notes, options=options)
     if nan_cols or len(part) < 20:
         return out
     i = part["disturbance_radps"].to_numpy()
     e = part["heading_error_deg"].to_numpy() * DEG
     d = part["helm_cmd_rad"].to_numpy()
+    method = options.method
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {list(METHODS)}, got {method!r}")
+    if method == "auto":
+        method = "fc" if meta.get("multisine") else "welch"
     try:
-        if meta.get("multisine"):
+        if method == "fc":
+            if not meta.get("multisine"):
+                raise IdentificationError("the Fourier-coefficient method (fc) needs a multisine "
+                                          "trial; this one has a random disturbance (use welch "
+                                          "or multitaper)")
             design = MultisineDesign.from_dict(meta["multisine"])
             out.df = multisine_describing_function(i, e, d, dt, design.lines, design.period_s,
                                                    band=options.band, confidence=options.confidence)
-            _, out.spectra = _spectra_or_none(i, e, d, dt, options)
+            _, out.spectra = _spectra_or_none(i, e, d, dt, options, pc.omega)
         else:
-            out.df, out.spectra = estimate_describing_function(
-                i, e, d, dt, method=options.method, nperseg=options.nperseg,
-                window=options.window, overlap=options.overlap, band=options.band,
-                confidence=options.confidence, prewhiten=options.prewhiten)
+            out.df, out.spectra = _estimate(i, e, d, dt, options, pc.omega, method)
         notes.extend(out.df.notes)
     except IdentificationError as exc:
         notes.append(f"describing function not estimated: {exc}")
         return out
     out.loop = loop_measures(out.df, ship)
-    if out.loop.crossover_at_min_lead is None:
-        notes.append("no gain crossover inside the analysed band")
     if options.fit:
         try:
             out.fit = fit_mcruer(out.df)
         except ValueError as exc:
             notes.append(f"McRuer fit skipped: {exc}")
+    out.linearity = linearity_test(e, d, dt)
+    _raise_flags(out, spec)
     return out
 
 
-def _spectra_or_none(i, e, d, dt, options):
+def _estimate(i, e, d, dt, options, omega_ship, method="welch"):
+    return estimate_describing_function(
+        i, e, d, dt, method=method, nperseg=options.nperseg, segment_s=options.segment_s,
+        omega_ship=omega_ship, window=options.window, overlap=options.overlap,
+        band=options.band, confidence=options.confidence, prewhiten=options.prewhiten)
+
+
+def _spectra_or_none(i, e, d, dt, options, omega_ship):
     try:
-        return estimate_describing_function(i, e, d, dt, nperseg=options.nperseg,
-                                            window=options.window, overlap=options.overlap,
-                                            band=options.band)
+        return _estimate(i, e, d, dt, options, omega_ship)
     except IdentificationError:
         return None, None
+
+
+def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
+    """The quality flags of an estimate (see the module docstring)."""
+    df, loop = out.df, out.loop
+    m = df.in_band()
+    w, coh = df.omega[m], df.coherence[m]
+    low = coh < LOW_COHERENCE
+    if low.any():
+        out.flag("low_coherence", f"coherence i - delta* under {LOW_COHERENCE} at {int(low.sum())}"
+                 f" of {low.size} frequencies ({w[low].min():.3f}-{w[low].max():.3f} rad/s): "
+                 "the remnant or a nonlinearity dominates there")
+    if np.isfinite(df.remnant_share) and df.remnant_share > 0.5:
+        out.flag("high_remnant", f"{100 * df.remnant_share:.0f} % of the helm command's power in "
+                 "the band is not coherent with the disturbance")
+    lt = out.linearity
+    if lt is not None and lt.nonlinear:
+        out.flag("nonlinear", f"the helmsman does not act as a linear operator: nonlinear terms "
+                 f"of the heading error explain {100 * lt.nonlinear_share:.0f} % of what a linear "
+                 f"model leaves (over {100 * lt.threshold:.0f} % means a dead band, a rate limit "
+                 "or bang-bang helm); the describing function is an equivalent linear gain only")
+    lowest = df.band[0]
+    if out.omega_theta_c < lowest * CROSSOVER_MARGIN:
+        out.needed_trial_s = needed_trial_s(out.omega_theta_c, spec.run_in_s)
+        out.flag("trial_too_short", f"this ship's loop is expected to cross over near "
+                 f"{out.omega_theta_c:.3f} rad/s (its minimum-lead frequency), but the trial "
+                 f"resolves only from {lowest:.3f} rad/s up; a trial of at least "
+                 f"{out.needed_trial_s / 60:.0f} min ({out.needed_trial_s:.0f} s) would be needed")
+    where = loop.crossover_position
+    if where == "below":
+        out.flag("crossover_below_band", f"the loop gain is under 1 at the lowest analysed "
+                 f"frequency ({lowest:.3f} rad/s): the crossover lies below what this trial "
+                 "resolves, so no crossover, margin or lead is reported")
+    elif where == "above":
+        out.flag("crossover_above_band", f"the loop gain is over 1 up to {df.band[1]:.3f} rad/s: "
+                 "the crossover lies above the analysed band")
+    elif where == "edge":
+        out.flag("crossover_at_band_edge", f"the crossover ({loop.crossover_rad_s:.3f} rad/s) is "
+                 "within one frequency of the band's edge: margin and lead are extrapolated")
+    if loop.crossover_resolved is False:
+        out.flag("crossover_imprecise", "the estimate around the crossover is not resolved to "
+                 "+-1 dB (see the intervals)")

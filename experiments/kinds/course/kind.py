@@ -150,12 +150,20 @@ class CourseKind(TrialKind):
 
     def describe(self, d: dict) -> str:
         f = fmt_optional
+
+        def ci(name, fmt):
+            v = d.get(name)
+            return f" [{format(v[0], fmt)}, {format(v[1], fmt)}]" if v else ""
+
+        flags = f" | flags: {', '.join(d['flags'])}" if d.get("flags") else ""
         return (f"{d['key']}: {d['ship']} theta_c {f(d['theta_c_deg'], '.1f')} deg | "
-                f"crossover {f(d['crossover_rad_s'])} rad/s, phase margin "
-                f"{f(d['phase_margin_deg'], '.1f')} deg, helmsman lead "
-                f"{f(d['helmsman_lead_deg'], '.1f')} deg | rms heading "
-                f"{f(d['rms_heading_deg'], '.2f')} deg, rudder {f(d['rms_rudder_deg'], '.2f')} deg"
-                f" | coherence {f(d['coherence_mean'], '.2f')}")
+                f"crossover {f(d['crossover_rad_s'])}{ci('crossover_ci_rad_s', '.3f')} rad/s, "
+                f"phase margin {f(d['phase_margin_deg'], '.1f')}"
+                f"{ci('phase_margin_ci_deg', '.1f')} deg, helmsman lead "
+                f"{f(d['helmsman_lead_deg'], '.1f')}{ci('helmsman_lead_ci_deg', '.1f')} deg | "
+                f"rms heading {f(d['rms_heading_deg'], '.2f')} deg, rudder "
+                f"{f(d['rms_rudder_deg'], '.2f')} deg | coherence {f(d['coherence_mean'], '.2f')}"
+                f"{flags}")
 
     def report_page(self, analysis, folder: Path) -> Path:
         from analysis.helmsman.report import write_trial_report

@@ -1,0 +1,147 @@
+"""Test-only virtual helmsmen whose describing function is known analytically, for the
+identification checks: any rational G(s) e^(-tau s) (a PID form with integral action,
+for one), and a McRuer operator behind a dead band on the error and a rate limit on
+its command (a nonlinear operator, to be flagged). They plug into the life cycle as a
+trial's ``helm``, so the project's own simulator generates their trials."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import cont2discrete, tf2ss
+
+from sim.units import DEG
+
+
+class LinearHelmsman:
+    """delta* = num(s)/den(s) e^(-tau s) e + remnant (white noise low-passed at
+    ``remnant_omega``, rms ``remnant_rms`` rad), discretised by Tustin's rule."""
+
+    kind = "linear-test"
+
+    def __init__(self, num, den, tau: float, dt: float = 0.05, remnant_rms: float = 0.0,
+                 remnant_omega: float = 2.0):
+        self.num, self.den, self.dt = np.atleast_1d(num), np.atleast_1d(den), dt
+        self.n_delay = int(round(tau / dt))
+        A, B, C, D = tf2ss(self.num, self.den)
+        self.A, self.B, self.C, self.D, _ = cont2discrete((A, B, C, D), dt, method="bilinear")
+        self.remnant_rms, self.a = remnant_rms, math.exp(-remnant_omega * dt)
+
+    def reset(self, rng=None):
+        self.x = np.zeros(self.A.shape[0])
+        self.buf = [0.0] * max(self.n_delay, 1)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.n = self.remnant_rms * float(self.rng.standard_normal())
+
+    def _linear(self, u: float) -> float:
+        if self.n_delay:
+            self.buf.append(u)
+            u = self.buf.pop(0)
+        y = float(self.C[0] @ self.x + self.D[0, 0] * u)
+        self.x = self.A @ self.x + self.B[:, 0] * u
+        return y
+
+    def _remnant(self) -> float:
+        if self.remnant_rms == 0:
+            return 0.0
+        self.n = self.a * self.n + self.remnant_rms * math.sqrt(1 - self.a**2) * float(
+            self.rng.standard_normal())
+        return self.n
+
+    def command(self, obs) -> float:
+        return self._linear(obs.error) + self._remnant()
+
+    def describing_function(self, omega) -> np.ndarray:
+        s = 1j * np.asarray(omega, float)
+        return (np.polyval(self.num, s) / np.polyval(self.den, s)
+                * np.exp(-s * self.n_delay * self.dt))
+
+    def params(self) -> dict:
+        return {"kind": self.kind, "num": self.num.tolist(), "den": self.den.tolist(),
+                "tau": self.n_delay * self.dt, "remnant_rms": self.remnant_rms}
+
+
+def pid_helmsman(Kp=2.0, TI_int=20.0, TD=8.0, TF=1.0, tau=0.5, **kw) -> LinearHelmsman:
+    """A PID helmsman with integral action: Kp (1 + 1/(TI_int s) + TD s/(1 + TF s))
+    e^(-tau s)."""
+    # Kp [TI TF s^2 + TI s + TF s + 1 + TI TD s^2] / (TI s (1 + TF s))
+    num = Kp * np.array([TI_int * TF + TI_int * TD, TI_int + TF, 1.0])
+    den = np.array([TI_int * TF, TI_int, 0.0])
+    return LinearHelmsman(num, den, tau, **kw)
+
+
+def mcruer_linear(Kp, TL, TI=1.0, TN=0.2, tau=0.3, **kw) -> LinearHelmsman:
+    """Kp (1 + TL s)/((1 + TI s)(1 + TN s)) e^(-tau s)."""
+    return LinearHelmsman(Kp * np.array([TL, 1.0]), np.polymul([TI, 1.0], [TN, 1.0]), tau, **kw)
+
+
+class NonlinearHelmsman(LinearHelmsman):
+    """A McRuer operator that ignores errors inside +-``dead_band_deg`` and moves its
+    command at most ``rate_limit_degps``: not a linear operator."""
+
+    kind = "nonlinear-test"
+
+    def __init__(self, linear: LinearHelmsman, dead_band_deg: float = 0.5,
+                 rate_limit_degps: float = 3.0):
+        self.__dict__.update(linear.__dict__)
+        self.dead, self.rate = dead_band_deg * DEG, rate_limit_degps * DEG
+
+    def reset(self, rng=None):
+        super().reset(rng)
+        self.out = 0.0
+
+    def command(self, obs) -> float:
+        e = obs.error
+        e = 0.0 if abs(e) < self.dead else e - math.copysign(self.dead, e)
+        want = self._linear(e)
+        step = self.rate * self.dt
+        self.out += max(-step, min(step, want - self.out))
+        return self.out + self._remnant()
+
+
+def operator_for(name: str, ship, remnant_deg: float = 0.0) -> LinearHelmsman:
+    """``mcruer``, ``pid`` or ``nonlinear`` with the gains the project's McRuer operator
+    would tune for ``ship`` (crossover at omega_theta_c, 30 deg margin)."""
+    from sim.operator_params import McRuerParams
+
+    m = McRuerParams().build(ship)
+    kw = {"remnant_rms": remnant_deg * DEG}
+    mcruer = mcruer_linear(m.Kp, m.TL, m.TI, m.TN, m.tau, **kw)
+    if name == "mcruer":
+        return mcruer
+    if name == "pid":
+        return pid_helmsman(Kp=m.Kp, TI_int=30.0, TD=m.TL, TF=m.TI, tau=0.5, **kw)
+    if name == "nonlinear":
+        return NonlinearHelmsman(mcruer)
+    raise ValueError(name)
+
+
+def simulate(args) -> dict:
+    """One trial of operator ``name`` through the life cycle (a log on disk, read back):
+    the analysed signals and the log folder's analysis. ``args`` = (name, ship,
+    duration_s, seed, remnant_deg, sea)."""
+    import tempfile
+
+    from analysis.helmsman.trial import analyze_trial
+    from experiments.lifecycle import run_trial
+    from experiments.trial_log import read_trial
+    from shipdata.seas import load_sea
+    from shipdata.ships import load_ship
+    from specs.course import TrialSpec
+    from specs.operators import operator_from_table
+
+    name, ship_name, duration, seed, remnant_deg, sea = args
+    ship = load_ship(ship_name)
+    spec = TrialSpec(study="identification", participant="P1", block="b", sequence=1,
+                     trial=f"{name}-{seed}", ship=ship, sea=load_sea(sea), duration_s=duration,
+                     run_in_s=60.0, seed=seed, disturbance="random",
+                     operator=operator_from_table({"kind": "mcruer"}))
+    helm = operator_for(name, ship, remnant_deg)
+    helm.reset(np.random.default_rng([seed, 77]))
+    with tempfile.TemporaryDirectory() as tmp:
+        log = read_trial(run_trial(spec, tmp, helm=helm)["path"])
+    a = analyze_trial(log.frame, spec, log.meta)
+    return {"analysis": a, "truth": helm.describing_function, "ship": ship,
+            "rudder_rms_deg": float(log.frame["rudder_deg"][log.frame["t_s"] >= 60].std()),
+            "helm_rms_deg": float(np.degrees(log.frame["helm_cmd_rad"][log.frame["t_s"] >= 60]
+                                             .std()))}

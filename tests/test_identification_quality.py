@@ -1,0 +1,182 @@
+"""Identification you can trust (issue 17): operators whose describing function is
+known analytically (tests/synthetic_operators.py), each in 20 seeds of trials the
+project's simulator writes and reads back, analysed as `analyze` would. Slow: 200
+trials, generated once for the module by two processes."""
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+from synthetic_operators import simulate
+
+from sim.frequency import plant_response
+
+pytestmark = pytest.mark.slow
+
+SEEDS = range(20)
+CASES = {           # name -> (operator, ship, duration s, remnant deg)
+    "mcruer-10": ("mcruer", "A10-10", 600.0, 0.0),
+    "pid-10": ("pid", "A10-10", 600.0, 0.0),
+    "mcruer-20": ("mcruer", "A10-10", 1200.0, 0.0),
+    "pid-20": ("pid", "A10-10", 1200.0, 0.0),
+    "mcruer-remnant": ("mcruer", "A10-10", 600.0, 1.25),
+    "pid-remnant": ("pid", "A10-10", 600.0, 1.25),
+    "nonlinear": ("nonlinear", "A10-10", 600.0, 1.0),
+    "slow-ship": ("mcruer", "A40-10", 600.0, 0.0),
+}
+
+
+@pytest.fixture(scope="module")
+def trials():
+    jobs = [(name, (op, ship, dur, seed, rem, "heavy"))
+            for name, (op, ship, dur, rem) in CASES.items()
+            for seed in (SEEDS if name != "slow-ship" else range(3))]
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(2, mp_context=ctx) as pool:
+        results = list(pool.map(simulate, [args for _, args in jobs], chunksize=4))
+    out = {name: [] for name in CASES}
+    for (name, _), r in zip(jobs, results):
+        out[name].append(r)
+    return out
+
+
+def _errors(r, resolved_only=True):
+    """(omega, gain error dB, phase error deg) of the estimate's bins in its band."""
+    df = r["analysis"].df
+    m = df.in_band() & (df.resolved if resolved_only else True)
+    G, truth = df.G[m], r["truth"](df.omega[m])
+    return (df.omega[m], 20 * np.log10(np.abs(G) / np.abs(truth)),
+            np.degrees(np.angle(G / truth)))
+
+
+def _true_loop(r):
+    """(omega_c, phase margin deg, lead deg) of the true G_H x ship on a fine grid."""
+    from analysis.helmsman.loop import crossover
+
+    w = np.logspace(-2.5, 0.5, 20000)
+    G = r["truth"](w)
+    L = G * plant_response(r["ship"], w)
+    wc, ph, lead = crossover(w, np.abs(L), np.unwrap(np.angle(L)), np.unwrap(np.angle(G)))
+    return wc, np.degrees(ph) + 180 - 360 * round((np.degrees(ph) + 180) / 360), np.degrees(lead)
+
+
+@pytest.mark.parametrize("case", ["mcruer-10", "pid-10"])
+def test_linear_forms_within_1db_10deg_where_resolved(trials, case):
+    """10-minute trials, no remnant, worst of 20 seeds, over the frequencies the trial
+    resolves (its 95 % band within +-1 dB): gain within 1 dB, phase within 10 deg; and
+    in most seeds the resolved frequencies reach down to the crossover region (below
+    0.2 rad/s), with at least 10 of them in every seed."""
+    worst_gain = worst_phase = 0.0
+    lowest = []
+    for r in trials[case]:
+        w, g, p = _errors(r)
+        assert w.size >= 10, (case, w)
+        lowest.append(w.min())
+        worst_gain, worst_phase = max(worst_gain, np.abs(g).max()), max(worst_phase, np.abs(p).max())
+    assert worst_gain < 1.0 and worst_phase < 10.0, (case, worst_gain, worst_phase)
+    assert np.median(lowest) < 0.2, lowest
+
+
+@pytest.mark.parametrize("op", ["mcruer", "pid"])
+def test_20_minute_trials_resolve_lower_and_better_than_10_minute_ones(trials, op):
+    """The segment grows with the trial: 20-minute trials report lower frequencies,
+    and at the 10-minute trials' three lowest frequencies their worst error is
+    smaller."""
+    short, long_ = trials[f"{op}-10"], trials[f"{op}-20"]
+    assert long_[0]["analysis"].df.band[0] < 0.75 * short[0]["analysis"].df.band[0]
+    top = short[0]["analysis"].df.omega[short[0]["analysis"].df.in_band()][2]
+
+    def worst(rs):
+        errs = []
+        for r in rs:
+            w, g, _ = _errors(r, resolved_only=False)
+            errs.append(np.abs(g[w <= top + 1e-9]).max())
+        return max(errs)
+    assert worst(long_) < worst(short), (worst(long_), worst(short))
+
+
+@pytest.mark.parametrize("case", ["mcruer-10", "pid-10", "mcruer-20", "pid-20"])
+def test_phase_margin_and_lead_unbiased_over_20_seeds(trials, case):
+    """Mean error of the phase margin and of the helmsman's lead under 1 deg; the
+    band's intervals hold the true values in at least 90 % of the seeds."""
+    wc, pm, lead = _true_loop(trials[case][0])
+    pm_err, lead_err, inside = [], [], []
+    for r in trials[case]:
+        loop = r["analysis"].loop
+        pm_err.append(loop.phase_margin_deg - pm)
+        lead_err.append(loop.helmsman_lead_deg - lead)
+        lo, hi = loop.phase_margin_ci_deg
+        inside.append(lo <= pm <= hi)
+    assert abs(np.mean(pm_err)) < 1.0 and abs(np.mean(lead_err)) < 1.0, (pm_err, lead_err)
+    assert np.mean(inside) >= 0.9
+
+
+@pytest.mark.parametrize("case", ["mcruer-remnant", "pid-remnant"])
+def test_band_covers_truth_with_remnant(trials, case):
+    """A remnant of 25-30 % of the rudder's rms: the 95 % band holds the true G_H at
+    each frequency in at least 90 % of the 20 seeds."""
+    share = np.mean([1.25 / r["rudder_rms_deg"] for r in trials[case]])
+    assert 0.25 <= share <= 0.32, share
+    n = min(r["analysis"].df.in_band().sum() for r in trials[case])
+    covered = []
+    for r in trials[case]:
+        df = r["analysis"].df
+        m = df.in_band()
+        covered.append(df.covers(r["truth"](df.omega))[m][:n])
+    rate = np.mean(covered, axis=0)
+    assert rate.min() >= 0.9, rate
+
+
+def test_nonlinear_operator_flagged_in_every_seed_and_linear_ones_never(trials):
+    for r in trials["nonlinear"]:
+        assert "nonlinear" in r["analysis"].flags, r["analysis"].linearity
+        assert any(n.startswith("nonlinear:") for n in r["analysis"].notes)
+    for case in ("mcruer-10", "pid-10", "mcruer-20", "mcruer-remnant", "pid-remnant"):
+        for r in trials[case]:
+            assert "nonlinear" not in r["analysis"].flags, (case, r["analysis"].linearity)
+
+
+def test_slow_ship_refused_with_the_trial_length_needed_which_then_identifies_it(trials):
+    """L/V = 40 s: a 10-minute trial cannot resolve a crossover near 0.05 rad/s; the
+    analysis says so and names a length; a trial of that length identifies the loop."""
+    from analysis.helmsman.resolution import needed_trial_s
+
+    for r in trials["slow-ship"]:
+        a = r["analysis"]
+        assert {"trial_too_short", "crossover_below_band"} <= set(a.flags), a.flags
+        assert np.isnan(a.loop.crossover_rad_s)                        # refused
+        assert a.needed_trial_s == pytest.approx(needed_trial_s(a.omega_theta_c, 60.0))
+    need = trials["slow-ship"][0]["analysis"].needed_trial_s
+    r = simulate(("mcruer", "A40-10", need, 5, 0.0, "heavy"))
+    a = r["analysis"]
+    wc, pm, lead = _true_loop(r)
+    assert "trial_too_short" not in a.flags and "crossover_below_band" not in a.flags
+    assert a.loop.crossover_rad_s == pytest.approx(wc, rel=0.05)
+    assert a.loop.phase_margin_deg == pytest.approx(pm, abs=3.0)
+
+
+def test_mcruer_fit_recovers_the_operator(trials):
+    """20-minute trials, no remnant: Kp, TL, TI within 5 % and the effective delay
+    tau + TN within 0.05 s of the truth (Kp, TL tuned; TI 1 s, tau 0.3 s, TN 0.2 s),
+    each inside 3 standard errors of the mean over the seeds."""
+    from sim.operator_params import McRuerParams
+
+    true = McRuerParams().build(trials["mcruer-20"][0]["ship"])
+    fits = [r["analysis"].fit for r in trials["mcruer-20"]]
+    for name, value in (("Kp", true.Kp), ("TL", true.TL), ("TI", true.TI)):
+        est = np.mean([f.params[name] for f in fits])
+        assert est == pytest.approx(value, rel=0.05), name
+    tau_e = np.mean([f.tau_effective for f in fits])
+    assert tau_e == pytest.approx(true.tau + true.TN, abs=0.05)
+    assert all(f.tau_effective_std < 0.05 and f.aic for f in fits)
+
+
+def test_json_has_every_bin_and_estimator_field(trials):
+    d = trials["mcruer-remnant"][0]["analysis"].to_dict()
+    for key in ("omega", "gain_db", "phase_deg", "coherence", "radius", "band_rad_s", "segment_s",
+                "n_averages", "describing_function_method", "flags", "mcruer_fit",
+                "phase_margin_ci_deg", "lowest_resolvable_rad_s", "remnant_share"):
+        assert key in d, key
+    assert len(d["radius"]) == len(d["omega"]) == len(d["resolved"])
+    assert d["mcruer_fit"] is None or "std" in d["mcruer_fit"]
+    assert 0 < d["remnant_share"] < 1
