@@ -1,5 +1,5 @@
 """Analysis speed: full analysis of a 20-minute, 20 Hz log (spectra, describing function,
-loop measures, scores, McRuer fit; no plotting), and reports with figures for a study of
+loop measures with intervals, scores, McRuer fit, linearity test; no plotting), and reports with figures for a study of
 50 trials. Targets: analysis under 0.2 s; the 50-trial study with reports under 1 minute.
 Baseline for the first figure: reading the same log from disk (what any analysis pays).
 """
@@ -9,6 +9,7 @@ from pathlib import Path
 
 from analysis.helmsman.trial import analyze_trial
 from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
+from experiments import kinds
 from experiments.analyze import analyze_paths
 from experiments.batch import batch_specs, participant_ids, run_batch
 from experiments.protocol import load_protocol
@@ -25,11 +26,12 @@ def main():
         t0 = time.perf_counter()
         log = read_trial(folder)
         t_read = time.perf_counter() - t0
-        analyze_trial(log.frame, log.meta)             # warm-up (imports, caches)
+        spec = kinds.spec_from_meta(log.meta)
+        analyze_trial(log.frame, spec, log.meta)       # warm-up (imports, caches)
         n = 10
         t0 = time.perf_counter()
         for _ in range(n):
-            a = analyze_trial(log.frame, log.meta)
+            a = analyze_trial(log.frame, spec, log.meta)
         t_an = (time.perf_counter() - t0) / n
         print(f"20-min 20 Hz log ({len(log.frame)} samples): read {t_read:.3f} s (baseline), "
               f"full analysis {t_an:.3f} s per trial (target < 0.2 s), "
