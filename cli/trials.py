@@ -246,9 +246,12 @@ def cmd_run(args) -> int:
         print("display found: opening the helm station with the default protocol "
               "(use --headless for a virtual helmsman)")
         return run_station(None, None, args.out)
-    print("no display (or --headless): running the default trial with a virtual helmsman")
-    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), [args.participant])
-    rc = simulate_and_print(specs, args.out, as_json=False)
+    people = ([args.participant] if args.participant else
+              [f"virtual-{k}" for k in range(1, args.participants + 1)])
+    print(f"no display (or --headless): running the default study with {len(people)} virtual "
+          f"helmsm{'e' if len(people) > 1 else 'a'}n")
+    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), people)
+    rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait)
     if rc:
         return rc
     from pathlib import Path
@@ -263,8 +266,13 @@ def register(sub) -> None:
                        description="Run the shipped default protocol: at the pygame station "
                        "when a display exists, otherwise headless with a virtual helmsman.")
     r.add_argument("--headless", action="store_true", help="never open a window")
-    r.add_argument("--participant", default="virtual-1", help="participant id (default virtual-1)")
+    r.add_argument("--participant", default=None,
+                   help="headless: run this one participant id only")
+    r.add_argument("--participants", type=number(int, minimum=1, maximum=MAX_PARTICIPANTS), default=4,
+                   help="headless: virtual participants virtual-1..N (default 4, a full Latin "
+                   "square of the default study)")
     r.add_argument("--out", default="runs/default", help="study folder (default runs/default)")
+    _resume_options(r)
     r.set_defaults(func=cmd_run)
 
     m = sub.add_parser("simulate", help="run trials headless with a virtual helmsman",

@@ -17,9 +17,9 @@ def three_trials():
 def test_default_protocol_loads():
     study = load_protocol(DEFAULT_PROTOCOL())
     specs = study.trials_for("P001")
-    assert [s.practice for s in specs] == [True, False]
-    assert specs[1].ship.name == "A10-10" and specs[1].sea.name == "heavy"
-    assert specs[1].run_in_s < specs[1].duration_s
+    assert [s.practice for s in specs] == [True, False, False, False, False]
+    assert {s.ship.name for s in specs[1:]} == {"A10-4", "A10-10", "E10-10", "E10-20"}
+    assert all(s.sea.name == "heavy" and s.run_in_s < s.duration_s for s in specs)
 
 
 @pytest.mark.parametrize("trial,needle", [

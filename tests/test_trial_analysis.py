@@ -29,12 +29,15 @@ def study(tmp_path_factory):
 
 
 def test_make_run_job_ends_with_a_report(study):
+    """The default study (4 virtual participants x practice + 4 ships) ends with a page
+    per trial and a study page answering per ship, across participants."""
     report = study / "report" / "index.html"
     assert report.exists()
     html = report.read_text()
-    assert "A10-10" in html and "scores.png" in html
+    assert "A10-10" in html and "scores.png" in html and "lead_against_need.png" in html
+    assert "per condition, across participants" in html and "Friedman" in html
     pages = list((study / "report").glob("*/index.html"))
-    assert len(pages) == 2
+    assert len(pages) == 20
     for page in pages:
         for png in ("time.png", "spectra.png", "describing_function.png", "open_loop.png"):
             f = page.parent / png
@@ -44,7 +47,7 @@ def test_make_run_job_ends_with_a_report(study):
 def test_analyze_json_fields_and_catalogue_scores(study):
     p = run_cli("analyze", study, "--json")
     assert p.returncode == 0, p.stderr
-    rows = {r["trial"]: r for r in json.loads(p.stdout)}
+    rows = {r["trial"]: r for r in json.loads(p.stdout) if r["participant"] == "virtual-1"}
     main = rows["A10-10"]
     assert all(k in main for k in REQUIRED)
     assert len(main["omega"]) == len(main["gain_db"]) == len(main["phase_deg"]) > 10
@@ -52,7 +55,7 @@ def test_analyze_json_fields_and_catalogue_scores(study):
     assert 0.1 < main["crossover_rad_s"] < 0.2 and 15 < main["phase_margin_deg"] < 45
     with Catalogue(study) as cat:
         df = cat.frame()
-    row = df[df.trial == "A10-10"].iloc[0]
+    row = df[(df.trial == "A10-10") & (df.participant == "virtual-1")].iloc[0]
     assert row.rms_heading_deg == pytest.approx(main["rms_heading_deg"])
     assert row.crossover_rad_s == pytest.approx(main["crossover_rad_s"])
     listed = run_cli("trials", "list", study)

@@ -189,8 +189,8 @@ def test_batch_cli_reports_and_a_bad_trial_does_not_stop_others(tmp_path):
 
 
 def test_main_job_runs_headless(tmp_path):
-    p = run_cli("run", "--headless", "--out", tmp_path / "d")
+    p = run_cli("run", "--headless", "--participants", "1", "--out", tmp_path / "d")
     assert p.returncode == 0, p.stderr
-    assert "virtual helmsman" in p.stdout
+    assert "1 virtual helmsman" in p.stdout
     logs = sorted((tmp_path / "d").rglob(SAMPLES))
-    assert len(logs) == 2 and all(read_trial(f.parent).status == "complete" for f in logs)
+    assert len(logs) == 5 and all(read_trial(f.parent).status == "complete" for f in logs)

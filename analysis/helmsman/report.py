@@ -7,6 +7,8 @@ import html
 import os
 from pathlib import Path
 
+import pandas as pd
+
 from ..report.html import fmt as _fmt
 from ..report.html import page as _page
 from ..report.html import table
@@ -88,10 +90,10 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
                          folder: Path) -> str:
     """HTML of the study page's course-keeping part; writes ``scores.png`` (and
     ``learning.png``) into ``folder``."""
-    import pandas as pd
-
     rows = [a.to_dict(arrays=False) for a in analyses]
-    plot_study_scores([r for r in rows if r["rms_heading_deg"] is not None], folder / "scores.png")
+    main = [r for a, r in zip(analyses, rows) if not a.spec.practice]
+    plot_study_scores([r for r in main or rows if r["rms_heading_deg"] is not None],
+                      folder / "scores.png")
     frame = pd.DataFrame(rows)
     curves = learning_curves(frame) if {"participant", "sequence"} <= set(frame) else pd.DataFrame()
     extra = ""
@@ -113,4 +115,83 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
     return (f"<h2>course-keeping trials ({len(rows)})</h2>"
             + table(["participant", *cols], cells, raw_first=True)
             + "<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>"
-            + extra)
+            + study_statistics_section(analyses, folder) + extra)
+
+
+STUDY_CSV = {"conditions": "study_conditions.csv", "comparisons": "study_comparisons.csv",
+             "describing_function": "study_describing_function.csv",
+             "learning": "study_learning.csv"}
+"""The tidy tables the study page writes beside itself."""
+
+_SHOWN = (("rms_heading_deg", "rms heading (deg)"), ("crossover_rad_s", "crossover (rad/s)"),
+          ("phase_margin_deg", "phase margin (deg)"), ("helmsman_lead_deg", "lead (deg)"),
+          ("tlx_weighted", "NASA-TLX"), ("handling_rating", "handling"))
+
+
+def _mean_ci(r) -> str:
+    if r is None:
+        return "-"
+    ci = "" if r["ci_lo"] != r["ci_lo"] else f" [{_fmt(r['ci_lo'])}, {_fmt(r['ci_hi'])}]"
+    return f"{_fmt(r['mean'])}{ci}"
+
+
+def study_statistics_section(analyses, folder: Path) -> str:
+    """Per-condition statistics across participants (analysis.helmsman.study_stats):
+    HTML tables and figures, and the tidy CSVs of STUDY_CSV in ``folder``."""
+    from .study_figures import plot_condition_bode, plot_lead_against_need
+    from .study_stats import (
+        compare_conditions,
+        condition_table,
+        describing_function_by_condition,
+        learning_table,
+        participant_means,
+        trial_rows,
+    )
+
+    rows = trial_rows(analyses)
+    if rows.empty:
+        return ""
+    means = participant_means(rows)
+    table_ = condition_table(means)
+    tests = compare_conditions(means)
+    dfc = describing_function_by_condition(analyses)
+    learning, slope = learning_table(rows)
+    for key, frame in (("conditions", table_),
+                       ("comparisons", pd.concat([tests, pd.DataFrame([slope])])),
+                       ("describing_function", dfc), ("learning", learning)):
+        frame.to_csv(folder / STUDY_CSV[key], index=False)
+    conds = (table_[["ship", "sea", "instruments", "required_lead_deg"]].drop_duplicates()
+             .itertuples(index=False))
+    cells, order = [], []
+    for c in conds:
+        order.append((c.ship, c.sea, c.instruments))
+        sel = table_[(table_["ship"] == c.ship) & (table_["sea"] == c.sea)
+                     & (table_["instruments"] == c.instruments)]
+        by = {r["measure"]: r for _, r in sel.iterrows()}
+        n = int(max(r["n_participants"] for r in by.values()))
+        cells.append([c.ship, c.sea, c.instruments.replace("+", " + "), c.required_lead_deg, n]
+                     + [_mean_ci(by.get(m)) for m, _ in _SHOWN])
+    html_ = ("<h2>per condition, across participants (mean [95 % CI])</h2>"
+             + table(["ship", "sea", "instruments", "-theta_c (deg)", "participants",
+                      *(label for _, label in _SHOWN)], cells))
+    shown = tests[tests["test"].notna()]
+    if not shown.empty:
+        html_ += ("<p>Conditions compared within participants (Friedman test; Wilcoxon "
+                  "signed-rank for two conditions), over the participants who did all of "
+                  "them:</p>" + table(["measure", "test", "conditions", "participants",
+                                       "statistic", "p"],
+                                      [[r.measure, r.test, r.k_conditions, r.n_participants,
+                                        r.statistic, r.p_value] for r in shown.itertuples()]))
+    if table_["measure"].eq("helmsman_lead_deg").any():
+        plot_lead_against_need(table_, folder / "lead_against_need.png")
+        html_ += ("<h2>the helmsman's lead against the ship's need</h2>"
+                  "<img src='lead_against_need.png' alt='lead against required lead'>")
+    if not dfc.empty:
+        plot_condition_bode(dfc, order, folder / "describing_function_by_condition.png")
+        html_ += ("<h2>describing function per condition</h2><img "
+                  "src='describing_function_by_condition.png' alt='Bode plot per condition'>")
+    html_ += (f"<p>Learning: rms heading error changes by {_fmt(slope['statistic'])} deg "
+              f"per trial in the session (least squares over {slope['n_trials']} trials, p = "
+              f"{_fmt(slope['p_value'])}).</p><p>Tables as CSV: "
+              + ", ".join(f"<a href='{n}'>{n}</a>" for n in STUDY_CSV.values()) + "</p>")
+    return html_

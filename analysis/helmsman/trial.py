@@ -40,7 +40,7 @@ from .describing_function import (
 from .linearity import LinearityTest, linearity_test
 from .loop import LoopMeasures, loop_measures
 from .operator_fit import McRuerFit, fit_mcruer
-from .resolution import CROSSOVER_MARGIN, needed_trial_s
+from .resolution import needed_trial_s
 from .scores import Scores, course_keeping_scores
 
 __all__ = ["TrialAnalysis", "analyze_trial", "AnalysisOptions", "METHODS", "LOW_COHERENCE"]
@@ -263,7 +263,7 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
                  f"model leaves (over {100 * lt.threshold:.0f} % means a dead band, a rate limit "
                  "or bang-bang helm); the describing function is an equivalent linear gain only")
     lowest = df.band[0]
-    if out.omega_theta_c < lowest * CROSSOVER_MARGIN:
+    if out.omega_theta_c < lowest:
         out.needed_trial_s = needed_trial_s(out.omega_theta_c, spec.run_in_s)
         out.flag("trial_too_short", f"this ship's loop is expected to cross over near "
                  f"{out.omega_theta_c:.3f} rad/s (its minimum-lead frequency), but the trial "

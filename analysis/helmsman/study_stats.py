@@ -1,0 +1,172 @@
+"""Study-level statistics of course-keeping trials: per condition, across participants
+(the thesis's question, ch. 2.5-2.6: how do score, crossover and the helmsman's lead
+change as the ship needs more lead, -theta_c, and is ~30 deg the most a helmsman
+supplies (conclusion (2) of ch. 2.6)?).
+
+A condition is (ship, sea state, instrument set; ``all`` for every instrument). Practice trials and trials that did
+not complete are left out. Each participant's trials of a condition are averaged
+first, so every participant counts once; then per condition the mean, standard
+deviation and the 95 % confidence interval of the mean (Student t, n - 1 degrees of
+freedom; none with one participant). Conditions are compared within participants by
+the Friedman test (scipy.stats.friedmanchisquare; the Wilcoxon signed-rank test,
+scipy.stats.wilcoxon, for two conditions) over the participants who did every
+condition. Learning is the score against a trial's position in the participant's
+session, with a least-squares slope (scipy.stats.linregress).
+
+Every table is tidy (one row per observation of one quantity) so that it goes to CSV
+as it is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from specs.course import INSTRUMENTS
+
+__all__ = ["MEASURES", "CONDITION", "trial_rows", "participant_means", "condition_table",
+           "compare_conditions", "describing_function_by_condition", "learning_table",
+           "HUMAN_LEAD_LIMIT_DEG"]
+
+MEASURES = ("rms_heading_deg", "rms_rudder_deg", "crossover_rad_s", "phase_margin_deg",
+            "helmsman_lead_deg", "tlx_weighted", "handling_rating")
+"""Per-trial quantities summarised per condition."""
+
+CONDITION = ("ship", "sea", "instruments")
+
+HUMAN_LEAD_LIMIT_DEG = 30.0
+"""The phase lead a helmsman can supply, about 30 deg (ch. 2.3.2 and conclusion (2) of
+ch. 2.6; 60 deg at most)."""
+
+
+def instrument_set(instruments) -> str:
+    """A condition's instruments: ``all``, or the names joined by ``+``."""
+    return "all" if set(instruments) == set(INSTRUMENTS) else "+".join(instruments)
+
+
+def trial_rows(analyses) -> pd.DataFrame:
+    """One row per complete, non-practice trial: participant, condition, -theta_c,
+    position in the session, and the measures."""
+    rows = []
+    for a in analyses:
+        if a.spec.practice or a.meta.get("status") not in (None, "complete"):
+            continue
+        d = a.to_dict(arrays=False)
+        rows.append({"participant": d["participant"], "ship": d["ship"], "sea": d["sea"],
+                     "instruments": instrument_set(a.spec.instruments),
+                     "required_lead_deg": -d["theta_c_deg"], "sequence": d["sequence"],
+                     **{m: d.get(m) for m in MEASURES}})
+    frame = pd.DataFrame(rows, columns=["participant", *CONDITION, "required_lead_deg",
+                                        "sequence", *MEASURES])
+    if not frame.empty:
+        frame["position"] = (frame.groupby("participant")["sequence"].rank(method="first")
+                             .astype(int))
+    return frame.astype({m: float for m in MEASURES})
+
+
+def participant_means(rows: pd.DataFrame) -> pd.DataFrame:
+    """Each participant's mean of each measure per condition."""
+    keys = ["participant", *CONDITION, "required_lead_deg"]
+    return rows.groupby(keys, as_index=False)[list(MEASURES)].mean()
+
+
+def _summary(values: np.ndarray) -> dict:
+    v = values[np.isfinite(values)]
+    n = int(v.size)
+    mean = float(v.mean()) if n else float("nan")
+    sd = float(v.std(ddof=1)) if n > 1 else float("nan")
+    half = float(stats.t.ppf(0.975, n - 1) * sd / np.sqrt(n)) if n > 1 else float("nan")
+    return {"n_participants": n, "mean": mean, "sd": sd, "ci_lo": mean - half, "ci_hi": mean + half}
+
+
+def condition_table(means: pd.DataFrame) -> pd.DataFrame:
+    """Per condition and measure: participants, mean, sd and 95 % CI of the mean."""
+    out = []
+    for cond, g in means.groupby([*CONDITION, "required_lead_deg"], sort=False):
+        for m in MEASURES:
+            s = _summary(g[m].to_numpy(float))
+            if s["n_participants"]:
+                out.append(dict(zip([*CONDITION, "required_lead_deg"], cond), measure=m, **s))
+    table = pd.DataFrame(out, columns=[*CONDITION, "required_lead_deg", "measure",
+                                       "n_participants", "mean", "sd", "ci_lo", "ci_hi"])
+    return table.sort_values(["required_lead_deg", "measure"], kind="stable", ignore_index=True)
+
+
+def compare_conditions(means: pd.DataFrame) -> pd.DataFrame:
+    """Per measure, the within-participant comparison of the conditions (Friedman; the
+    Wilcoxon signed-rank test for two), over participants with every condition."""
+    out = []
+    label = means[list(CONDITION)].astype(str).agg(" / ".join, axis=1)
+    for m in MEASURES:
+        wide = means.assign(condition=label).pivot_table(index="participant", columns="condition",
+                                                         values=m, aggfunc="mean")
+        wide = wide.dropna()
+        k, n = wide.shape[1], wide.shape[0]
+        row = {"measure": m, "k_conditions": k, "n_participants": n, "test": None,
+               "statistic": float("nan"), "p_value": float("nan")}
+        if k >= 2 and n >= 2 and np.ptp(wide.to_numpy(), axis=1).any():
+            if k == 2:
+                r = stats.wilcoxon(wide.iloc[:, 0], wide.iloc[:, 1])
+                row.update(test="Wilcoxon signed-rank")
+            else:
+                r = stats.friedmanchisquare(*(wide[c] for c in wide.columns))
+                row.update(test="Friedman")
+            row.update(statistic=float(r.statistic), p_value=float(r.pvalue))
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def describing_function_by_condition(analyses, n_omega: int = 30) -> pd.DataFrame:
+    """Per condition, on a log grid over the frequencies every trial of it reports: the
+    mean gain (dB) and phase (deg) of G_H across participants with their 95 % CI (each
+    participant's trials averaged first)."""
+    per = {}
+    for a in analyses:
+        if a.df is None or a.spec.practice or a.meta.get("status") not in (None, "complete"):
+            continue
+        cond = (a.ship.name, a.spec.sea.name, instrument_set(a.spec.instruments))
+        m = a.df.in_band()
+        if m.sum() >= 2:
+            per.setdefault(cond, []).append((a.spec.participant, a.df.omega[m],
+                                             a.df.gain_db[m], np.degrees(a.df.phase[m])))
+    out = []
+    for cond, trials in per.items():
+        lo = max(t[1][0] for t in trials)
+        hi = min(t[1][-1] for t in trials)
+        if not hi > lo:
+            continue
+        grid = np.geomspace(lo, hi, n_omega)
+        by_person: dict[str, list] = {}
+        for person, w, g, p in trials:
+            by_person.setdefault(person, []).append(
+                (np.interp(np.log(grid), np.log(w), g), np.interp(np.log(grid), np.log(w), p)))
+        gains = np.array([np.mean([t[0] for t in v], axis=0) for v in by_person.values()])
+        phases = np.array([np.mean([t[1] for t in v], axis=0) for v in by_person.values()])
+        for j, w in enumerate(grid):
+            g, p = _summary(gains[:, j]), _summary(phases[:, j])
+            out.append(dict(zip(CONDITION, cond), omega=float(w), n_participants=g["n_participants"],
+                            gain_db=g["mean"], gain_ci_lo=g["ci_lo"], gain_ci_hi=g["ci_hi"],
+                            phase_deg=p["mean"], phase_ci_lo=p["ci_lo"], phase_ci_hi=p["ci_hi"]))
+    return pd.DataFrame(out, columns=[*CONDITION, "omega", "n_participants", "gain_db",
+                                      "gain_ci_lo", "gain_ci_hi", "phase_deg", "phase_ci_lo",
+                                      "phase_ci_hi"])
+
+
+def learning_table(rows: pd.DataFrame, score: str = "rms_heading_deg") -> tuple[pd.DataFrame, dict]:
+    """The score by position in the session (mean and 95 % CI across participants), and
+    its least-squares slope per position with the slope's p-value (a row in the shape
+    of compare_conditions')."""
+    table = pd.DataFrame(
+        [dict(position=int(pos), measure=score, **_summary(g[score].to_numpy(float)))
+         for pos, g in rows.groupby("position")] if not rows.empty else [],
+        columns=["position", "measure", "n_participants", "mean", "sd", "ci_lo", "ci_hi"])
+    ok = rows[["position", score]].dropna() if not rows.empty else rows
+    slope = {"measure": f"{score} against position", "k_conditions": None,
+             "n_participants": int(rows["participant"].nunique()) if not rows.empty else 0,
+             "test": "least-squares slope per trial", "statistic": float("nan"),
+             "p_value": float("nan"), "n_trials": int(len(ok))}
+    if len(ok) >= 3 and ok["position"].nunique() > 1:
+        r = stats.linregress(ok["position"], ok[score])
+        slope.update(statistic=float(r.slope), p_value=float(r.pvalue))
+    return table, slope

@@ -1,0 +1,156 @@
+"""Study-level statistics (issue 17, items 7-8): per condition across participants,
+within-participant comparisons, learning, the tidy CSVs and the study page; and a
+shipped default study that asks the thesis's question."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.helmsman.study_stats import (
+    compare_conditions,
+    condition_table,
+    learning_table,
+    participant_means,
+)
+
+STUDY = """[study]
+name = "stats"
+order_seed = 5
+[defaults]
+sea = "heavy"
+duration_s = 400.0
+run_in_s = 40.0
+[virtual]
+kind = "mcruer"
+remnant_rms_deg = 0.5
+[[block]]
+name = "practice"
+practice = true
+  [[block.trial]]
+  name = "warm-up"
+  ship = "A10-4"
+  duration_s = 60.0
+  run_in_s = 10.0
+[[block]]
+name = "main"
+order = "latin"
+  [[block.trial]]
+  name = "easy"
+  ship = "A10-4"
+  [[block.trial]]
+  name = "hard"
+  ship = "E10-10"
+"""
+
+
+def _frame(values):
+    """Participant x condition rows with one measure (the others empty)."""
+    rows = []
+    for (person, ship, lead), v in values.items():
+        rows.append({"participant": person, "ship": ship, "sea": "heavy", "instruments": "all",
+                     "required_lead_deg": lead, "sequence": 1, "rms_heading_deg": v})
+    frame = pd.DataFrame(rows)
+    for m in ("rms_rudder_deg", "crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg",
+              "tlx_weighted", "handling_rating"):
+        frame[m] = np.nan
+    return frame
+
+
+def test_condition_interval_is_students_t_over_participants():
+    """Values 1, 2, 3, 4 from four participants: mean 2.5, sd sqrt(5/3), half-width
+    t(0.975, 3) sd / 2 = 3.1824 x 1.2910 / 2 = 2.0543 (tables of Student's t)."""
+    f = _frame({(f"P{k}", "A", 6.0): float(k) for k in range(1, 5)})
+    t = condition_table(participant_means(f))
+    r = t[t["measure"] == "rms_heading_deg"].iloc[0]
+    assert r["n_participants"] == 4 and r["mean"] == pytest.approx(2.5)
+    assert r["sd"] == pytest.approx(np.sqrt(5 / 3))
+    assert r["ci_hi"] - r["mean"] == pytest.approx(2.0543, abs=1e-3)
+    assert set(t["measure"]) == {"rms_heading_deg"}          # empty measures are left out
+
+
+def test_each_participant_counts_once_per_condition():
+    f = pd.concat([_frame({("P1", "A", 6.0): 1.0, ("P2", "A", 6.0): 3.0}),
+                   _frame({("P1", "A", 6.0): 1.0}), _frame({("P1", "A", 6.0): 1.0})])
+    r = condition_table(participant_means(f)).iloc[0]
+    assert r["n_participants"] == 2 and r["mean"] == pytest.approx(2.0)
+
+
+def test_friedman_statistic_matches_its_formula():
+    """Four participants who all rank three conditions the same way: rank sums 4, 8, 12,
+    chi^2 = 12 / (n k (k + 1)) sum R^2 - 3 n (k + 1) = 0.25 x 224 - 48 = 8.0."""
+    vals = {}
+    for k in range(4):
+        for j, (ship, lead) in enumerate((("A", 6.0), ("B", 14.0), ("C", 21.0))):
+            vals[(f"P{k}", ship, lead)] = 1.0 + j + 0.1 * k
+    t = compare_conditions(participant_means(_frame(vals)))
+    r = t[t["measure"] == "rms_heading_deg"].iloc[0]
+    assert r["test"] == "Friedman" and r["k_conditions"] == 3 and r["n_participants"] == 4
+    assert r["statistic"] == pytest.approx(8.0)
+    assert pd.isna(t[t["measure"] == "tlx_weighted"].iloc[0]["test"])
+
+
+def test_learning_slope_is_least_squares():
+    f = _frame({(f"P{k}", "A", 6.0): 0.0 for k in range(2)})
+    rows = pd.concat([f.assign(position=p, rms_heading_deg=3.0 - 0.5 * p + 0.01 * i)
+                      for p in (1, 2, 3) for i in range(2)])
+    table, slope = learning_table(rows)
+    assert list(table["position"]) == [1, 2, 3]
+    assert slope["statistic"] == pytest.approx(-0.5, abs=1e-9)
+
+
+def test_study_page_answers_per_condition(tmp_path):
+    """A 3-participant, 2-ship virtual study through batch and analyze --report: the
+    page has the per-condition table, comparisons and figures; the CSVs agree with the
+    trials' own analyze --json figures; practice trials are left out; the mean
+    describing function of each condition is the virtual operator's within 1.5 dB at
+    the crossover region."""
+    from shipdata.ships import load_ship
+    from sim.operator_params import McRuerParams
+
+    (tmp_path / "p.toml").write_text(STUDY)
+    run = [sys.executable, "main.py"]
+    subprocess.run(run + ["batch", "--protocol", str(tmp_path / "p.toml"), "--participants", "3",
+                          "--out", str(tmp_path / "s"), "--workers", "2"], check=True,
+                   capture_output=True)
+    out = subprocess.run(run + ["analyze", str(tmp_path / "s"), "--report", str(tmp_path / "r"),
+                                "--json"], check=True, capture_output=True, text=True)
+    trials = [t for t in json.loads(out.stdout) if t["block"] == "main"]
+    page = (tmp_path / "r" / "index.html").read_text()
+    for needle in ("per condition, across participants", "Friedman", "lead_against_need.png",
+                   "describing_function_by_condition.png", "study_conditions.csv"):
+        assert needle in page, needle
+    table = pd.read_csv(tmp_path / "r" / "study_conditions.csv")
+    for ship in ("A10-4", "E10-10"):
+        mine = [t["rms_heading_deg"] for t in trials if t["ship"] == ship]
+        r = table[(table["ship"] == ship) & (table["measure"] == "rms_heading_deg")].iloc[0]
+        assert r["n_participants"] == 3 == len(mine)
+        assert r["mean"] == pytest.approx(np.mean(mine))
+        assert r["required_lead_deg"] == pytest.approx(-trials[[t["ship"] for t in trials]
+                                                               .index(ship)]["theta_c_deg"])
+    tests = pd.read_csv(tmp_path / "r" / "study_comparisons.csv")
+    assert (tests["test"] == "Wilcoxon signed-rank").any()
+    dfc = pd.read_csv(tmp_path / "r" / "study_describing_function.csv")
+    for ship in ("A10-4", "E10-10"):
+        op = McRuerParams(remnant_rms_rad=0.0).build(load_ship(ship))
+        g = dfc[(dfc["ship"] == ship) & dfc["omega"].between(0.1, 0.3)]
+        true_db = 20 * np.log10(np.abs(op.describing_function(g["omega"].to_numpy())))
+        assert np.max(np.abs(g["gain_db"].to_numpy() - true_db)) < 1.5, ship
+
+
+def test_default_study_spans_the_lead_ships_need():
+    """The shipped default protocol is a small version of the thesis's experiment:
+    several ships from easy to hard (-theta_c from under 10 to about 30 deg), in a
+    counterbalanced order, long enough to identify each (10 minutes)."""
+    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+    from sim.frequency import phase_compensation
+
+    study = load_protocol(DEFAULT_PROTOCOL())
+    main = [s for s in study.trials_for("P001") if not s.practice]
+    need = sorted(-phase_compensation(s.ship).theta_c * 180 / np.pi for s in main)
+    assert len(main) >= 4 and need[0] < 10 and need[-1] >= 28
+    assert all(s.duration_s >= 600 for s in main)
+    firsts = {study.trials_for(f"P00{k}")[1].trial for k in range(1, 5)}
+    assert len(firsts) == 4                       # each participant starts with another ship
