@@ -62,6 +62,30 @@ def test_analyze_json_fields_and_catalogue_scores(study):
     assert f"{main['rms_heading_deg']:.4f}"[:5] in listed.stdout
 
 
+def test_analyze_estimator_options(study):
+    """--method multitaper / fc, --segment-s and --overlap reach the estimate, the JSON
+    says what was used, and impossible settings are a note or a usage error."""
+    trial = study / "virtual-1" / "02-main-A10-10"
+
+    def one(*extra):
+        p = run_cli("analyze", trial, "--json", *extra)
+        assert p.returncode == 0, p.stderr
+        return json.loads(p.stdout)[0]
+    auto = one()
+    assert auto["describing_function_method"] == "welch" and auto["segment_chosen_by"] == "record"
+    assert auto["segment_s"] == pytest.approx(540 / 2.5)
+    mt = one("--method", "multitaper")
+    assert mt["describing_function_method"] == "multitaper" and mt["crossover_rad_s"] > 0
+    fixed = one("--segment-s", "120", "--overlap", "0.5")
+    assert fixed["segment_s"] == 120 and fixed["segment_chosen_by"] == "explicit"
+    assert fixed["estimator_options"]["overlap"] == 0.5 and fixed["n_segments"] == 8
+    assert fixed["lowest_resolvable_rad_s"] == pytest.approx(3 * 2 * np.pi / 120)
+    assert any("multisine" in n for n in one("--method", "fc")["notes"])
+    assert any("longer than the analysed record" in n for n in one("--segment-s", "5000")["notes"])
+    bad = run_cli("analyze", trial, "--overlap", "1.5")
+    assert bad.returncode == 2 and "--overlap" in bad.stderr and "Traceback" not in bad.stderr
+
+
 def test_short_practice_trial_reports_what_is_missing(study):
     p = run_cli("analyze", study / "virtual-1" / "01-practice-practice", "--json")
     r = json.loads(p.stdout)[0]

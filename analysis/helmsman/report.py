@@ -112,10 +112,10 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
     for r, page in zip(rows, trial_pages):
         link = f"<a href='{html.escape(os.path.relpath(page, folder))}'>{_fmt(r['participant'])}</a>"
         cells.append([link] + [r.get(c) for c in cols])
-    return (f"<h2>course-keeping trials ({len(rows)})</h2>"
-            + table(["participant", *cols], cells, raw_first=True)
-            + "<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>"
-            + study_statistics_section(analyses, folder) + extra)
+    return ("<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>"
+            + study_statistics_section(analyses, folder) + extra
+            + f"<h2>course-keeping trials ({len(rows)})</h2>"
+            + table(["participant", *cols], cells, raw_first=True))
 
 
 STUDY_CSV = {"conditions": "study_conditions.csv", "comparisons": "study_comparisons.csv",
@@ -129,10 +129,12 @@ _SHOWN = (("rms_heading_deg", "rms heading (deg)"), ("crossover_rad_s", "crossov
 
 
 def _mean_ci(r) -> str:
+    """``mean [lo, hi]`` to 3 significant digits, the interval in small print."""
     if r is None:
         return "-"
-    ci = "" if r["ci_lo"] != r["ci_lo"] else f" [{_fmt(r['ci_lo'])}, {_fmt(r['ci_hi'])}]"
-    return f"{_fmt(r['mean'])}{ci}"
+    ci = ("" if r["ci_lo"] != r["ci_lo"] else
+          f" <small>[{r['ci_lo']:.3g}, {r['ci_hi']:.3g}]</small>")
+    return f"{r['mean']:.3g}{ci}"
 
 
 def study_statistics_section(analyses, folder: Path) -> str:
@@ -163,17 +165,20 @@ def study_statistics_section(analyses, folder: Path) -> str:
     conds = (table_[["ship", "sea", "instruments", "required_lead_deg"]].drop_duplicates()
              .itertuples(index=False))
     cells, order = [], []
+    present = set(table_["measure"])
+    shown_measures = [(m, label) for m, label in _SHOWN if m in present]
     for c in conds:
         order.append((c.ship, c.sea, c.instruments))
         sel = table_[(table_["ship"] == c.ship) & (table_["sea"] == c.sea)
                      & (table_["instruments"] == c.instruments)]
         by = {r["measure"]: r for _, r in sel.iterrows()}
         n = int(max(r["n_participants"] for r in by.values()))
-        cells.append([c.ship, c.sea, c.instruments.replace("+", " + "), c.required_lead_deg, n]
-                     + [_mean_ci(by.get(m)) for m, _ in _SHOWN])
+        cells.append([html.escape(c.ship), html.escape(c.sea),
+                      html.escape(c.instruments.replace("+", " + ")), c.required_lead_deg, n]
+                     + [_mean_ci(by.get(m)) for m, _ in shown_measures])
     html_ = ("<h2>per condition, across participants (mean [95 % CI])</h2>"
-             + table(["ship", "sea", "instruments", "-theta_c (deg)", "participants",
-                      *(label for _, label in _SHOWN)], cells))
+             + table(["ship", "sea", "instruments", "required lead (deg)", "participants",
+                      *(label for _, label in shown_measures)], cells, raw=True))
     shown = tests[tests["test"].notna()]
     if not shown.empty:
         html_ += ("<p>Conditions compared within participants (Friedman test; Wilcoxon "

@@ -9,8 +9,8 @@ __all__ = ["fmt", "page", "table"]
 
 _CSS = ("body{font-family:sans-serif;max-width:980px;margin:2em auto;color:#222}"
         "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
-        "text-align:right}th{background:#f3f3f3}td.l,th.l{text-align:left}img{max-width:100%}"
-        ".note{color:#8a4b00}")
+        "text-align:right}td{white-space:nowrap}th{background:#f3f3f3}td.l,th.l{text-align:left}img{max-width:100%}"
+        ".note{color:#8a4b00}td small{color:#666}")
 
 
 def fmt(v) -> str:
@@ -28,14 +28,17 @@ def page(title: str, body: str) -> str:
             "</body></html>\n")
 
 
-def table(headers, rows, raw_first: bool = False) -> str:
+def table(headers, rows, raw_first: bool = False, raw: bool = False) -> str:
     """A table; the first cell of each row is left-aligned (and taken as HTML if
-    ``raw_first``)."""
+    ``raw_first``); with ``raw`` every text cell is HTML the caller escaped."""
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
+
+    def cell(v):
+        return v if raw and isinstance(v, str) else fmt(v)
     body = ""
     for r in rows:
         r = list(r)
-        first = r[0] if raw_first else fmt(r[0])
+        first = r[0] if raw_first or raw else fmt(r[0])
         body += (f"<tr><td class='l'>{first}</td>"
-                 + "".join(f"<td>{fmt(v)}</td>" for v in r[1:]) + "</tr>")
+                 + "".join(f"<td>{cell(v)}</td>" for v in r[1:]) + "</tr>")
     return f"<table><tr>{head}</tr>{body}</table>"
