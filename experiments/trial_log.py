@@ -171,10 +171,12 @@ class TrialLogWriter:
             self.meta.update(status="running", start_utc=utc_now(), pid=os.getpid(),
                              host=socket.gethostname(), format_version=FORMAT_VERSION,
                              columns=list(self.columns))
-            write_json_atomic(self.folder / SIDECAR, self.meta)
+            # the header first: a folder with a sidecar always has its samples file,
+            # whenever the writer is killed
             self._fh = open(self.folder / PART, "w", encoding="utf-8", newline="\n")
             self._fh.write(",".join(self.columns) + "\n")
             self._sync()
+            write_json_atomic(self.folder / SIDECAR, self.meta)
         except OSError as exc:
             raise TrialLogError(f"cannot write trial log in {str(self.folder)!r}: {exc}") from None
         if self.background:
@@ -354,13 +356,22 @@ def integrity_problems(frame: pd.DataFrame, meta: dict, status: str) -> list[str
     return out
 
 
+def _no_samples(folder: Path, meta: dict, status: str, warning: str) -> TrialLog:
+    """The log of an unfinished trial whose writer died before any row: no rows."""
+    frame = pd.DataFrame({c: pd.Series(dtype=str if c == "event" else float)
+                          for c in meta["columns"]})
+    return TrialLog(folder, frame, meta, status, [warning], [])
+
+
 def read_trial(folder: Path) -> TrialLog:
     """Read a trial folder into a DataFrame (exact floats) plus its sidecar.
 
     A truncated last line (a crash mid-write) is dropped and reported in
     ``warnings``; a malformed row elsewhere raises TrialLogError naming the file and
     line; rows that contradict the sidecar are listed in ``problems``
-    (:func:`integrity_problems`).
+    (:func:`integrity_problems`). An unfinished trial whose writer died before its
+    first row (logs written before the header came first) reads as no rows, with a
+    warning.
     """
     folder = Path(folder)
     meta = read_sidecar(folder)
@@ -368,8 +379,12 @@ def read_trial(folder: Path) -> TrialLog:
     path = folder / SAMPLES
     if not path.exists():
         path = folder / PART
+    columns = tuple(meta["columns"])
     if not path.exists():
-        raise TrialLogError(f"{folder}: no {SAMPLES} (status {status})")
+        if status == "complete":
+            raise TrialLogError(f"{folder}: no {SAMPLES} (status {status})")
+        return _no_samples(folder, meta, status, f"{folder}: no samples file: the writer "
+                           "stopped before its first row")
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
@@ -382,8 +397,10 @@ def read_trial(folder: Path) -> TrialLog:
         warnings.append(f"{path}: line {len(lines)} is truncated (no end of line); dropped")
         lines.pop()
     if not lines:
-        raise TrialLogError(f"{path}: empty file (no header)")
-    columns = tuple(meta["columns"])
+        if status == "complete":
+            raise TrialLogError(f"{path}: empty file (no header)")
+        return _no_samples(folder, meta, status, f"{path}: empty: the writer stopped before "
+                           "its header")
     header = lines[0].split(",")
     if tuple(header) != columns:
         raise TrialLogError(f"{path}: line 1: the header does not match the sidecar's columns "

@@ -148,3 +148,43 @@ def test_kill_9_keeps_every_sample_older_than_one_second(tmp_path):
     must_have = elapsed - 1.0
     assert t.max() >= must_have - 0.05, (t.max(), elapsed)
     assert np.all(np.diff(t) > 0) and t[0] < 0.1     # nothing missing in between
+
+
+def test_the_samples_file_exists_before_the_sidecar(tmp_path, monkeypatch):
+    """A writer killed at any point of open() never leaves a sidecar without its samples
+    file: the header is on disk when the sidecar is written."""
+    import experiments.trial_log as tl
+
+    seen = []
+    real = tl.write_json_atomic
+
+    def spy(path, data):
+        part = path.parent / PART
+        seen.append(part.exists() and part.read_text().startswith(",".join(COLUMNS)))
+        return real(path, data)
+    monkeypatch.setattr(tl, "write_json_atomic", spy)
+    TrialLogWriter(tmp_path / "t", {"spec": {"trial": "x", "dt": 0.05}}, columns=COLUMNS,
+                   dt=0.05).open()
+    assert seen and seen[0] is True
+
+
+def test_a_writer_killed_before_its_first_row_reads_as_an_empty_unfinished_log(tmp_path):
+    """Sidecar (running, dead writer) and no samples - as a kill between the two files
+    left it before the header came first - or an empty samples file: no rows, status
+    incomplete, a warning; never an error. A complete log without samples is damage."""
+    from experiments.trial_log import write_json_atomic
+
+    meta = {"spec": {"trial": "x", "dt": 0.05}, "status": "running", "pid": 2**22 + 12345,
+            "host": os.uname().nodename, "columns": list(COLUMNS), "format_version": 2}
+    for name, samples in (("none", None), ("empty", "")):
+        folder = tmp_path / name
+        folder.mkdir()
+        write_json_atomic(folder / SIDECAR, meta)
+        if samples is not None:
+            (folder / PART).write_text(samples)
+        log = read_trial(folder)
+        assert log.status == "incomplete" and len(log.frame) == 0
+        assert list(log.frame.columns) == list(COLUMNS) and log.warnings
+    write_json_atomic(tmp_path / "none" / SIDECAR, dict(meta, status="complete"))
+    with pytest.raises(TrialLogError, match="no samples.csv"):
+        read_trial(tmp_path / "none")

@@ -1,0 +1,1 @@
+"""Standard maneuvers judged: the IMO maneuvering criteria and the maneuver figures."""
