@@ -34,6 +34,14 @@ def _skipped(ev, widget) -> bool:
     return False
 
 
+def _heading(surface, title: str, y: float) -> tuple:
+    """The screen's title at ``y`` of its height; returns (w, h, big, mid, small)."""
+    w, h = surface.get_size()
+    big, mid, small = font_sizes(h)
+    text(surface, title, (w / 2, h * y), big, bold=True)
+    return w, h, big, mid, small
+
+
 def _footer(surface, msg: str) -> None:
     w, h = surface.get_size()
     text(surface, msg, (w / 2, h * 0.93), font_sizes(h)[2], COLORS["dim"])
@@ -74,9 +82,7 @@ class ChoiceList:
         return False
 
     def draw(self, surface) -> None:
-        w, h = surface.get_size()
-        big, mid, small = font_sizes(h)
-        text(surface, self.title, (w / 2, h * 0.1), big, bold=True)
+        w, h, big, mid, small = _heading(surface, self.title, 0.1)
         text(surface, self.question, (w / 2, h * 0.21), mid)
         if self.note:
             text(surface, self.note, (w / 2, h * 0.27), small, COLORS["dim"])
@@ -109,9 +115,7 @@ class TextEntry:
         return False
 
     def draw(self, surface) -> None:
-        w, h = surface.get_size()
-        big, mid, small = font_sizes(h)
-        text(surface, self.title, (w / 2, h * 0.1), big, bold=True)
+        w, h, big, mid, small = _heading(surface, self.title, 0.1)
         text(surface, self.question, (w / 2, h * 0.25), mid)
         box = pygame.Rect(int(w * 0.1), int(h * 0.38), int(w * 0.8), int(mid * 1.8))
         pygame.draw.rect(surface, COLORS["panel"], box, border_radius=6)
@@ -158,9 +162,7 @@ class SliderSet:
         return False
 
     def draw(self, surface) -> None:
-        w, h = surface.get_size()
-        big, mid, small = font_sizes(h)
-        text(surface, self.title, (w / 2, h * 0.08), big, bold=True)
+        w, h, big, mid, small = _heading(surface, self.title, 0.08)
         for i, ((key, name, question, lo, hi), bar) in enumerate(
                 zip(self.scales, self._bars(surface.get_size()))):
             color = COLORS["setpoint"] if i == self.cursor else COLORS["white"]

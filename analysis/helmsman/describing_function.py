@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cross_spectra import CrossSpectra, SpectralError, cross_spectra
-from .resolution import FIRST_BIN, Resolution, choose_segment
+from .resolution import FIRST_BIN, Resolution, choose_segment, segment_resolution
 
 __all__ = ["DescribingFunction", "estimate_describing_function", "multisine_describing_function",
            "IdentificationError", "unwrap_from_low", "PRECISE_RELATIVE_RADIUS"]
@@ -216,8 +216,7 @@ def estimate_describing_function(
     if method == "welch":
         try:
             resolution = (choose_segment(n, dt, omega_ship, segment_s) if nperseg is None
-                          else Resolution(int(nperseg), nperseg * dt,
-                                          FIRST_BIN * 2 * np.pi / (nperseg * dt), "explicit"))
+                          else segment_resolution(int(nperseg), dt, "explicit"))
         except ValueError as exc:
             raise IdentificationError(str(exc)) from None
         nperseg = resolution.nperseg

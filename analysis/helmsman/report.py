@@ -4,6 +4,7 @@ of a study page (scores against theta_c, learning curves)."""
 from __future__ import annotations
 
 import html
+import math
 import os
 from pathlib import Path
 
@@ -132,7 +133,7 @@ def _mean_ci(r) -> str:
     """``mean [lo, hi]`` to 3 significant digits, the interval in small print."""
     if r is None:
         return "-"
-    ci = ("" if r["ci_lo"] != r["ci_lo"] else
+    ci = ("" if math.isnan(r["ci_lo"]) else
           f" <small>[{r['ci_lo']:.3g}, {r['ci_hi']:.3g}]</small>")
     return f"{r['mean']:.3g}{ci}"
 

@@ -25,8 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Resolution", "choose_segment", "needed_trial_s", "FIRST_BIN", "SHIP_BIN",
-           "SEGMENTS_PER_RECORD", "CROSSOVER_MARGIN"]
+__all__ = ["Resolution", "choose_segment", "segment_resolution", "needed_trial_s", "FIRST_BIN",
+           "SHIP_BIN", "SEGMENTS_PER_RECORD", "CROSSOVER_MARGIN"]
 
 FIRST_BIN = 3
 """Lowest reported Welch bin (k >= 3)."""
@@ -61,7 +61,8 @@ class Resolution:
                 "lowest_rad_s": self.lowest_rad_s, "chosen_by": self.chosen_by}
 
 
-def _resolution(nperseg: int, dt: float, why: str) -> Resolution:
+def segment_resolution(nperseg: int, dt: float, why: str) -> Resolution:
+    """The Resolution of a Welch segment of ``nperseg`` samples every ``dt`` s."""
     seg = nperseg * dt
     return Resolution(nperseg, seg, FIRST_BIN * 2 * math.pi / seg, why)
 
@@ -81,14 +82,14 @@ def choose_segment(n: int, dt: float, omega_ship: float | None = None,
         if nperseg > n:
             raise ValueError(f"segment {segment_s:g} s is longer than the analysed record "
                              f"({n * dt:g} s)")
-        return _resolution(nperseg, dt, "explicit")
+        return segment_resolution(nperseg, dt, "explicit")
     record = max(16, int(n / SEGMENTS_PER_RECORD), int(MIN_SEGMENT_S / dt))
     record = min(record, n)
     if omega_ship and omega_ship > 0:
         ship = int(math.ceil(SHIP_BIN * 2 * math.pi / omega_ship / dt))
         if ship < record:
-            return _resolution(ship, dt, "ship")
-    return _resolution(record, dt, "record")
+            return segment_resolution(ship, dt, "ship")
+    return segment_resolution(record, dt, "record")
 
 
 def needed_trial_s(omega_c: float, run_in_s: float) -> float:

@@ -45,16 +45,22 @@ def instrument_set(instruments) -> str:
     return "all" if set(instruments) == set(INSTRUMENTS) else "+".join(instruments)
 
 
+def _counted(a) -> bool:
+    """Whether a trial enters the study statistics: complete and not practice."""
+    return not a.spec.practice and a.meta.get("status") in (None, "complete")
+
+
+def _condition(a) -> tuple[str, str, str]:
+    return (a.ship.name, a.spec.sea.name, instrument_set(a.spec.instruments))
+
+
 def trial_rows(analyses) -> pd.DataFrame:
     """One row per complete, non-practice trial: participant, condition, -theta_c,
     position in the session, and the measures."""
     rows = []
-    for a in analyses:
-        if a.spec.practice or a.meta.get("status") not in (None, "complete"):
-            continue
+    for a in filter(_counted, analyses):
         d = a.to_dict(arrays=False)
-        rows.append({"participant": d["participant"], "ship": d["ship"], "sea": d["sea"],
-                     "instruments": instrument_set(a.spec.instruments),
+        rows.append({"participant": d["participant"], **dict(zip(CONDITION, _condition(a))),
                      "required_lead_deg": -d["theta_c_deg"], "sequence": d["sequence"],
                      **{m: d.get(m) for m in MEASURES}})
     frame = pd.DataFrame(rows, columns=["participant", *CONDITION, "required_lead_deg",
@@ -122,13 +128,10 @@ def describing_function_by_condition(analyses, n_omega: int = 30) -> pd.DataFram
     mean gain (dB) and phase (deg) of G_H across participants with their 95 % CI (each
     participant's trials averaged first)."""
     per = {}
-    for a in analyses:
-        if a.df is None or a.spec.practice or a.meta.get("status") not in (None, "complete"):
-            continue
-        cond = (a.ship.name, a.spec.sea.name, instrument_set(a.spec.instruments))
-        m = a.df.in_band()
+    for a in filter(_counted, analyses):
+        m = a.df.in_band() if a.df is not None else np.zeros(0, bool)
         if m.sum() >= 2:
-            per.setdefault(cond, []).append((a.spec.participant, a.df.omega[m],
+            per.setdefault(_condition(a), []).append((a.spec.participant, a.df.omega[m],
                                              a.df.gain_db[m], np.degrees(a.df.phase[m])))
     out = []
     for cond, trials in per.items():
