@@ -18,9 +18,10 @@ class Progress:
         self.t0 = time.monotonic()
         self._draw()
 
-    def advance(self, ok: bool = True) -> None:
-        self.done += 1
-        self.failed += 0 if ok else 1
+    def advance(self, ok: bool = True, n: int = 1) -> None:
+        """``n`` more items finished (all ok, or all failed)."""
+        self.done += n
+        self.failed += 0 if ok else n
         self._draw()
 
     def _draw(self) -> None:

@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 
 from .controllers import ControllerError, McRuerHelmsman, PDAutopilot, PDHelmsman, tune_lead
 from .core import DEFAULT_DT
+from .human_operators import HumanTraits
 from .ship import ShipParams
 from .units import DEG
 
@@ -142,8 +143,8 @@ class McRuerParams(_Params):
                               remnant_omega=self.remnant_omega_radps)
 
 
-OperatorParams = AutopilotParams | PDParams | McRuerParams
-OPERATOR_PARAMS = {c.kind: c for c in (PDParams, McRuerParams, AutopilotParams)}
+OperatorParams = AutopilotParams | PDParams | McRuerParams | HumanTraits
+OPERATOR_PARAMS = {c.kind: c for c in (PDParams, McRuerParams, AutopilotParams, HumanTraits)}
 """The parameter type of each virtual-helmsman kind."""
 
 

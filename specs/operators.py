@@ -1,13 +1,18 @@
 """Virtual helmsmen and the automatic DP controller: from a protocol table (degrees
 at the edge) or a sidecar to sim's typed parameters, once, and back.
 
-Protocol ``[virtual]`` keys: ``kind = pd | mcruer | autopilot``; gains ``Kp``
+Protocol ``[virtual]`` keys: ``kind = pd | mcruer | autopilot | human``; gains ``Kp``
 (rad/rad), time constants ``TD``, ``TL``, ``TI``, ``tau``, ``TN`` (s), the remnant
 ``remnant_rms_deg`` (deg) and ``remnant_omega`` (rad/s), ``margin_deg`` (phase margin
 the tuned gains aim at), and for the autopilot ``weather_adjust = deadband | backlash |
 dualgain``, ``wa_width_deg``, ``wa_low_gain``. Each kind accepts only its own keys.
 ``[virtual_dp]``: ``omega_n`` (rad/s), ``zeta``, ``wind_feedforward``,
 ``wind_filter_s`` (s).
+``kind = human`` (sim.human_operators, human limits): ``style = linear | bangbang |
+bangbang_deadzone``, ``lead_max_deg``, ``margin_deg``, ``tau``, ``TN``,
+``crossover_scale``, ``remnant_rms_deg``, ``remnant_omega``, ``extra_rudder_deg``,
+``deadzone_deg``, ``hysteresis_deg``; what is not given is the population median
+(sim.population).
 
 A sidecar stores the typed fields (SI, exact); sidecars written before that stored
 the protocol table, which is read the same way as a protocol.
@@ -35,6 +40,13 @@ _TABLE_KEYS = {
     "pd": {**_COMMON, "TD": ("TD_s", 1.0), **_REMNANT},
     "mcruer": {**_COMMON, "TL": ("TL_s", 1.0), "TI": ("TI_s", 1.0), "TN": ("TN_s", 1.0),
                **_REMNANT},
+    "human": {"style": ("style", None), "lead_max_deg": ("lead_max_rad", DEG),
+              "margin_deg": ("margin_rad", DEG), "tau": ("tau_s", 1.0), "TN": ("TN_s", 1.0),
+              "crossover_scale": ("crossover_scale", 1.0),
+              "remnant_rms_deg": ("remnant_rms_rad", DEG),
+              "remnant_omega": ("remnant_omega_radps", 1.0),
+              "extra_rudder_deg": ("extra_rudder_rad", DEG), "deadzone_deg": ("deadzone_rad", DEG),
+              "hysteresis_deg": ("hysteresis_rad", DEG)},
     "autopilot": {**_COMMON, "TD": ("TD_s", 1.0), "weather_adjust": ("weather_adjust", None),
                   "wa_width_deg": ("wa_width_rad", DEG), "wa_low_gain": ("wa_low_gain", 1.0)},
 }

@@ -21,7 +21,8 @@ from sim.units import DEG
 
 from ..report.plotting import pyplot, save_figure
 
-__all__ = ["TABLE_4_1", "k_nd_for_width", "ChartGrid", "difficulty_grid", "plot_chart"]
+__all__ = ["TABLE_4_1", "k_nd_for_width", "ChartGrid", "difficulty_grid", "plot_chart",
+           "draw_lead_contours", "LEAD_LEVELS"]
 
 TABLE_4_1 = {"width_deg": (5, 10, 15, 20, 25), "K_nd": (-2.24, -1.30, -0.93, -0.73, -0.60),
              "T1_nd": (-4.48, -2.60, -1.86, -1.45, -1.20)}
@@ -69,14 +70,31 @@ def difficulty_grid(T2_nd: float = 0.35, T3_nd: float = 0.60, TE: float = 2.5,
     return ChartGrid(lv, wd, th, T2_nd, T3_nd, TE)
 
 
-def plot_chart(grid: ChartGrid, path: Path, ships: list[ShipParams] = (), highlight=()) -> Path:
-    fig, ax = pyplot().subplots(figsize=(8, 5.5), dpi=110)
+LEAD_LEVELS = (20, 30, 40)
+"""deg: the chart's contours of the required lead -theta_c (Fig. 2.19)."""
+
+
+def draw_lead_contours(ax, grid: ChartGrid, shade: bool = True) -> None:
+    """The required lead -theta_c of ``grid`` on ``ax`` (log L/V axis): shaded bands
+    below 20, 20-30, 30-40 and above 40 deg, and labelled contour lines."""
     lead = -grid.theta_c_deg
-    cf = ax.contourf(grid.L_over_V, grid.width_deg, lead, levels=[-90, 20, 30, 40, 90],
-                     colors=["#e8f4e8", "#fff3c4", "#ffd9a8", "#f4b6b6"])
-    cs = ax.contour(grid.L_over_V, grid.width_deg, lead, levels=[20, 30, 40], colors="k",
+    if shade:
+        ax.contourf(grid.L_over_V, grid.width_deg, lead, levels=[-90, *LEAD_LEVELS, 90],
+                    colors=["#e8f4e8", "#fff3c4", "#ffd9a8", "#f4b6b6"])
+    cs = ax.contour(grid.L_over_V, grid.width_deg, lead, levels=list(LEAD_LEVELS), colors="k",
                     linewidths=1.2)
     ax.clabel(cs, fmt=lambda v: f"-theta_c = {v:.0f} deg", fontsize=8)
+    ax.set_xscale("log")
+    ticks = [t for t in (2, 3, 5, 10, 20, 30, 50, 80) if grid.L_over_V[0] <= t <= grid.L_over_V[-1]]
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.set_xticks([], minor=True)
+    ax.set_xlabel("L/V (s)")
+    ax.set_ylabel("loop width 2 delta_c (deg)")
+
+
+def plot_chart(grid: ChartGrid, path: Path, ships: list[ShipParams] = (), highlight=()) -> Path:
+    fig, ax = pyplot().subplots(figsize=(8, 5.5), dpi=110)
+    draw_lead_contours(ax, grid)
     labels: dict[tuple, list[str]] = {}
     for s in ships:
         w = loop_width(s.K, s.alpha) / DEG
@@ -87,15 +105,8 @@ def plot_chart(grid: ChartGrid, path: Path, ships: list[ShipParams] = (), highli
     for (x, y), names in labels.items():
         ax.annotate(", ".join(names), (x, y), xytext=(5, 3), textcoords="offset points",
                     fontsize=7)
-    ax.set_xscale("log")
-    ticks = [t for t in (2, 3, 5, 10, 20, 30, 50, 80) if grid.L_over_V[0] <= t <= grid.L_over_V[-1]]
-    ax.set_xticks(ticks, [str(t) for t in ticks])
-    ax.set_xticks([], minor=True)
-    ax.set_xlabel("L/V (s)")
-    ax.set_ylabel("loop width 2 delta_c (deg)")
     ax.set_title(f"Difficulty for a helmsman (Fig. 2.19): T2' = {grid.T2_nd}, T3' = {grid.T3_nd}, "
                  f"TE = {grid.TE} s\nshading: required lead < 20, 20-30, 30-40, > 40 deg "
                  "(o A-series, s D-series)", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    del cf
     return save_figure(fig, path)

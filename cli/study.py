@@ -1,0 +1,123 @@
+"""`study limits`: the allowable limits by simulation (human-limited virtual helmsmen)."""
+
+from __future__ import annotations
+
+import math
+
+from .common import _floats, _print_json, number
+
+__all__ = ["register"]
+
+MAX_CELLS = 200_000
+
+
+def _styles(text: str) -> tuple[str, ...]:
+    from sim.human_operators import STYLES
+
+    styles = tuple(s.strip() for s in text.split(",") if s.strip())
+    bad = [s for s in styles if s not in STYLES]
+    if not styles or bad:
+        raise ValueError(f"--styles must be a comma-separated list from {list(STYLES)}, got {text!r}")
+    return tuple(dict.fromkeys(styles))
+
+
+def _positive_list(text: str, name: str) -> tuple[float, ...]:
+    vals = _floats(text, name)
+    if any(v <= 0 for v in vals):
+        raise ValueError(f"{name} must be numbers > 0, got {text!r}")
+    return tuple(sorted(set(vals)))
+
+
+def cmd_limits(args) -> int:
+    from experiments.limits.runner import LossCriterion
+    from experiments.limits.study import LimitsSpec, run_limits
+    from shipdata.seas import load_sea
+    from shipdata.ships import load_ship
+
+    seas = tuple(load_sea(s.strip()) for s in args.sea.split(",") if s.strip())
+    if not seas:
+        raise ValueError("--sea needs at least one sea state")
+    ships = tuple(load_ship(s.strip()) for s in args.ships.split(",") if s.strip()) if args.ships else ()
+    spec = LimitsSpec(seas=seas, L_over_V=_positive_list(args.L_over_V, "--L-over-V"),
+                      widths_deg=_positive_list(args.widths, "--widths"), ships=ships,
+                      participants=args.participants, styles=_styles(args.styles),
+                      duration_s=args.duration, run_in_s=args.run_in, seed=args.seed,
+                      loss=LossCriterion(args.lost_deg, args.lost_window))
+    if spec.run_in_s >= spec.duration_s:
+        raise ValueError(f"--run-in ({spec.run_in_s:g} s) must be shorter than --duration "
+                         f"({spec.duration_s:g} s)")
+    if spec.loss.window_s > spec.duration_s - spec.run_in_s:
+        raise ValueError(f"--lost-window ({spec.loss.window_s:g} s) is longer than the scored part "
+                         f"of a trial ({spec.duration_s - spec.run_in_s:g} s)")
+    n = len(spec.ship_list()) * len(seas) * len(spec.styles) * spec.participants
+    if n > MAX_CELLS:
+        raise ValueError(f"{n} trials asked for; at most {MAX_CELLS} per run")
+    res = run_limits(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                     log_sample=args.log_sample, progress=not args.json)
+    if args.json:
+        _print_json({"spec": spec.to_dict(), "checks": res.checks, "logged": res.logged,
+                     "figures": [str(p) for p in res.figures]})
+        return 0
+    print(f"{len(res.trials)} virtual trials ({len(res.ships)} ship x sea x style) in {args.out}")
+    for sea in dict.fromkeys(res.ships["sea"]):
+        for style in dict.fromkeys(res.ships["style"]):
+            s = res.ships[(res.ships["sea"] == sea) & (res.ships["style"] == style)]
+            lost = s[s["lost_fraction"] >= 0.5]
+            first = lost["required_lead_deg"].min() if len(lost) else math.nan
+            print(f"  {sea}, {style}: control lost in {s['lost_fraction'].mean() * 100:.0f} % of "
+                  f"trials; half or more lost from {first:.1f} deg of required lead"
+                  if len(lost) else f"  {sea}, {style}: control lost in "
+                  f"{s['lost_fraction'].mean() * 100:.0f} % of trials; no ship lost by half")
+    for c in res.checks:
+        verdict = {True: "holds", False: "does not hold", None: "not enough data"}[c["holds"]]
+        print(f"  [{verdict}] {c['claim']} ({c['figure']})")
+    for r in res.logged:
+        print(f"  logged: {r['key']} {r['status']} ({r['path']})")
+    for p in res.figures:
+        print(f"figure: {p}")
+    print(f"tables: {args.out}/limits_grid.csv, limits_ships.csv, limits_identified.csv, "
+          "limits_checks.json")
+    return 0
+
+
+def register(sub) -> None:
+    st = sub.add_parser("study", help="simulated studies: the allowable limits",
+                        description="Studies run by virtual participants on the batched core.")
+    ssub = st.add_subparsers(dest="study_command", metavar="STUDY", required=True)
+    q = ssub.add_parser(
+        "limits", help="a human-limited population steers a grid of ships",
+        description="A population of human-limited virtual helmsmen (sim.population) steers "
+        "every ship of an (L/V, loop width) grid at the chart's T2' = 0.35, T3' = 0.60, "
+        "TE = 2.5 s (or --ships) in each sea state, on the batched core without per-sample "
+        "logs. Writes the simulated difficulty chart beside Fig. 2.19, the scores against "
+        "theta_c, the CSVs and the checks of the seed's claims.")
+    q.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    q.add_argument("--L-over-V", dest="L_over_V", default="5,10,20,40", metavar="LIST",
+                   help="L/V values (s) of the grid (default 5,10,20,40)")
+    q.add_argument("--widths", default="2,6,10,15,20,25", metavar="LIST",
+                   help="loop widths (deg) of the grid (default 2,6,10,15,20,25)")
+    q.add_argument("--ships", metavar="LIST", help="ship presets instead of the grid (A10-4,...)")
+    q.add_argument("--sea", default="standard", metavar="LIST",
+                   help="sea states (default standard)")
+    q.add_argument("--participants", type=number(int, minimum=1, maximum=1000), default=8,
+                   help="virtual participants per ship (default 8)")
+    q.add_argument("--styles", default="linear,bangbang", metavar="LIST",
+                   help="steering styles: linear, bangbang, bangbang_deadzone (default "
+                   "linear,bangbang)")
+    q.add_argument("--duration", type=number(above=0, maximum=7200, unit="s"), default=600.0,
+                   help="trial length (s, default 600)")
+    q.add_argument("--run-in", type=number(minimum=0, unit="s"), default=30.0,
+                   help="unscored start of each trial (s, default 30)")
+    q.add_argument("--seed", type=number(int, minimum=0), default=1, help="population seed")
+    q.add_argument("--lost-deg", type=number(above=0, maximum=180, unit="deg"), default=15.0,
+                   help="control lost when the running rms heading error exceeds this (default 15)")
+    q.add_argument("--lost-window", type=number(above=0, unit="s"), default=60.0,
+                   help="window of that running rms (s, default 60)")
+    q.add_argument("--workers", type=number(int, minimum=1, maximum=256), default=1,
+                   help="local worker processes (default 1)")
+    q.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")
+    q.add_argument("--log-sample", type=number(int, minimum=0, maximum=1000), default=0,
+                   help="also run this many trials through the trial life cycle with full "
+                   "logs into DIR/trials (default 0)")
+    q.add_argument("--json", action="store_true", help="print JSON")
+    q.set_defaults(func=cmd_limits)

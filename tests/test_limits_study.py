@@ -1,0 +1,174 @@
+"""The allowable limits by simulation (issue 20): human-limited virtual helmsmen, their
+population, the batched study and its checks."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import control
+import numpy as np
+import pytest
+from helpers import run_cli
+
+from experiments.lifecycle import run_trial
+from experiments.limits.grid import chart_ship
+from experiments.limits.runner import Cell, LossCriterion, cell_spec, run_cells
+from experiments.trial_log import read_trial
+from shipdata.seas import load_sea
+from shipdata.ships import load_ship
+from sim.frequency import phase_compensation, plant_response
+from sim.human_operators import HumanTraits, adapt
+from sim.population import draw_traits, population, with_style
+from sim.units import DEG
+from specs.operators import OperatorError, operator_from_table
+
+DT = 0.05
+
+
+def _cell(ship, sea, participant, duration=120.0, run_in=10.0, seed=3):
+    return Cell(ship, sea, participant.id, participant.number, participant.traits, duration,
+                run_in, DT, seed)
+
+
+# ------------------------------------------------------------------ population
+def test_population_is_reproducible_by_seed_and_id():
+    small, large = population(3, seed=5), population(40, seed=5)
+    assert [p.traits for p in small] == [p.traits for p in large[:3]]
+    assert draw_traits(5, 17) == large[16].traits                   # by id, in any order
+    assert population(3, seed=6)[0].traits != small[0].traits      # the seed matters
+    lead = np.array([p.traits.lead_max_rad for p in large]) / DEG
+    assert lead.min() >= 10 and lead.max() <= 60
+    # drawn around the thesis's "about 30 deg"
+    assert 24 < np.median(lead) < 36
+    tau = np.array([p.traits.tau_s for p in large])
+    assert tau.min() >= 0.2 and tau.max() <= 0.6
+
+
+def test_linear_law_gives_the_lead_it_claims_and_crosses_over_at_omega_theta_c():
+    """The adapted G_H's phase at omega_c is the lead it reports (at most lead_max),
+    and python-control finds the loop's gain crossover at omega_c = omega_theta_c."""
+    for name in ("A10-4", "A10-20", "E10-10", "D10-25"):
+        ship = load_ship(name)
+        traits = HumanTraits()                                    # the median person
+        law = adapt(traits, ship, DT)
+        assert law.omega_c == pytest.approx(phase_compensation(ship).omega, rel=1e-12)
+        assert law.lead_rad <= traits.lead_max_rad + 1e-12
+        assert np.angle(law.describing_function(law.omega_c)) == pytest.approx(law.lead_rad, abs=1e-9)
+        w = np.logspace(-3, 1, 4000)
+        loop = control.frd(law.describing_function(w) * plant_response(ship, w), w)
+        _, _, _, _, wcp, _ = control.stability_margins(loop, returnall=False)
+        assert wcp == pytest.approx(law.omega_c, rel=0.01), name
+
+
+def test_lead_is_bounded_by_the_human_maximum():
+    ship = load_ship("D5-25")                                     # needs ~52 deg
+    law = adapt(HumanTraits(lead_max_rad=30 * DEG), ship, DT)
+    assert law.lead_limited and law.lead_rad == pytest.approx(30 * DEG)
+    easy = adapt(HumanTraits(lead_max_rad=30 * DEG), load_ship("A40-10"), DT)
+    assert not easy.lead_limited
+
+
+# ------------------------------------------------------------- batched = alone
+def test_a_cell_in_a_batch_equals_its_logged_trial_to_the_bit(tmp_path):
+    sea = load_sea("standard")
+    people = population(3, seed=3)
+    cells = [_cell(load_ship("A10-10"), sea, people[0]),
+             _cell(chart_ship(10, 15), sea, with_style(people[1], "bangbang")),
+             _cell(load_ship("D5-25"), sea, with_style(people[2], "bangbang_deadzone")),
+             _cell(chart_ship(20, 6), sea, people[2])]
+    result = run_cells(cells, keep=(0, 1, 2))
+    for j in (0, 1, 2):
+        summary = run_trial(cell_spec(cells[j]), tmp_path / "trials")
+        assert summary["status"] == "complete"
+        frame = read_trial(summary["path"]).frame
+        np.testing.assert_array_equal(frame["heading_rad"].to_numpy(), result.histories[j]["psi"])
+        np.testing.assert_array_equal(frame["helm_cmd_rad"].to_numpy(), result.histories[j]["helm"])
+
+
+def test_human_operator_from_a_protocol_table():
+    op = operator_from_table({"kind": "human", "style": "bangbang", "lead_max_deg": 40})
+    assert op.style == "bangbang" and op.lead_max_rad == pytest.approx(40 * DEG)
+    with pytest.raises(OperatorError, match="style must be one of"):
+        operator_from_table({"kind": "human", "style": "wild"})
+    with pytest.raises(OperatorError, match="lead_max must be <= 85"):
+        operator_from_table({"kind": "human", "lead_max_deg": 120})
+
+
+# --------------------------------------------------------------- bang-bang
+def test_bangbang_keeps_a_stable_ship_and_loses_an_unsteerable_one():
+    sea = load_sea("standard")
+    people = [with_style(p, "bangbang") for p in population(4, seed=2)]
+    stable, unsteerable = load_ship("D25-0"), chart_ship(5, 25)       # -theta_c 52 deg
+    cells = [_cell(s, sea, p, duration=600, run_in=30) for s in (stable, unsteerable) for p in people]
+    r = run_cells(cells)
+    assert not r.lost[:4].any() and r.rms_heading_deg[:4].max() < 3.0
+    assert r.lost[4:].all() and r.rms_heading_deg[4:].min() > 15.0
+
+
+def test_loss_criterion_is_the_running_rms():
+    """A trial whose error stays small is kept; raising the window above the trial
+    makes nothing lost; a bad criterion is refused."""
+    sea = load_sea("standard")
+    p = population(1, seed=2)[0]
+    cells = [_cell(chart_ship(5, 25), sea, p, duration=300, run_in=30)]
+    lost = run_cells(cells, LossCriterion(15.0, 60.0))
+    assert lost.lost[0] and lost.max_window_rms_deg[0] > 15
+    assert math.isfinite(lost.time_to_loss_s[0]) and 30 + 60 <= lost.time_to_loss_s[0] <= 300
+    kept = run_cells(cells, LossCriterion(lost.max_window_rms_deg[0] + 1, 60.0))
+    assert not kept.lost[0] and math.isnan(kept.time_to_loss_s[0])
+    with pytest.raises(ValueError, match="loss threshold"):
+        LossCriterion(-1, 60)
+
+
+# ------------------------------------------------------------ identification
+@pytest.mark.slow
+def test_identified_crossover_lies_near_the_least_lag_frequency():
+    """Simulated trials of the median person, identified by (2.6) from their
+    histories, cross over within 15 % of omega_theta_c on several ships."""
+    from experiments.limits.study import identify
+
+    sea = load_sea("heavy-120")
+    median = population(1, seed=1)[0]
+    median = replace(median, traits=HumanTraits(remnant_rms_rad=0.5 * DEG))
+    ships = [load_ship("A10-4"), load_ship("A10-10"), chart_ship(10, 15), chart_ship(5, 6)]
+    cells = [_cell(s, sea, median, duration=1200, run_in=30) for s in ships]
+    r = run_cells(cells, keep=tuple(range(len(cells))))
+    for j, c in enumerate(cells):
+        got = identify(c, r.histories[j])
+        wc, w0 = got["identified_crossover_radps"], got["omega_theta_c_radps"]
+        assert wc is not None and abs(wc / w0 - 1) < 0.15, (c.ship.name, wc, w0)
+
+
+# ---------------------------------------------------------------------- CLI
+def test_study_limits_writes_charts_tables_and_checks(tmp_path):
+    out = tmp_path / "lim"
+    r = run_cli("study", "limits", "--out", str(out), "--L-over-V", "5,20", "--widths", "2,20",
+                "--participants", "2", "--duration", "180", "--log-sample", "1")
+    assert r.returncode == 0, r.stderr
+    for name in ("limits_chart.png", "limits_scores.png", "limits_crossover.png",
+                 "limits_grid.csv", "limits_ships.csv", "limits_checks.json"):
+        assert (out / name).stat().st_size > 0, name
+    import pandas as pd
+
+    grid = pd.read_csv(out / "limits_grid.csv")
+    assert len(grid) == 2 * 2 * 2 * 2                 # ships x styles x participants
+    assert set(grid["loop_width_deg"].round(6)) == {2.0, 20.0}
+    checks = json.loads((out / "limits_checks.json").read_text())
+    assert {c["holds"] for c in checks} <= {True, False, None}
+    assert "[holds]" in r.stdout or "[does not hold]" in r.stdout
+    assert "logged: P001/" in r.stdout
+    assert run_cli("analyze", str(out / "trials")).returncode == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--styles", "wild"], "--styles must be"),
+    (["--duration", "60", "--run-in", "60"], "must be shorter than --duration"),
+    (["--sea", "nowhere"], "nowhere"),
+    (["--widths", "0,5"], "--widths must be numbers > 0"),
+    (["--duration", "100", "--lost-window", "90"], "--lost-window"),
+])
+def test_study_limits_refuses_bad_input(tmp_path, args, message):
+    r = run_cli("study", "limits", "--out", str(tmp_path / "x"), *args)
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
