@@ -1,6 +1,8 @@
-"""`autopilot powerloss | map | oscillation | pid`: autopilot analysis (ch. 3-5)."""
+"""`autopilot powerloss | map | oscillation | sensitivity | pid`: autopilot analysis (ch. 3-5)."""
 
 from __future__ import annotations
+
+import math
 
 from sim.weather_adjust import WEATHER_ADJUST_KINDS
 
@@ -98,6 +100,65 @@ def cmd_autopilot_pid(args) -> int:
     return 0
 
 
+def _f_values(text: str):
+    out = []
+    for v in (t.strip() for t in text.split(",") if t.strip()):
+        if v == "table":
+            out.append(None)
+            continue
+        try:
+            f = float(v)
+        except ValueError:
+            raise ValueError(f"--f must be 'table' or numbers (deg), got {v!r}") from None
+        if not (math.isfinite(f) and f >= 0):
+            raise ValueError(f"--f values must be finite and >= 0 deg, got {v!r}")
+        out.append(f)
+    if not out:
+        raise ValueError("--f needs at least one value")
+    return out
+
+
+def cmd_autopilot_sensitivity(args) -> int:
+    from pathlib import Path
+
+    from analysis.autopilot.sensitivity import (
+        SEED_J_PERCENT,
+        SEED_MARGIN_DEG,
+        calibration_table,
+        sensitivity_rows,
+    )
+    from shipdata.seas import load_sea
+    from shipdata.ships import load_ship
+
+    ships = [load_ship(s.strip()) for s in args.ships.split(",") if s.strip()]
+    seas = [load_sea(s.strip()) for s in args.sea.split(",") if s.strip()]
+    C = _floats(args.C_psi, "--C-psi", maximum=10)
+    f = _f_values(args.f)
+    if len(ships) * len(seas) * len(C) * len(f) > 2000:
+        raise ValueError("at most 2000 ship x sea x C_psi x f combinations per run")
+    rows = sensitivity_rows(ships, seas, C, f, args.kp_max, args.td_max, args.n)
+    table = calibration_table(rows)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows.to_csv(out / "sensitivity_rows.csv", index=False)
+    table.to_csv(out / "sensitivity_table.csv", index=False)
+    if args.json:
+        _print_json({"rows": rows.to_dict("records"), "table": table.to_dict("records")})
+        return 0
+    print(f"seed's finding: optimum phase margin {SEED_MARGIN_DEG[0]:g}-{SEED_MARGIN_DEG[1]:g} deg "
+          f"and minimum J {SEED_J_PERCENT[0]:g}-{SEED_J_PERCENT[1]:g} % (about 1 %)")
+    print(f"{'sea':14s} {'C_psi':>5s} {'f (deg)':>9s}  margin ok  J ok  both   "
+          f"margin at min (deg)  min J (%)")
+    for r in table.itertuples():
+        f_txt = r.f_deg if isinstance(r.f_deg, str) else f"{r.f_deg:g}"
+        print(f"{r.sea:14s} {r.C_psi:5.2f} {f_txt:>9s}  {r.margin_holds:3d}/{r.ships:<3d}    "
+              f"{r.J_holds:2d}/{r.ships:<2d} {r.holds:2d}/{r.ships:<2d}  "
+              f"{r.phase_margin_min_deg:6.1f} - {r.phase_margin_max_deg:5.1f}      "
+              f"{r.J_min_lo_percent:.3f} - {r.J_min_hi_percent:.3f}")
+    print(f"tables: {out / 'sensitivity_rows.csv'}, {out / 'sensitivity_table.csv'}")
+    return 0
+
+
 def register(sub) -> None:
     """Add this module's subcommands to the top-level parser."""
     ap = sub.add_parser("autopilot", help="autopilot power loss, stability maps, Bech PID",
@@ -155,6 +216,25 @@ def register(sub) -> None:
     q.add_argument("--td", default="10,20,50", help="TD values (s), comma-separated")
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_autopilot_oscillation)
+    q = apsub.add_parser(
+        "sensitivity", help="where the optimum phase margin and minimum J hold (stand-ins)",
+        description="The (Kp, TD) map minimum of each ship in each sea for every value of the "
+        "stand-ins: the wave yaw RAO gain C_psi and the equivalent-rudder coefficient f "
+        "('table' = Table 4.2 / the ship's own). Reports where the seed's 'minimum J at a "
+        "phase margin of 10-30 deg, about 1 %' holds.")
+    q.add_argument("--ships", default="E5-10,E10-10,E25-10,E50-10", help="ships (E-series)")
+    q.add_argument("--sea", default="standard,standard-120", help="sea states")
+    q.add_argument("--C-psi", dest="C_psi", default="0,0.05,0.1,0.2,0.3",
+                   help="wave yaw RAO gains (default 0,0.05,0.1,0.2,0.3; 0.3 is the default)")
+    q.add_argument("--f", default="table,0.5,1,2",
+                   help="equivalent-rudder coefficients, deg, or 'table' (default table,0.5,1,2)")
+    q.add_argument("--kp-max", type=number(above=0.05, maximum=100), default=4.0)
+    q.add_argument("--td-max", type=number(above=0, maximum=1000, unit="s"), default=80.0)
+    q.add_argument("--n", type=number(int, minimum=5, maximum=400), default=50,
+                   help="map grid points per axis (default 50)")
+    q.add_argument("--out", default="sensitivity", metavar="DIR", help="folder for the CSVs")
+    q.add_argument("--json", action="store_true", help="print JSON")
+    q.set_defaults(func=cmd_autopilot_sensitivity)
     q = apsub.add_parser("pid", help="phase lead of the Bech PID (Table 4.3)",
                          description="Maximum and minimum phase lead of the Bech PID's derivative "
                          "part over K_CR, (4.22)-(4.24), Table 4.3.")
