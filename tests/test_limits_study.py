@@ -172,3 +172,20 @@ def test_study_limits_writes_charts_tables_and_checks(tmp_path):
 def test_study_limits_refuses_bad_input(tmp_path, args, message):
     r = run_cli("study", "limits", "--out", str(tmp_path / "x"), *args)
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
+
+
+def test_dask_and_local_runs_give_the_same_grid(tmp_path):
+    """The same study on a Dask cluster and in local processes: identical tables."""
+    from dask.distributed import Client, LocalCluster
+
+    from experiments.limits.study import LimitsSpec, run_limits
+
+    spec = LimitsSpec(seas=(load_sea("standard"),), L_over_V=(10.0,), widths_deg=(6.0, 20.0),
+                      participants=2, duration_s=120.0, run_in_s=10.0)
+    local = run_limits(spec, tmp_path / "local", workers=2)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        dask = run_limits(spec, tmp_path / "dask", scheduler=client)
+    for name in ("limits_grid.csv", "limits_identified.csv", "limits_checks.json"):
+        assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "dask" / name).read_bytes()
+    assert len(local.trials) == len(dask.trials) == 8

@@ -34,8 +34,8 @@ def _rho(x, y) -> float:
 
 def worsens_with_lead(ships: pd.DataFrame, style: str = "linear") -> dict:
     rows = []
-    for (sea, lv), g in ships[ships["style"] == style].groupby(["sea", "L_over_V_s"]):
-        rows.append({"sea": sea, "L_over_V_s": float(lv), "n_ships": len(g),
+    for (sea, lv), g in ships[ships["style"] == style].groupby(["sea", "L_over_V_group_s"]):
+        rows.append({"sea": sea, "L_over_V_group_s": float(lv), "n_ships": len(g),
                      "rho_rms_heading": _rho(g["required_lead_deg"], g["rms_heading_deg_median"]),
                      "rho_rms_rudder": _rho(g["required_lead_deg"], g["rms_rudder_deg_median"]),
                      "required_lead_range_deg": [float(g["required_lead_deg"].min()),

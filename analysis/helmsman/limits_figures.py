@@ -27,14 +27,22 @@ def _edges(values: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(e) if log else e
 
 
-def plot_limits_chart(ships: pd.DataFrame, path: Path, sea: str) -> Path:
-    """theta_c chart (left) and the lost fraction of each style on the same plane."""
+def plot_limits_chart(ships: pd.DataFrame, path: Path, sea: str, grid_cells: bool = True) -> Path:
+    """theta_c chart (left) and the lost fraction of each style on the same plane: as
+    grid cells for the chart's ship family, else as one labelled marker per ship (whose
+    own required lead can differ from the family's contours)."""
     s = ships[ships["sea"] == sea]
-    lv = np.sort(s["L_over_V_s"].unique())
+    lv = np.sort(s["L_over_V_group_s"].unique())
     wd = np.sort(s["loop_width_deg"].unique())
     styles = list(dict.fromkeys(s["style"]))
-    x_edges, y_edges = _edges(lv, True), _edges(wd, False)
-    y_edges[0] = max(y_edges[0], 0.25)
+    if grid_cells:
+        x_edges, y_edges = _edges(lv, True), _edges(wd, False)
+        y_edges[0] = max(y_edges[0], 0.25)
+        ticks = list(lv)
+    else:
+        x_edges = np.array([lv.min() / 1.6, lv.max() * 1.6])
+        y_edges = np.array([0.25, wd.max() * 1.15])
+        ticks = [t for t in (2, 3, 5, 10, 20, 30, 50, 80, 120) if x_edges[0] <= t <= x_edges[-1]]
     grid = difficulty_grid(L_over_V=np.logspace(np.log10(x_edges[0]), np.log10(x_edges[-1]), 50),
                            widths=np.linspace(y_edges[0], y_edges[-1], 40))
     plt = pyplot()
@@ -45,13 +53,22 @@ def plot_limits_chart(ships: pd.DataFrame, path: Path, sea: str) -> Path:
                       fontsize=9)
     mesh = None
     for ax, style in zip(axes[1:], styles):
-        t = s[s["style"] == style].pivot(index="loop_width_deg", columns="L_over_V_s",
-                                         values="lost_fraction").reindex(index=wd, columns=lv)
-        mesh = ax.pcolormesh(x_edges, y_edges, t.to_numpy() * 100,
-                             cmap="Reds", vmin=0, vmax=100, shading="flat")
-        for (w, x), v in np.ndenumerate(t.to_numpy()):
-            ax.text(lv[x], wd[w], f"{v * 100:.0f}", ha="center", va="center", fontsize=7,
-                    color="white" if v > 0.6 else "black")
+        st = s[s["style"] == style]
+        if grid_cells:
+            t = st.pivot(index="loop_width_deg", columns="L_over_V_group_s",
+                         values="lost_fraction").reindex(index=wd, columns=lv)
+            mesh = ax.pcolormesh(x_edges, y_edges, t.to_numpy() * 100,
+                                 cmap="Reds", vmin=0, vmax=100, shading="flat")
+            for (w, x), v in np.ndenumerate(t.to_numpy()):
+                ax.text(lv[x], wd[w], f"{v * 100:.0f}", ha="center", va="center", fontsize=7,
+                        color="white" if v > 0.6 else "black")
+        else:
+            mesh = ax.scatter(st["L_over_V_group_s"], st["loop_width_deg"], c=st["lost_fraction"] * 100,
+                              cmap="Reds", vmin=0, vmax=100, s=120, edgecolors="k", zorder=3)
+            for r in st.itertuples():
+                ax.annotate(f"{r.ship}: {r.lost_fraction * 100:.0f} % lost\n"
+                            f"(needs {r.required_lead_deg:.0f} deg)", (r.L_over_V_group_s, r.loop_width_deg),
+                            xytext=(8, -4), textcoords="offset points", fontsize=7)
         draw_lead_contours(ax, grid, shade=False)
         ax.set_title(f"simulated: trials with control lost (%)\n{STYLE_LABEL.get(style, style)}",
                      fontsize=9)
@@ -59,13 +76,14 @@ def plot_limits_chart(ships: pd.DataFrame, path: Path, sea: str) -> Path:
     for ax in axes:
         ax.set_xlim(x_edges[0], x_edges[-1])
         ax.set_ylim(y_edges[0], y_edges[-1])
-        ax.set_xticks(list(lv), [f"{v:g}" for v in lv])
+        ax.set_xticks(ticks, [f"{v:.3g}" for v in ticks])
         ax.set_xticks([], minor=True)
     if mesh is not None:
         fig.colorbar(mesh, ax=list(axes[1:]), label="control lost (% of the population)",
                      shrink=0.9)
-    fig.suptitle(f"Allowable limits by simulation, sea '{sea}' (T2' = 0.35, T3' = 0.60, TE = 2.5 s); "
-                 "lines: required lead 20, 30, 40 deg", fontsize=10)
+    family = "" if grid_cells else " of the chart family; each ship's own need is labelled"
+    fig.suptitle(f"Allowable limits by simulation, sea '{sea}'; lines: required lead 20, 30, 40 deg"
+                 f"{family} (T2' = 0.35, T3' = 0.60, TE = 2.5 s)", fontsize=10)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
@@ -79,9 +97,9 @@ def plot_limits_scores(ships: pd.DataFrame, path: Path, sea: str) -> Path:
     s = ships[ships["sea"] == sea]
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), dpi=110)
-    lvs = np.sort(s["L_over_V_s"].unique())
+    lvs = np.sort(s["L_over_V_group_s"].unique())
     colours = plt.get_cmap("viridis")(np.linspace(0, 0.85, len(lvs)))
-    for (lv, style), g in s.groupby(["L_over_V_s", "style"], sort=False):
+    for (lv, style), g in s.groupby(["L_over_V_group_s", "style"], sort=False):
         g = g.sort_values("required_lead_deg")
         c = colours[int(np.flatnonzero(lvs == lv)[0])]
         x = g["required_lead_deg"]

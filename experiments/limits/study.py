@@ -202,7 +202,10 @@ def summarise_ships(trials: pd.DataFrame) -> pd.DataFrame:
         lambda d: float((d["lead_wanted_deg"] > d["lead_given_deg"] + 1e-9).mean()),
         include_groups=False)
     out["n"] = g.size()
-    return out.reset_index()
+    out = out.reset_index()
+    # ships of one nominal L/V (A10-x, D10-x: 10.00 and 10.02 s) are one row of the chart
+    out.insert(4, "L_over_V_group_s", [float(f"{v:.2g}") for v in out["L_over_V_s"]])
+    return out
 
 
 def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None,
@@ -230,11 +233,11 @@ def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None
     identified.to_csv(out_dir / "limits_identified.csv", index=False)
     (out_dir / "limits_spec.json").write_text(json.dumps(spec.to_dict(), indent=2) + "\n")
     (out_dir / "limits_checks.json").write_text(json.dumps(json_safe(checks), indent=2) + "\n")
-    figures = _figures(ships, checks, out_dir, [s.name for s in spec.seas])
+    figures = _figures(ships, checks, out_dir, [s.name for s in spec.seas], spec.grid)
     return LimitsResult(spec, trials, ships, identified, logged, checks, figures)
 
 
-def _figures(ships, checks, out_dir: Path, seas: list[str]) -> list[Path]:
+def _figures(ships, checks, out_dir: Path, seas: list[str], grid: bool) -> list[Path]:
     from analysis.helmsman.limits_figures import (
         plot_limits_chart,
         plot_limits_crossover,
@@ -244,7 +247,7 @@ def _figures(ships, checks, out_dir: Path, seas: list[str]) -> list[Path]:
     out = []
     for sea in seas:
         suffix = "" if len(seas) == 1 else f"-{sea}"
-        out.append(plot_limits_chart(ships, out_dir / f"limits_chart{suffix}.png", sea))
+        out.append(plot_limits_chart(ships, out_dir / f"limits_chart{suffix}.png", sea, grid))
         out.append(plot_limits_scores(ships, out_dir / f"limits_scores{suffix}.png", sea))
     cross = next((c for c in checks if c["figure"] == "limits_crossover.png"), None)
     if cross is not None:
