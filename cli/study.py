@@ -34,6 +34,10 @@ def cmd_limits(args) -> int:
     from shipdata.seas import load_sea
     from shipdata.ships import load_ship
 
+    from pathlib import Path
+
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out {args.out} is a file; give a folder")
     seas = tuple(load_sea(s.strip()) for s in args.sea.split(",") if s.strip())
     if not seas:
         raise ValueError("--sea needs at least one sea state")

@@ -168,10 +168,18 @@ def test_study_limits_writes_charts_tables_and_checks(tmp_path):
     (["--sea", "nowhere"], "nowhere"),
     (["--widths", "0,5"], "--widths must be numbers > 0"),
     (["--duration", "100", "--lost-window", "90"], "--lost-window"),
+    (["--ships", "NOPE"], "unknown ship 'NOPE'"),
 ])
 def test_study_limits_refuses_bad_input(tmp_path, args, message):
     r = run_cli("study", "limits", "--out", str(tmp_path / "x"), *args)
     assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr
+
+
+def test_study_limits_refuses_a_file_as_out(tmp_path):
+    f = tmp_path / "f"
+    f.write_text("keep me")
+    r = run_cli("study", "limits", "--out", str(f), "--participants", "1")
+    assert r.returncode == 2 and "is a file" in r.stderr and f.read_text() == "keep me"
 
 
 def test_dask_and_local_runs_give_the_same_grid(tmp_path):
