@@ -29,12 +29,12 @@ def _positive_list(text: str, name: str) -> tuple[float, ...]:
 
 
 def cmd_limits(args) -> int:
+    from pathlib import Path
+
     from experiments.limits.runner import LossCriterion
     from experiments.limits.study import LimitsSpec, run_limits
     from shipdata.seas import load_sea
     from shipdata.ships import load_ship
-
-    from pathlib import Path
 
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise ValueError(f"--out {args.out} is a file; give a folder")

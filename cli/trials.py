@@ -16,15 +16,56 @@ def _operator_table(args) -> dict | None:
     return None if not getattr(args, "operator", None) else {"kind": args.operator}
 
 
+def _nmea_options(p, speed_help: str | None) -> None:
+    """--nmea TARGET (several), rates, reference point, and the pace of the run."""
+    p.add_argument("--nmea", action="append", metavar="udp://HOST:PORT", default=[],
+                   help="send NMEA 0183 to this UDP target (repeat for several; a .255 "
+                   "address broadcasts); off by default")
+    p.add_argument("--nmea-heading-hz", type=number(above=0, maximum=50, unit="Hz"), default=10.0,
+                   help="rate of the heading sentences, simulation clock (default 10)")
+    p.add_argument("--nmea-position-hz", type=number(above=0, maximum=50, unit="Hz"), default=1.0,
+                   help="rate of the position sentences (default 1)")
+    p.add_argument("--nmea-origin", metavar="LAT,LON", default=None,
+                   help="reference point of the plan view, deg (default 34.20,132.40)")
+    if speed_help:
+        p.add_argument("--speed", type=number(minimum=0, maximum=1000), default=0.0,
+                       help=speed_help)
+
+
+def _nmea_settings(args, fallback=None):
+    """NMEA settings from the command line, else ``fallback`` (a protocol's [nmea])."""
+    from experiments.nmea import DEFAULT_ORIGIN, settings_from
+
+    if not args.nmea:
+        return fallback
+    origin = DEFAULT_ORIGIN
+    if args.nmea_origin:
+        try:
+            origin = tuple(float(v) for v in args.nmea_origin.split(","))
+        except ValueError:
+            origin = ()
+        if len(origin) != 2:
+            raise ValueError(f"--nmea-origin must be LAT,LON in degrees, got {args.nmea_origin!r}")
+    return settings_from(args.nmea, args.nmea_heading_hz, args.nmea_position_hz, origin)
+
+
+def _print_nmea(r: dict) -> None:
+    n = r.get("nmea")
+    if n:
+        print(f"  NMEA to {', '.join(n['targets'])}: {n['sent']} sentences sent, {n['dropped']} "
+              f"dropped (send buffer full), {n['errors']} failed"
+              + (f" (last: {n['last_error']})" if n["errors"] else ""))
+
+
 def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
-                       wait_s: float = 0.0) -> int:
+                       wait_s: float = 0.0, nmea=None, speed: float = 0.0) -> int:
     """Run ``specs`` one after another into ``out``; a trial another process is
     writing is reported busy and the others go on (exit 1 at the end)."""
     from experiments.lifecycle import run_trial
 
     results = []
     for s in specs:
-        r = run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s)
+        r = run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea, speed=speed)
         results.append(r)
         if not as_json:
             if r["status"] == "busy":
@@ -32,6 +73,7 @@ def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
             else:
                 state = "already complete, skipped" if r["skipped"] else f"{r['n_samples']} samples"
                 print(f"{s.summary()}\n  -> {r['path']} ({state})")
+                _print_nmea(r)
             _warn(r.get("warnings", []))
     if as_json:
         _print_json(results)
@@ -60,11 +102,22 @@ def cmd_simulate(args) -> int:
         specs = [single_trial_spec(args.ship, args.sea, args.duration,
                                    0 if args.seed is None else args.seed, args.participant,
                                    args.operator)]
-    return simulate_and_print(specs, args.out, args.json, args.rerun_changed, args.wait)
+    return simulate_and_print(specs, args.out, args.json, args.rerun_changed, args.wait,
+                              nmea=_nmea_settings(args), speed=args.speed)
 
 
 def cmd_replay(args) -> int:
     from experiments.replay import replay_log
+
+    nmea = _nmea_settings(args)
+    if nmea is not None:
+        from experiments.nmea import stream_log
+        from experiments.trial_log import read_trial
+
+        report = stream_log(read_trial(args.logdir), nmea, args.speed)
+        _print_nmea({"nmea": report})
+        if not (args.check or args.out or args.ship or args.allocator):
+            return 0
 
     res = replay_log(args.logdir, out_dir=args.out, ship=_ship(args.ship),
                      allocator=args.allocator, sector=args.sector)
@@ -196,7 +249,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def run_station(protocol, participant, out, size="1280x800", fullscreen=False, device=None,
-                calibrate=False, dp_axes=None) -> int:
+                calibrate=False, dp_axes=None, display=0, nmea=None) -> int:
     """Open the pygame station on a protocol (the `trial` command and `run` with a display)."""
     from pathlib import Path
 
@@ -211,10 +264,11 @@ def run_station(protocol, participant, out, size="1280x800", fullscreen=False, d
 
     results = run_session(study, Path(out or f"runs/{study.name}"), participant=participant,
                           size=_size(size), fullscreen=fullscreen, device=device,
-                          calibrate=calibrate, dp_axes=axes)
+                          calibrate=calibrate, dp_axes=axes, display=display, nmea=nmea)
     for r in results:
         print(f"{r['trial']}: {r['status']}, {r['score_label']}, {r['late_frames']} late frames "
               f"-> {r['path']}")
+        _print_nmea(r)
     return 0
 
 
@@ -234,7 +288,8 @@ def cmd_trial(args) -> int:
         print(f"{len(paths)} screenshots in {args.screenshots}")
         return 0
     return run_station(args.protocol, args.participant, args.out, args.size, args.fullscreen,
-                       args.device, args.calibrate, getattr(args, "dp_axes", None))
+                       args.device, args.calibrate, getattr(args, "dp_axes", None),
+                       display=args.display, nmea=_nmea_settings(args))
 
 
 def cmd_run(args) -> int:
@@ -289,6 +344,7 @@ def register(sub) -> None:
     m.add_argument("--seed", type=number(int, minimum=0), default=None, help="disturbance seed")
     m.add_argument("--participant", default="virtual-1", help="participant id")
     m.add_argument("--out", required=True, metavar="DIR", help="study folder for the logs")
+    _nmea_options(m, "run at this many times real time (default 0: as fast as possible)")
     _resume_options(m)
     m.add_argument("--json", action="store_true", help="print JSON")
     m.set_defaults(func=cmd_simulate)
@@ -308,6 +364,8 @@ def register(sub) -> None:
     rp.add_argument("--sector", type=number(minimum=0, maximum=90, unit="deg"), metavar="DEG",
                     help="DP logs: sector half-width for --allocator (0..90 deg)")
     rp.add_argument("--out", metavar="DIR", help="also write the replayed trial into this study folder")
+    _nmea_options(rp, "with --nmea: send the recorded rows at this many times real time "
+                  "(default 0: as fast as possible; 1 = as recorded)")
     rp.add_argument("--json", action="store_true", help="print JSON")
     rp.set_defaults(func=cmd_replay)
 
@@ -349,6 +407,10 @@ def register(sub) -> None:
     tr.add_argument("--out", metavar="DIR", help="study folder (default runs/STUDY)")
     tr.add_argument("--screenshots", metavar="DIR",
                     help="render every screen to PNG at 1024x768 and 1920x1080 and exit")
+    tr.add_argument("--display", type=number(int, minimum=0, maximum=15), default=0,
+                    help="put the station on this monitor (SDL display index, default 0), "
+                    "windowed or with --fullscreen")
+    _nmea_options(tr, None)
     tr.set_defaults(func=cmd_trial)
     t = sub.add_parser("trials", help="the trial catalogue of a study folder",
                        description="Query a study folder's trial catalogue.")

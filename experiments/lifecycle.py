@@ -23,6 +23,7 @@ operator.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +31,7 @@ from . import kinds
 from .attempts import next_attempt_folder
 from .catalogue import Catalogue, CatalogueError
 from .locks import LockBusy, TrialLock
+from .nmea import attach, pace
 from .trial_log import (
     SIDECAR,
     TrialLogError,
@@ -277,12 +279,15 @@ class TrialLifecycle:
 
 
 def run_trial(spec, study_dir: Path, helm=None, rerun_changed: bool = False,
-              wait_s: float = 0.0) -> dict:
+              wait_s: float = 0.0, nmea=None, speed: float = 0.0) -> dict:
     """Run ``spec`` headless with ``helm`` (default: its virtual operator) into
     ``study_dir`` through the life cycle, and return a summary dict: ``status``
     complete (``skipped`` True if it already was), or ``busy`` (another process is
     writing it) with ``error``; ``warnings`` when the catalogue could not be written.
-    SpecChanged propagates (the caller decides)."""
+    SpecChanged propagates (the caller decides). ``nmea`` (experiments.nmea settings)
+    sends the rows as NMEA while the trial runs (``nmea`` in the summary: what was sent
+    and what failed); ``speed`` > 0 paces the trial at that many times real time."""
+
     life = TrialLifecycle(study_dir, rerun_changed, wait_s)
     folder = life.folder(spec)
     base = {"key": spec.key, "path": str(folder)}
@@ -297,12 +302,21 @@ def run_trial(spec, study_dir: Path, helm=None, rerun_changed: bool = False,
     except BaseException:
         claim.release()
         raise
+    feed = attach(session, nmea)
+    t0 = time.monotonic()
     try:
         while not session.done:
+            pace(session.k, spec.dt, speed, t0)
             session.step()
     except BaseException as exc:
         life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
         raise
+    finally:
+        if feed is not None:
+            feed.close()
     meta = life.finish(claim, session, "complete")
-    return {**base, "status": "complete", "skipped": False, "moved_aside": claim.moved_aside,
-            "n_samples": meta["n_samples"], "warnings": life.warnings}
+    out = {**base, "status": "complete", "skipped": False, "moved_aside": claim.moved_aside,
+           "n_samples": meta["n_samples"], "warnings": life.warnings}
+    if feed is not None:
+        out["nmea"] = feed.report()
+    return out

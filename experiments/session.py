@@ -37,6 +37,8 @@ class LoggedSession:
     def __init__(self, spec, folder: Path | None, helm, helm_info: dict | None,
                  extra_meta: dict | None, columns: tuple[str, ...]):
         self.spec, self.helm, self.k = spec, helm, 0
+        self.columns = columns
+        self.listeners: list = []      # called with every logged row (NMEA output)
         self.meta = {
             "key": spec.key, "kind": spec.kind, "spec": spec.to_dict(),
             "helm": helm_info if helm_info is not None else getattr(helm, "params", dict)(),
@@ -72,6 +74,8 @@ class LoggedSession:
     def _log(self, row) -> None:
         if self.writer is not None:
             self.writer.write_row(row)
+        for listener in self.listeners:
+            listener(row)
 
     def finish(self, status: str = "complete", **extra) -> dict:
         if self.writer is None:

@@ -16,7 +16,10 @@ Keys (all optional):
 - ``participant_form`` (``[]``): asked once per participant before the instructions,
   any of ``"age_band"``, ``"sea_experience"``, ``"handedness"``, ``"note"``; every item may
   be skipped; the answers are stored per participant (``PARTICIPANT/participant.json``),
-  not in trial logs.
+  not in trial logs;
+- ``nmea`` (``[]``): NMEA 0183 targets ``"udp://HOST:PORT"`` the station sends to while a
+  trial runs (experiments.nmea), with ``nmea_heading_hz`` (10), ``nmea_position_hz`` (1)
+  and ``nmea_origin`` (``[34.20, 132.40]``, deg); ``trial --nmea`` overrides them.
 """
 
 from __future__ import annotations
@@ -44,6 +47,17 @@ class StationSettings:
     questionnaires: tuple[str, ...] = ()
     tlx_pairwise: bool = False
     participant_form: tuple[str, ...] = ()
+    nmea: tuple[str, ...] = ()
+    nmea_heading_hz: float = 10.0
+    nmea_position_hz: float = 1.0
+    nmea_origin: tuple[float, float] = (34.20, 132.40)
+
+    def nmea_settings(self):
+        """experiments.nmea settings of this station, or None (no targets)."""
+        from .nmea import settings_from
+
+        return settings_from(self.nmea, self.nmea_heading_hz, self.nmea_position_hz,
+                             self.nmea_origin)
 
     def plays(self, cue: str) -> bool:
         """Whether the cue ``countdown | start_end | course_change | gear_hum`` sounds."""
@@ -62,7 +76,8 @@ def parse_station(table: dict | None, where: str) -> StationSettings:
     """The typed settings of a ``[station]`` table (ProtocolError naming the key)."""
     t = dict(table or {})
     keys = {"rot_scale_degpm", "course_change_warning_s", "questionnaires", "tlx_pairwise",
-            "participant_form", *_SOUNDS}
+            "participant_form", "nmea", "nmea_heading_hz", "nmea_position_hz", "nmea_origin",
+            *_SOUNDS}
     unknown_keys(where, t, keys)
     out = {}
     if "rot_scale_degpm" in t:
@@ -82,4 +97,30 @@ def parse_station(table: dict | None, where: str) -> StationSettings:
     if "participant_form" in t:
         out["participant_form"] = _names(where, "participant_form", t["participant_form"],
                                          FORM_ITEMS)
+    if "nmea" in t:
+        from .nmea.output import parse_target
+
+        if not isinstance(t["nmea"], list) or not all(isinstance(v, str) for v in t["nmea"]):
+            raise ProtocolError(f"{where}: nmea must be a list of \"udp://HOST:PORT\" strings, "
+                                f"got {t['nmea']!r}")
+        for v in t["nmea"]:
+            try:
+                parse_target(v)
+            except ValueError as exc:
+                raise ProtocolError(f"{where}: {exc}") from None
+        out["nmea"] = tuple(t["nmea"])
+    for k in ("nmea_heading_hz", "nmea_position_hz"):
+        if k in t:
+            v = number(where, k, t[k], minimum=0, strict=True)
+            if v > 50:
+                raise ProtocolError(f"{where}: {k} must be at most 50 Hz, got {v!r}")
+            out[k] = float(v)
+    if "nmea_origin" in t:
+        o = t["nmea_origin"]
+        if not (isinstance(o, list) and len(o) == 2 and all(isinstance(v, (int, float)) and
+                                                             not isinstance(v, bool) for v in o)
+                and -85 <= o[0] <= 85 and -180 <= o[1] <= 180):
+            raise ProtocolError(f"{where}: nmea_origin must be [lat, lon] in degrees "
+                                f"(|lat| <= 85), got {o!r}")
+        out["nmea_origin"] = (float(o[0]), float(o[1]))
     return StationSettings(**out)

@@ -52,6 +52,7 @@ import pygame
 
 from experiments import kinds
 from experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
+from experiments.nmea import attach as attach_nmea
 from experiments.participants import save_participant
 
 from .clock import FixedStepClock
@@ -169,7 +170,7 @@ class Station:
                  size=(1280, 800), fullscreen: bool = False, device: int | None = None,
                  clock=time.monotonic, script=None, fps: float | None = 60.0,
                  calibration_path: Path | None = None, dp_axes=None,
-                 rerun_changed: bool = False):
+                 rerun_changed: bool = False, display: int = 0, nmea=None):
         self.study = study
         self.settings = study.station
         self.out_dir = Path(out_dir)
@@ -187,7 +188,16 @@ class Station:
         check_display()
         pygame.font.init()
         pygame.joystick.init()
-        self.screen = pygame.display.set_mode((0, 0) if fullscreen else size, flags)
+        n_displays = pygame.display.get_num_displays()
+        if not (isinstance(display, int) and 0 <= display < n_displays):
+            pygame.display.quit()
+            raise DisplayError(f"--display {display!r}: this machine has {n_displays} display(s), "
+                               f"numbered 0 to {n_displays - 1}")
+        if fullscreen:
+            size = pygame.display.get_desktop_sizes()[display]
+        self.screen = pygame.display.set_mode(size, flags, display=display)
+        self.nmea = nmea if nmea is not None else self.settings.nmea_settings()
+        self._feed = None
         pygame.display.set_caption(f"Helm station - {study.name}")
         self.sounds = Sounds(self.settings)
         self.state = State.PARTICIPANT
@@ -349,6 +359,7 @@ class Station:
             self._next_screen()
             return
         self.view.on_open(self.session)
+        self._feed = attach_nmea(self.session, self.nmea)
         self.fsclock = FixedStepClock(self.spec.dt, target_fps=self.fps or 60.0)
         self._sq_err = [0.0, 0]
         self._max_lag = 0.0
@@ -374,6 +385,10 @@ class Station:
                              "score_label": self.view.result_label.format(rms),
                              "path": str(session.folder), "pause_total_s": pause_total,
                              **stats})
+        if self._feed is not None:
+            self._feed.close()
+            self.results[-1]["nmea"] = self._feed.report()
+            self._feed = None
         self.sounds.hum(0.0)
         self.sounds.play("end")
         self.session = None
@@ -765,13 +780,15 @@ class Station:
 
 def run_session(study, out_dir: Path, participant: str | None = None, size=(1280, 800),
                 fullscreen: bool = False, device: int | None = None, calibrate: bool = False,
-                dp_axes=None, rerun_changed: bool = False) -> list[dict]:
+                dp_axes=None, rerun_changed: bool = False, display: int = 0,
+                nmea=None) -> list[dict]:
     """Open the station window, calibrate the joystick first if asked, run one
     participant's session and close the window; returns the per-trial results."""
     from .input.calibration import calibrate as calibration_screen
 
     station = Station(study, out_dir, participant=participant, size=size, dp_axes=dp_axes,
-                      fullscreen=fullscreen, device=device, rerun_changed=rerun_changed)
+                      fullscreen=fullscreen, device=device, rerun_changed=rerun_changed,
+                      display=display, nmea=nmea)
     try:
         if calibrate:
             joy = open_joystick(device)

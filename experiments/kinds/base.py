@@ -132,6 +132,11 @@ class TrialKind:
         """This kind's HTML section of the study page."""
         return ""
 
+    def nmea_feed(self, spec, columns: tuple[str, ...], settings):
+        """The experiments.nmea feed that turns this kind's log rows into NMEA
+        sentences, or None when the kind sends none."""
+        return None
+
     def catalogue_fields(self, spec) -> dict:
         """``ship``, ``sea`` and ``allocator`` of the catalogue row (None if none)."""
         return {"ship": None, "sea": None, "allocator": None}

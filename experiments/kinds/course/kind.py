@@ -175,6 +175,11 @@ class CourseKind(TrialKind):
 
         return course_study_section(analyses, pages, folder)
 
+    def nmea_feed(self, spec, columns, settings):
+        from ...nmea.feeds import CourseFeed
+
+        return CourseFeed(columns, spec, settings)
+
     def catalogue_fields(self, spec: TrialSpec) -> dict:
         return {"ship": spec.ship.name, "sea": spec.sea.name, "allocator": None}
 

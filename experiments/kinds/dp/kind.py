@@ -159,6 +159,11 @@ class DPKind(TrialKind):
 
         return dp_study_section(analyses, pages, folder)
 
+    def nmea_feed(self, spec, columns, settings):
+        from ...nmea.feeds import DPFeed
+
+        return DPFeed(columns, spec, settings)
+
     def catalogue_fields(self, spec: DPTrialSpec) -> dict:
         return {"ship": spec.vessel.name, "sea": spec.weather.name,
                 "allocator": spec.allocator_label}

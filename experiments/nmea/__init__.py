@@ -1,0 +1,65 @@
+"""NMEA 0183 output over UDP (IEC 61162-1): sentences, targets, the per-kind feeds, and
+attaching a feed to a session or streaming a recorded log."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from .feeds import DEFAULT_ORIGIN, NmeaSettings
+from .output import parse_target
+
+__all__ = ["NmeaSettings", "settings_from", "attach", "stream_log", "DEFAULT_ORIGIN"]
+
+
+def settings_from(targets, heading_hz: float = 10.0, position_hz: float = 1.0,
+                  origin=DEFAULT_ORIGIN) -> NmeaSettings | None:
+    """Settings from target texts (None when there are none: NMEA is off)."""
+    if not targets:
+        return None
+    return NmeaSettings(tuple(parse_target(t) for t in targets), float(heading_hz),
+                        float(position_hz), tuple(float(v) for v in origin))
+
+
+def attach(session, settings: NmeaSettings | None):
+    """Send ``session``'s rows as NMEA while it runs; returns the feed (or None)."""
+    if settings is None:
+        return None
+    from experiments import kinds
+
+    feed = kinds.kind_of(session.spec).nmea_feed(session.spec, session.columns, settings)
+    if feed is not None:
+        session.listeners.append(feed)
+    return feed
+
+
+def stream_log(log, settings: NmeaSettings, speed: float = 1.0) -> dict:
+    """Send a recorded trial's rows as NMEA, ``speed`` times real time (0 = as fast as
+    possible); returns the sender's report."""
+    from experiments import kinds
+    from experiments.kinds import spec_from_meta
+
+    spec = spec_from_meta(log.meta)
+    frame = log.frame
+    feed = kinds.kind_of(spec).nmea_feed(spec, tuple(frame.columns), settings)
+    if feed is None:
+        raise ValueError(f"trials of kind {spec.kind!r} send no NMEA")
+    t0 = time.monotonic()
+    try:
+        for row in frame.itertuples(index=False, name=None):
+            if speed > 0:
+                wait = row[0] / speed - (time.monotonic() - t0)
+                if wait > 0:
+                    time.sleep(wait)
+            feed(row)
+    finally:
+        feed.close()
+    return feed.report()
+
+
+def pace(k: int, dt: float, speed: float, t0: float) -> None:
+    """Sleep until step ``k`` is due at ``speed`` x real time from ``t0`` (monotonic)."""
+    if speed > 0 and math.isfinite(speed):
+        wait = k * dt / speed - (time.monotonic() - t0)
+        if wait > 0:
+            time.sleep(wait)

@@ -1,0 +1,92 @@
+"""Sending NMEA sentences over UDP without ever blocking the simulation.
+
+Targets are ``udp://HOST:PORT`` (several allowed); a broadcast address
+(``udp://255.255.255.255:10110``, or any HOST ending in ``.255``) switches
+SO_BROADCAST on. The sockets are non-blocking and unconnected: a full send buffer,
+an unreachable host or a closed port is counted (``dropped``, ``errors``) and
+reported at the end, never raised into the trial.
+"""
+
+from __future__ import annotations
+
+import errno
+import socket
+from dataclasses import dataclass, field
+from urllib.parse import urlsplit
+
+__all__ = ["NmeaTarget", "parse_target", "UdpSender"]
+
+
+@dataclass(frozen=True)
+class NmeaTarget:
+    host: str
+    port: int
+
+    @property
+    def broadcast(self) -> bool:
+        return self.host == "<broadcast>" or self.host.endswith(".255")
+
+    def __str__(self) -> str:
+        return f"udp://{self.host}:{self.port}"
+
+
+def parse_target(text: str) -> NmeaTarget:
+    """``udp://HOST:PORT`` to a target; anything else is refused with the rule."""
+    parts = urlsplit(text.strip())
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme != "udp" or not parts.hostname or port is None or not 0 < port < 65536 \
+            or parts.path not in ("", "/"):
+        raise ValueError(f"NMEA target must be udp://HOST:PORT (port 1-65535), got {text!r}")
+    return NmeaTarget(parts.hostname, port)
+
+
+@dataclass
+class UdpSender:
+    """One non-blocking UDP socket per target; ``send(text)`` to all of them."""
+
+    targets: list[NmeaTarget]
+    sent: int = 0
+    dropped: int = 0
+    errors: int = 0
+    last_error: str = ""
+    _socks: list = field(default_factory=list, repr=False)
+
+    def __post_init__(self):
+        for t in self.targets:
+            try:                        # resolve once: a name lookup per send could block
+                addr = (socket.gethostbyname(t.host) if t.host != "<broadcast>" else t.host, t.port)
+            except OSError as exc:
+                addr = None
+                self.last_error = f"{t}: cannot resolve the host ({exc})"
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.setblocking(False)
+            if t.broadcast:
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+            self._socks.append((s, t, addr))
+
+    def send(self, text: str) -> None:
+        data = text.encode("ascii")
+        for s, t, addr in self._socks:
+            if addr is None:
+                self.errors += 1
+                continue
+            try:
+                s.sendto(data, addr)
+                self.sent += 1
+            except BlockingIOError:
+                self.dropped += 1
+            except OSError as exc:       # unreachable, refused (ICMP), unknown host
+                self.errors += 1
+                self.last_error = f"{t}: {errno.errorcode.get(exc.errno, '')} {exc.strerror or exc}"
+
+    def close(self) -> None:
+        for s, _, _ in self._socks:
+            s.close()
+        self._socks = []
+
+    def report(self) -> dict:
+        return {"targets": [str(t) for t in self.targets], "sent": self.sent,
+                "dropped": self.dropped, "errors": self.errors, "last_error": self.last_error}

@@ -1,0 +1,237 @@
+"""NMEA 0183 output (issue 19): sentences, checksums, limits, and what a receiver on a
+loopback socket gets during a trial, checked against the trial's own log."""
+
+from __future__ import annotations
+
+import math
+import socket
+import threading
+import time
+from datetime import datetime, timezone
+from functools import reduce
+
+import numpy as np
+import pynmea2
+import pytest
+from helpers import run_cli, write_protocol
+
+from experiments.adhoc import single_trial_spec
+from experiments.lifecycle import run_trial
+from experiments.nmea import sentences as s
+from experiments.nmea import settings_from
+from experiments.nmea.geo import plan_to_latlon, radii
+from experiments.nmea.output import parse_target
+from experiments.protocol import ProtocolError, load_protocol
+from experiments.trial_log import read_trial
+
+EPOCH = datetime(2026, 12, 14, 10, 0, 0, tzinfo=timezone.utc)
+
+
+def _checked(line: str) -> list[str]:
+    """Fields of a sentence after verifying its frame and checksum by hand."""
+    assert line.startswith("$") and "*" in line
+    body, cs = line[1:].split("*")
+    assert int(cs, 16) == reduce(lambda a, c: a ^ ord(c), body, 0)
+    return body.split(",")
+
+
+ALL = [s.hdt("HE", 359.97), s.rot("TI", -725.4), s.rsa("II", -35.0),
+       s.htd("AG", commanded_rudder_deg=-35.0, course_deg=359.99, heading_deg=359.99,
+             rudder_limit_deg=35.0, off_heading_limit_deg=10.0, rudder_at_limit=True,
+             off_heading=True),
+       s.gga("GP", EPOCH, 86399.99, -84.99999, -179.99999),
+       s.rmc("GP", EPOCH, 12.3, 84.9, 179.9, 99.0, 359.99), s.gll("GP", EPOCH, 1.0, 0.0, 0.0),
+       s.vhw("VW", 359.99, 40.0), s.mwv("WI", 359.99, 99.9), s.trd("II", 12, 100.0, 359.99)]
+
+
+@pytest.mark.parametrize("line", ALL, ids=[x[3:6] for x in ALL])
+def test_every_sentence_is_framed_checksummed_and_short_enough(line):
+    assert line.endswith("\r\n") and len(line) <= s.MAX_CHARS
+    fields = _checked(line.strip())
+    assert len(fields[0]) == 5 and fields[0][:2].isupper()
+    if fields[0][2:] not in ("HTD", "TRD"):            # pynmea2 knows the others
+        pynmea2.parse(line.strip(), check=True)
+
+
+def test_fields_read_back_with_pynmea2():
+    assert float(pynmea2.parse(s.hdt("HE", 359.97).strip()).heading) == 0.0   # wraps
+    r = pynmea2.parse(s.rot("TI", -12.34).strip())
+    assert float(r.rate_of_turn) == -12.3 and r.status == "A"
+    g = pynmea2.parse(s.gga("GP", EPOCH, 12.34, 34.2, -132.4).strip())
+    assert g.latitude == pytest.approx(34.2, abs=1e-7) and g.longitude == pytest.approx(-132.4, abs=1e-7)
+    assert g.timestamp.strftime("%H%M%S.%f") == "100012.340000"
+    m = pynmea2.parse(s.rmc("GP", EPOCH, 3600.0, 0.5, 0.5, 1852 / 3600, 90).strip())
+    assert float(m.spd_over_grnd) == 1.0 and m.datestamp.isoformat() == "2026-12-14"
+    htd = _checked(s.htd("AG", commanded_rudder_deg=-7.46, course_deg=5.0, heading_deg=3.2,
+                         rudder_limit_deg=35, off_heading_limit_deg=10, rudder_at_limit=False,
+                         off_heading=False).strip())
+    assert htd[2:4] == ["7.5", "L"] and htd[10] == "5.0" and htd[17] == "3.2"
+
+
+def test_too_long_or_bad_talker_is_refused():
+    with pytest.raises(s.SentenceError, match="over 82"):
+        s.sentence("II", "TXT", ["x" * 80])
+    with pytest.raises(s.SentenceError, match="talker"):
+        s.hdt("hE", 1.0)
+
+
+def test_plan_metres_to_latitude_and_longitude():
+    """1 minute of latitude is 1852 m only near 45 deg; the WGS-84 radii say how many
+    metres a degree is at the reference, and east metres shrink with cos(lat)."""
+    M, N = radii(0.0)
+    assert M == pytest.approx(6335439.327, abs=1e-3) and N == pytest.approx(6378137.0)
+    lat, lon = plan_to_latlon(1000.0, 0.0, 60.0, 10.0)
+    assert (lat - 60.0) * math.pi / 180 * radii(60.0)[0] == pytest.approx(1000.0)
+    lat, lon = plan_to_latlon(0.0, 1000.0, 60.0, 10.0)
+    assert (lon - 10.0) * math.pi / 180 * radii(60.0)[1] * 0.5 == pytest.approx(1000.0)
+
+
+@pytest.mark.parametrize("text", ["tcp://1.2.3.4:10", "udp://host", "udp://host:0",
+                                  "udp://:10110", "10110", "udp://h:99999"])
+def test_bad_targets_are_refused(text):
+    with pytest.raises(ValueError, match="udp://HOST:PORT"):
+        parse_target(text)
+
+
+class Receiver:
+    """A loopback UDP socket drained by a thread (the kernel buffer alone is small)."""
+
+    def __init__(self):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.2)
+        self.port = self.sock.getsockname()[1]
+        self.lines: list[str] = []
+        self._stop = False
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self._stop:
+            try:
+                self.lines.append(self.sock.recv(4096).decode("ascii"))
+            except socket.timeout:
+                continue
+
+    def stop(self) -> list[str]:
+        time.sleep(0.3)
+        self._stop = True
+        self.thread.join()
+        self.sock.close()
+        return self.lines
+
+    def by_type(self, kind: str) -> list[str]:
+        return [x.strip() for x in self.lines if x[3:6] == kind]
+
+
+def test_a_course_trial_sends_what_its_log_holds(tmp_path):
+    rx = Receiver()
+    spec = single_trial_spec("A10-10", "heavy", 30.0, seed=3, participant="nmea-1")
+    nmea = settings_from([f"udp://127.0.0.1:{rx.port}"])
+    r = run_trial(spec, tmp_path, nmea=nmea, speed=20.0)
+    rx.stop()
+    assert r["status"] == "complete" and r["nmea"]["sent"] > 0 and r["nmea"]["errors"] == 0
+    f = read_trial(r["path"]).frame
+    heading_rows = f[np.isclose((f.t_s * 10) % 1, 0) | np.isclose((f.t_s * 10) % 1, 1)]
+    hdt, rot, rsa, htd = (rx.by_type(k) for k in ("HDT", "ROT", "RSA", "HTD"))
+    assert len(hdt) == len(rot) == len(rsa) == len(htd) == len(heading_rows) == 300   # 10 Hz
+    for line, row in zip(hdt, heading_rows.itertuples()):
+        got = float(pynmea2.parse(line, check=True).heading)
+        assert abs((got - row.heading_deg + 180) % 360 - 180) <= 0.05 + 1e-9
+    for line, row in zip(rot, heading_rows.itertuples()):
+        assert float(pynmea2.parse(line, check=True).rate_of_turn) == \
+            pytest.approx(row.yaw_rate_degps * 60, abs=0.05 + 1e-9)
+    for line, row in zip(rsa, heading_rows.itertuples()):
+        assert float(pynmea2.parse(line, check=True).rsa_starboard) == \
+            pytest.approx(row.rudder_deg, abs=0.05 + 1e-9)
+    for line, row in zip(htd, heading_rows.itertuples()):
+        fields = _checked(line)
+        cmd = float(fields[2]) * (-1 if fields[3] == "L" else 1)
+        assert cmd == pytest.approx(np.clip(row.helm_cmd_deg, -35, 35), abs=0.05 + 1e-9)
+        assert float(fields[10]) == pytest.approx(row.course_deg % 360, abs=0.05 + 1e-9)
+    gga = [pynmea2.parse(x, check=True) for x in rx.by_type("GGA")]
+    assert len(gga) == 30                                                       # 1 Hz
+    times = [g.timestamp.hour * 3600 + g.timestamp.minute * 60 + g.timestamp.second
+             + g.timestamp.microsecond / 1e6 for g in gga]
+    assert np.allclose(np.diff(times) % 86400, 1.0)          # the simulation clock
+
+
+def test_a_dp_trial_sends_its_logged_position(tmp_path):
+    proto = write_protocol(tmp_path / "p.toml", '[[block.trial]]\nname = "dp"\nkind = "dp"\n'
+                           'allocator = "explicit"\nweather = "moderate"\nduration_s = 20.0\n'
+                           'run_in_s = 5.0\nstart_offset = [30.0, -20.0, 2.0]\n')
+    spec = load_protocol(proto).trials_for("nmea-dp")[0]
+    rx = Receiver()
+    r = run_trial(spec, tmp_path / "s", nmea=settings_from([f"udp://127.0.0.1:{rx.port}"],
+                                                           origin=(60.0, 5.0)), speed=20.0)
+    rx.stop()
+    f = read_trial(r["path"]).frame
+    gga = [pynmea2.parse(x, check=True) for x in rx.by_type("GGA")]
+    rows = f[np.isclose(f.t_s % 1.0, 0) | np.isclose(f.t_s % 1.0, 1)]
+    assert len(gga) == len(rows) == 20
+    M, N = radii(60.0)
+    for g, row in zip(gga, rows.itertuples()):
+        north = math.radians(g.latitude - 60.0) * M
+        east = math.radians(g.longitude - 5.0) * N * math.cos(math.radians(60.0))
+        # 5 decimals of a minute: 1.9 cm north, 0.9 cm east at 60 deg
+        assert north == pytest.approx(row.north_m, abs=0.02)
+        assert east == pytest.approx(row.east_m, abs=0.02)
+    assert len(rx.by_type("TRD")) == 3 * 20 and len(rx.by_type("MWV")) == 20
+    for line in rx.by_type("VHW") + rx.by_type("MWV") + rx.by_type("RMC") + rx.by_type("GLL"):
+        pynmea2.parse(line, check=True)
+
+
+def test_unreachable_targets_never_fail_the_trial(tmp_path):
+    closed = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    closed.bind(("127.0.0.1", 0))
+    port = closed.getsockname()[1]
+    closed.close()                                            # nobody listens there
+    spec = single_trial_spec("A10-10", "heavy", 10.0, participant="nmea-2")
+    nmea = settings_from([f"udp://127.0.0.1:{port}", "udp://no-such-host.invalid:10110"])
+    t0 = time.monotonic()
+    r = run_trial(spec, tmp_path, nmea=nmea)
+    assert time.monotonic() - t0 < 10
+    assert r["status"] == "complete" and r["nmea"]["errors"] > 0
+    assert "cannot resolve" in r["nmea"]["last_error"]
+    # the same trial without NMEA writes the same log
+    plain = run_trial(single_trial_spec("A10-10", "heavy", 10.0, participant="nmea-2"),
+                      tmp_path / "plain")
+    assert read_trial(plain["path"]).frame.equals(read_trial(r["path"]).frame)
+
+
+def test_cli_replay_streams_a_log_and_reports(tmp_path):
+    rx = Receiver()
+    r = run_cli("simulate", "--ship", "A10-4", "--sea", "heavy", "--duration", "10",
+                "--out", str(tmp_path), "--json")
+    import json
+
+    path = json.loads(r.stdout)[0]["path"]
+    out = run_cli("replay", path, "--nmea", f"udp://127.0.0.1:{rx.port}", "--speed", "50")
+    rx.stop()
+    assert out.returncode == 0, out.stderr
+    assert "sentences sent" in out.stdout and len(rx.by_type("HDT")) == 100
+    bad = run_cli("simulate", "--ship", "A10-4", "--sea", "heavy", "--duration", "5",
+                  "--out", str(tmp_path), "--nmea", "tcp://x:1")
+    assert bad.returncode == 2 and "udp://HOST:PORT" in bad.stderr
+
+
+@pytest.mark.parametrize("station, message", [
+    ('nmea = "udp://a:1"', "list of"),
+    ('nmea = ["udp://a"]', "udp://HOST:PORT"),
+    ('nmea_heading_hz = 100', "at most 50"),
+    ('nmea_origin = [95.0, 0.0]', "nmea_origin"),
+])
+def test_protocol_station_nmea_keys_are_checked(tmp_path, station, message):
+    p = write_protocol(tmp_path / "p.toml", '[[block.trial]]\nname = "t"\nship = "A10-4"\n',
+                       extra=f"[station]\n{station}\n")
+    with pytest.raises(ProtocolError, match=message):
+        load_protocol(p)
+
+
+def test_protocol_station_nmea_settings(tmp_path):
+    p = write_protocol(tmp_path / "p.toml", '[[block.trial]]\nname = "t"\nship = "A10-4"\n',
+                       extra='[station]\nnmea = ["udp://127.0.0.1:10110"]\nnmea_position_hz = 2\n'
+                             'nmea_origin = [35.0, 139.7]\n')
+    settings = load_protocol(p).station.nmea_settings()
+    assert settings.position_hz == 2.0 and settings.origin == (35.0, 139.7)
+    assert [str(t) for t in settings.targets] == ["udp://127.0.0.1:10110"]
