@@ -100,22 +100,22 @@ def utc_fields(epoch: datetime, t_s: float) -> tuple[str, str]:
     return when.strftime("%H%M%S.") + f"{when.microsecond // 10000:02d}", when.strftime("%d%m%y")
 
 
-def _lat(lat: float) -> tuple[str, str]:
-    a = abs(lat)
+def _degrees_minutes(value: float, digits: int, positive: str, negative: str) -> tuple[str, str]:
+    """ddmm.mmmmm (or dddmm.mmmmm) and the hemisphere letter."""
+    a = abs(value)
     d = int(a)
     m = (a - d) * 60.0
     if round(m, 5) >= 60.0:
         d, m = d + 1, 0.0
-    return f"{d:02d}{m:08.5f}", "N" if lat >= 0 else "S"
+    return f"{d:0{digits}d}{m:08.5f}", positive if value >= 0 else negative
+
+
+def _lat(lat: float) -> tuple[str, str]:
+    return _degrees_minutes(lat, 2, "N", "S")
 
 
 def _lon(lon: float) -> tuple[str, str]:
-    a = abs(lon)
-    d = int(a)
-    m = (a - d) * 60.0
-    if round(m, 5) >= 60.0:
-        d, m = d + 1, 0.0
-    return f"{d:03d}{m:08.5f}", "E" if lon >= 0 else "W"
+    return _degrees_minutes(lon, 3, "E", "W")
 
 
 def gga(talker: str, epoch: datetime, t_s: float, lat: float, lon: float) -> str:
