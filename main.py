@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cli import allocation, analysis_cmds, autopilot, maneuver, ships, study, trials
+from cli import allocation, analysis_cmds, autopilot, maneuver, monitor, ships, study, trials
 from cli.common import CheckFailed
 
 __all__ = ["main", "build_parser"]
@@ -25,7 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
         "steering trials, headless replay and analysis.",
     )
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (ships, trials, analysis_cmds, autopilot, allocation, maneuver, study):
+    for module in (ships, trials, analysis_cmds, autopilot, allocation, maneuver, study, monitor):
         module.register(sub)
     return p
 

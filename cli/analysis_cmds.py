@@ -30,6 +30,8 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None) ->
             print(kinds.get(a.kind).describe(d))
             for n in d["notes"]:
                 print(f"    note: {n}")
+            for n in d.get("experimenter_notes", []):
+                print(f"    experimenter note at {n['t_s']:.1f} s: {n['text']}")
         for kind in kinds.kinds():
             summary = kind.study_summary([a for a in res.analyses if a.kind == kind.name])
             if summary:

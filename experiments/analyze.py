@@ -16,6 +16,7 @@ from analysis.report.study_page import write_study_page
 from . import kinds
 from .attempts import is_attempt
 from .catalogue import CATALOGUE_FILE, Catalogue, CatalogueError, trial_folders
+from .notes import read_notes
 from .trial_log import SIDECAR, TrialLogError, read_trial
 from .workers import init_worker, stop_workers
 
@@ -76,6 +77,7 @@ def _analyze_folder(folder: Path, options: AnalysisOptions):
         raise TrialLogError(f"{folder / SIDECAR}: the spec cannot be read ({exc})") from None
     a = kinds.kind_of(spec).analyze(log, spec, key, options)
     a.notes[:0] = log.warnings + [f"integrity: {p}" for p in log.problems]
+    a.experimenter_notes = read_notes(folder)
     return a, log, study
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from sim.dp.vessel import VesselParams
 
+from ..report.notes import mark_notes
 from ..report.plotting import pyplot, save_figure
 from .trial import DPTrialAnalysis
 
@@ -86,7 +87,9 @@ def plot_dp_offsets(a: DPTrialAnalysis, path: Path) -> Path:
     ax[1].set_ylabel("heading offset (deg)")
     ax[1].set_xlabel("time (s)")
     _shade_run_in(ax, _run_in(a))
-    ax[0].set_title(_title(a) + f"  (grey: {_run_in(a):g} s run-in, not analysed)", fontsize=10)
+    mark_notes(ax, a.experimenter_notes)
+    ax[0].set_title(_title(a) + f"  (grey: {_run_in(a):g} s run-in, not analysed)", fontsize=10,
+                    pad=14 if a.experimenter_notes else 6)
     return save_figure(fig, path)
 
 

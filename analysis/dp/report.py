@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 
 from ..report.html import fmt, page, table
+from ..report.notes import notes_html
 from .figures import dp_trial_figures, plot_allocator_comparison
 from .trial import DP_METRICS, DPTrialAnalysis, allocator_table
 
@@ -38,7 +39,7 @@ def write_dp_trial_report(a: DPTrialAnalysis, folder: Path) -> Path:
     body = (f"<p>log: <code>{html.escape(a.key)}</code>, status {fmt(d['status'])}</p>"
             + table(["", "value"], rows) + "<h2>thrusters</h2>"
             + table(list(per.columns), per.itertuples(index=False))
-            + f"<h2>notes</h2><ul>{notes}</ul>{imgs}")
+            + f"<h2>notes</h2><ul>{notes}</ul>{notes_html(a.experimenter_notes)}{imgs}")
     path = folder / "index.html"
     path.write_text(page(f"DP trial {d['trial']} ({d['participant']})", body), encoding="utf-8")
     return path

@@ -63,6 +63,7 @@ class DPTrialAnalysis:
     metrics: dict
     thrusters: pd.DataFrame
     notes: list[str] = field(default_factory=list)
+    experimenter_notes: list[dict] = field(default_factory=list)
 
     kind = "dp"
 
@@ -75,7 +76,7 @@ class DPTrialAnalysis:
              "status": self.meta.get("status"),
              "commander": self.meta.get("helm", {}).get("kind"),
              **self.metrics, "thrusters": self.thrusters.to_dict(orient="records"),
-             "notes": list(self.notes)}
+             "notes": list(self.notes), "experimenter_notes": list(self.experimenter_notes)}
         return json_safe(d)
 
 

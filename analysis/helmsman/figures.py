@@ -9,6 +9,7 @@ import numpy as np
 
 from sim.frequency import plant_phase, plant_response
 
+from ..report.notes import mark_notes
 from ..report.plotting import pyplot, save_figure
 from .trial import TrialAnalysis
 
@@ -41,7 +42,10 @@ def plot_time_histories(a: TrialAnalysis, path: Path) -> Path:
     for x in ax:
         x.axvspan(0, run_in, color="0.9", zorder=0)
         x.grid(alpha=0.3)
-    ax[0].set_title(_title(a) + f"  (grey: {run_in:g} s run-in, not analysed)", fontsize=10)
+    mark_notes(ax, a.experimenter_notes)
+    extra = ", red: experimenter notes" if a.experimenter_notes else ""
+    ax[0].set_title(_title(a) + f"  (grey: {run_in:g} s run-in, not analysed{extra})", fontsize=10,
+                    pad=14 if a.experimenter_notes else 6)
     return _save(fig, path)
 
 

@@ -13,6 +13,7 @@ import pandas as pd
 from ..report.html import fmt as _fmt
 from ..report.html import page as _page
 from ..report.html import table
+from ..report.notes import notes_html
 from .figures import plot_learning_curves, plot_ratings, plot_study_scores, trial_figures
 from .scores import learning_curves
 from .trial import TrialAnalysis
@@ -81,7 +82,7 @@ def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
                    for k, p in figs.items())
     body = (f"<p>log: <code>{html.escape(a.key)}</code>, status {_fmt(d['status'])}</p>"
             f"<table>{rows}</table>{_estimator_table(d)}<h2>scores</h2><table>{sc}</table>{fit}"
-            f"<h2>notes</h2><ul>{notes}</ul>{imgs}")
+            f"<h2>notes</h2><ul>{notes}</ul>{notes_html(a.experimenter_notes)}{imgs}")
     path = folder / "index.html"
     path.write_text(_page(f"Trial {d['trial']} ({d['participant']})", body), encoding="utf-8")
     return path

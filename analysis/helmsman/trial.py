@@ -99,6 +99,7 @@ class TrialAnalysis:
     needed_trial_s: float | None = None
     options: AnalysisOptions | None = None
     notes: list[str] = field(default_factory=list)
+    experimenter_notes: list[dict] = field(default_factory=list)
     kind = "course"
 
     def flag(self, code: str, message: str) -> None:
@@ -138,6 +139,7 @@ class TrialAnalysis:
             "remnant_share": self.df.remnant_share if self.df else None,
             "vaf": self.df.vaf if self.df else None,
             "scores": self.scores.to_dict(),
+            "experimenter_notes": list(self.experimenter_notes),
             "mcruer_fit": self.fit.to_dict() if self.fit else None,
             "linearity": self.linearity.to_dict() if self.linearity else None,
             "flags": list(self.flags),

@@ -65,6 +65,12 @@ class TrialKind:
     replay_options: frozenset[str] = frozenset()
     """Keyword options :meth:`replay` accepts besides ``out_dir``."""
     score_name: str = "score"
+    monitor_channels: tuple = ()
+    """The live monitor's traces: ((title, (column, ...)), ...)."""
+    monitor_score: tuple = ()
+    """(label, column): the monitor's running rms after the run-in."""
+    monitor_summary: tuple = ()
+    """((label, analysis field, unit), ...): what the monitor shows of a complete trial."""
     """The station's per-trial feedback score (a key of its results)."""
 
     # ------------------------------------------------------------- protocol

@@ -45,6 +45,16 @@ class CourseKind(TrialKind):
     list_columns = ("rms_heading_deg",)
     replay_options = frozenset({"ship"})
     score_name = "rms_heading_deg"
+    monitor_channels = (("heading error (deg)", ("heading_error_deg",)),
+                        ("helm delta* and rudder delta (deg)", ("helm_cmd_deg", "rudder_deg")))
+    monitor_score = ("rms heading error (deg)", "heading_error_deg")
+    monitor_summary = (("rms heading error", "rms_heading_deg", "deg"),
+                       ("rms rudder", "rms_rudder_deg", "deg"),
+                       ("crossover", "crossover_rad_s", "rad/s"),
+                       ("phase margin", "phase_margin_deg", "deg"),
+                       ("helmsman lead", "helmsman_lead_deg", "deg"),
+                       ("coherence", "coherence_mean", ""),
+                       ("theta_c", "theta_c_deg", "deg"))
 
     # ------------------------------------------------------------- protocol
     def parse_virtual(self, table, where):

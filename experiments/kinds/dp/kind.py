@@ -49,6 +49,13 @@ class DPKind(TrialKind):
     list_columns = ("allocator", "rms_position_m", "thrust_cost")
     replay_options = frozenset({"allocator", "sector"})
     score_name = "rms_position_m"
+    monitor_channels = (("position offset (m)", ("position_offset_m",)),
+                        ("heading offset (deg)", ("heading_offset_deg",)))
+    monitor_score = ("rms position offset (m)", "position_offset_m")
+    monitor_summary = (("rms position", "rms_position_m", "m"),
+                       ("thrust cost", "thrust_cost", ""),
+                       ("slew-limited time", "slew_limit_s", "s"),
+                       ("azimuth reversals", "azimuth_reversals", ""))
 
     # ------------------------------------------------------------- protocol
     def parse_virtual(self, table, where):
