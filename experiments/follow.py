@@ -10,6 +10,7 @@ analysed once (its kind's analysis) and joins the study so far.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,6 +25,9 @@ from .trial_log import SAMPLES, SIDECAR, TrialLogError, read_trial
 
 __all__ = ["Followed", "StudyFollower", "latest_trial"]
 
+FRESH_S = 10.0
+"""A log whose sidecar says running and whose samples changed this recently is taken as
+being written, even when its writer's lock is not visible here (another machine)."""
 SUMMARY_FIELDS = ("rms_heading_deg", "crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg",
                   "coherence_mean", "theta_c_deg", "rms_position_m", "J_per_min")
 
@@ -107,7 +111,11 @@ class StudyFollower:
             return None
         self.error = ""
         spec = log.meta.get("spec", {})
-        out = Followed(folder, log.meta, log.frame, log.status, str(log.meta.get("kind", "course")),
+        status = log.status
+        if status == "incomplete" and log.meta.get("status") == "running" and \
+                time.time() - _changed(folder) < FRESH_S:
+            status = "running"
+        out = Followed(folder, log.meta, log.frame, status, str(log.meta.get("kind", "course")),
                        float(spec.get("duration_s", math.nan)), float(spec.get("run_in_s", 0.0)),
                        read_notes(folder))
         if log.status == "complete":

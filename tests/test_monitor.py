@@ -57,7 +57,6 @@ def test_monitor_follows_another_process_and_its_note_reaches_the_report(tmp_pat
             time.sleep(0.05)
     finally:
         writer.wait(timeout=60)
-        pygame.display.quit()
     assert writer.returncode == 0, writer.stderr.read()
     running = [t for st, t in seen if st == "running"]
     assert running and running[0] < 30 and len(set(running)) > 3     # watched it grow
@@ -125,4 +124,33 @@ def test_station_on_a_display_that_does_not_exist_is_refused_by_name(tmp_path):
 
     with pytest.raises(DisplayError, match="--display 5: this machine has 1 display"):
         Station(load_protocol(DEFAULT_PROTOCOL()), tmp_path, participant="x", display=5)
-    pygame.quit()
+
+
+def test_a_trial_written_on_another_machine_counts_as_running_while_it_grows(tmp_path):
+    """The writer's lock may not be visible across machines: a sidecar that says running
+    with samples changed in the last seconds is shown running; a stale one incomplete."""
+    r = run_cli("simulate", "--ship", "A10-10", "--sea", "heavy", "--duration", "10",
+                "--out", str(tmp_path), "--json")
+    folder = Path(json.loads(r.stdout)[0]["path"])
+    meta = json.loads((folder / SIDECAR).read_text())
+    meta.update(status="running", host="bridge-pc-2", pid=1)
+    (folder / SIDECAR).write_text(json.dumps(meta))
+    assert StudyFollower(tmp_path).poll().status == "running"
+    old = time.time() - 60
+    for p in (folder / SIDECAR, folder / SAMPLES):
+        os.utime(p, (old, old))
+    assert StudyFollower(tmp_path).poll().status == "incomplete"
+
+
+def test_text_after_pygame_quit_and_reinit_does_not_crash():
+    """pygame.quit() frees every Font; the text cache must not reuse them (the suite
+    segfaulted in a station test after a test had called pygame.quit())."""
+    code = ("import os; os.environ['SDL_VIDEODRIVER'] = 'dummy'\n"
+            "from ui.drawing.instruments import text\nimport pygame\n"
+            "for word in ('first', 'second'):\n"
+            "    pygame.display.init(); pygame.font.init()\n"
+            "    s = pygame.display.set_mode((200, 100)); text(s, word, (50, 50), 20)\n"
+            "    pygame.quit()\nprint('survived')\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0 and "survived" in r.stdout, r.stderr[-500:]

@@ -83,6 +83,17 @@ def _font(size: int, bold: bool) -> pygame.font.Font:
     return f
 
 
+def _forget_fonts() -> None:
+    """pygame.quit() frees every Font: the caches must not hand them out again (a stale
+    Font segfaults on its next render)."""
+    _render.cache_clear()
+    _font.cache_clear()
+    _LAYERS.clear()
+
+
+pygame.register_quit(_forget_fonts)
+
+
 def text(surface, msg: str, pos, size: int, color=COLORS["white"], anchor="center",
          bold=False) -> pygame.Rect:
     """Blit cached text with its ``anchor`` (a pygame.Rect attribute) at ``pos``."""
