@@ -18,12 +18,25 @@ __all__ = ["main", "build_parser"]
 
 
 
+def version() -> str:
+    """The installed package's version (package metadata), or a note when not installed."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("shiphandling")
+    except PackageNotFoundError:
+        return "(not installed: run `make test` or `pip install .`)"
+
+
 def build_parser() -> argparse.ArgumentParser:
+    prog = "shiphandling" if sys.argv and sys.argv[0].endswith("shiphandling") else "main.py"
     p = argparse.ArgumentParser(
-        prog="main.py",
+        prog=prog,
         description="Human-in-the-loop ship handling simulator after Hasegawa (1982): "
         "steering trials, headless replay and analysis.",
     )
+    p.add_argument("--version", action="version", version=f"shiphandling {version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in (ships, trials, analysis_cmds, autopilot, allocation, maneuver, study, monitor):
         module.register(sub)

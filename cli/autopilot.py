@@ -59,6 +59,10 @@ def cmd_autopilot_map(args) -> int:
     extra = (m.line, m.line_label) if m.line is not None else None
     path = plot_power_loss_map(m.power_loss, m.margins, cond.ship, args.out, cond.title, extra)
     lo = m.minimum
+    if args.json:
+        _print_json({"map": str(path), "ship": cond.ship.name, "sea": cond.sea.name,
+                     "minimum": lo, "kp_max": args.kp_max, "td_max_s": args.td_max, "n": args.n})
+        return 0
     print(f"map: {path}; minimum J {lo['J_percent']:.3f} % at Kp {lo['Kp']:.2f}, TD "
           f"{lo['TD_s']:.1f} s (phase margin {lo['phase_margin_deg']:.1f} deg)")
     return 0
@@ -195,6 +199,7 @@ def register(sub) -> None:
                            help="also draw its 1%% oscillation-loss line (Fig. 5.32)")
             q.add_argument("--width", type=number(above=0, maximum=45, unit="deg"), default=1.0,
                            help="weather-adjust width, deg")
+            q.add_argument("--json", action="store_true", help="print JSON")
             q.set_defaults(func=cmd_autopilot_map)
     q = apsub.add_parser("oscillation", help="self-excited oscillation and nonlinear power loss",
                          description="Kochenburger's self-excited oscillation (5.1)-(5.2) of a PD "

@@ -58,16 +58,19 @@ def _print_nmea(r: dict) -> None:
 
 
 def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
-                       wait_s: float = 0.0, nmea=None, speed: float = 0.0) -> int:
+                       wait_s: float = 0.0, nmea=None, speed: float = 0.0,
+                       collect: list | None = None) -> int:
     """Run ``specs`` one after another into ``out``; a trial another process is
-    writing is reported busy and the others go on (exit 1 at the end)."""
+    writing is reported busy and the others go on (exit 1 at the end). With ``collect``
+    the results are appended there and nothing is printed."""
     from experiments.lifecycle import run_trial
 
-    results = []
+    results = [] if collect is None else collect
+    quiet = collect is not None
     for s in specs:
         r = run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea, speed=speed)
         results.append(r)
-        if not as_json:
+        if not as_json and not quiet:
             if r["status"] == "busy":
                 print(f"{s.summary()}\n  -> {r['path']} (skipped: {r['error']})")
             else:
@@ -75,7 +78,7 @@ def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
                 print(f"{s.summary()}\n  -> {r['path']} ({state})")
                 _print_nmea(r)
             _warn(r.get("warnings", []))
-    if as_json:
+    if as_json and not quiet:
         _print_json(results)
     return 1 if any(r["status"] != "complete" for r in results) else 0
 
@@ -303,14 +306,26 @@ def cmd_run(args) -> int:
         return run_station(None, None, args.out)
     people = ([args.participant] if args.participant else
               [f"virtual-{k}" for k in range(1, args.participants + 1)])
+    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), people)
+    from pathlib import Path
+
+    if args.json:
+        from analysis.helmsman.trial import AnalysisOptions
+        from experiments.analyze import analyze_paths
+
+        trials: list = []
+        rc = simulate_and_print(specs, args.out, True, args.rerun_changed, args.wait,
+                                collect=trials)
+        res = analyze_paths([args.out], report_dir=str(Path(args.out) / "report"),
+                            options=AnalysisOptions()) if not rc else None
+        _print_json({"trials": trials, "report": str(res.report) if res and res.report else None,
+                     "analyses": [a.to_dict(arrays=False) for a in res.analyses] if res else []})
+        return rc or (1 if res.failures or res.flagged else 0)
     print(f"no display (or --headless): running the default study with {len(people)} virtual "
           f"helmsm{'e' if len(people) > 1 else 'a'}n")
-    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), people)
     rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait)
     if rc:
         return rc
-    from pathlib import Path
-
     print(f"analysing {args.out} ...")
     return analyze_and_print([args.out], str(Path(args.out) / "report"), as_json=False)
 
@@ -328,6 +343,8 @@ def register(sub) -> None:
                    "square of the default study)")
     r.add_argument("--out", default="runs/default", help="study folder (default runs/default)")
     _resume_options(r)
+    r.add_argument("--json", action="store_true",
+                   help="headless: print the trials and their analyses as one JSON document")
     r.set_defaults(func=cmd_run)
 
     m = sub.add_parser("simulate", help="run trials headless with a virtual helmsman",
