@@ -11,7 +11,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cli import allocation, analysis_cmds, autopilot, maneuver, monitor, ships, study, trials
+from cli import (
+    allocation,
+    analysis_cmds,
+    autopilot,
+    export,
+    maneuver,
+    monitor,
+    ships,
+    study,
+    trials,
+)
 from cli.common import CheckFailed
 
 __all__ = ["main", "build_parser"]
@@ -38,7 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"shiphandling {version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (ships, trials, analysis_cmds, autopilot, allocation, maneuver, study, monitor):
+    for module in (ships, trials, analysis_cmds, autopilot, allocation, maneuver, study, monitor,
+                   export):
         module.register(sub)
     return p
 

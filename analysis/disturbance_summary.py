@@ -62,7 +62,7 @@ def summarize_disturbance(ship: ShipParams, sea: SeaState, duration_s: float = 1
     return DisturbanceSummary(ship.name, sea.name, seed, duration_s, dt, spectrum, series)
 
 
-def plot_disturbance(summary: DisturbanceSummary, path: Path) -> Path:
+def plot_disturbance(summary: DisturbanceSummary, path: Path | None = None):
     """PNG: target spectrum (wind, wave, total) and the Welch estimate of the series."""
     s = summary.spectrum
     scale = 1 / DEG**2  # (deg/s)^2 s

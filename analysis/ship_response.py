@@ -32,21 +32,28 @@ __all__ = [
     "ship_summary",
 ]
 
+def _ship_den(ship: ShipParams) -> np.ndarray:
+    return np.polymul(np.polymul([ship.T1, 1.0], [ship.T2, 1.0]), [1.0, 0.0])
+
+
 def ship_tf(ship: ShipParams) -> control.TransferFunction:
-    """G_S(s) of (2.1), heading over rudder, with the compass integrator."""
-    num = [ship.K * ship.T3, ship.K]
-    den = np.polymul([ship.T1, 1.0], [ship.T2, 1.0])
-    return control.tf(num, np.polymul(den, [1.0, 0.0]))
+    """G_S(s) of (2.1), heading over rudder, with the compass integrator
+    (signals ``delta`` -> ``psi``, rad)."""
+    return control.tf([ship.K * ship.T3, ship.K], _ship_den(ship), inputs="delta",
+                      outputs="psi", name=f"ship {ship.name}")
 
 
 def gear_tf(ship: ShipParams) -> control.TransferFunction:
-    """G_G(s) of (2.2) with the running pump units (TE / pumps)."""
-    return control.tf([1.0], [ship.TE_eff, 1.0])
+    """G_G(s) of (2.2) with the running pump units (TE / pumps)
+    (signals ``delta_cmd`` -> ``delta``, rad)."""
+    return control.tf([1.0], [ship.TE_eff, 1.0], inputs="delta_cmd", outputs="delta",
+                      name=f"gear {ship.name}")
 
 
 def plant_tf(ship: ShipParams) -> control.TransferFunction:
-    """G_G G_S: heading over commanded rudder."""
-    return gear_tf(ship) * ship_tf(ship)
+    """G_G G_S: heading over commanded rudder (``delta_cmd`` -> ``psi``)."""
+    return control.tf([ship.K * ship.T3, ship.K], np.polymul(_ship_den(ship), [ship.TE_eff, 1.0]),
+                      inputs="delta_cmd", outputs="psi", name=f"ship+gear {ship.name}")
 
 
 def ship_summary(ship: ShipParams, band: float = HELMSMAN_BAND) -> dict:

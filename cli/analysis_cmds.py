@@ -7,7 +7,8 @@ import sys
 from .common import _print_json, number
 
 
-def analyze_and_print(paths, report: str | None, as_json: bool, options=None) -> int:
+def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
+                      quiet: bool = False) -> int:
     """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
     study summary. Exit 1 when a trial was skipped or its rows contradict its sidecar,
     2 when the catalogue could not be written."""
@@ -15,7 +16,8 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None) ->
     from experiments import kinds
     from experiments.analyze import analyze_paths
 
-    res = analyze_paths(paths, report_dir=report, options=options or AnalysisOptions())
+    res = analyze_paths(paths, report_dir=report, options=options or AnalysisOptions(),
+                        quiet=quiet or as_json)
     for f in res.failures:
         print(f"skipped: {f}", file=sys.stderr)
     for f in res.flagged:
@@ -48,7 +50,7 @@ def cmd_analyze(args) -> int:
 
     options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
                               overlap=args.overlap, prewhiten=args.prewhiten)
-    return analyze_and_print(args.logdir, args.report, args.json, options)
+    return analyze_and_print(args.logdir, args.report, args.json, options, args.quiet)
 
 
 def cmd_chart(args) -> int:
@@ -73,6 +75,8 @@ def register(sub) -> None:
     a.add_argument("logdir", nargs="+", help="trial or study folders")
     a.add_argument("--report", metavar="DIR", help="write HTML reports here")
     a.add_argument("--json", action="store_true", help="print JSON (one object per trial)")
+    a.add_argument("--quiet", action="store_true",
+                   help="no progress bars (they are drawn only on a terminal anyway)")
     est = a.add_argument_group("estimator of the describing function (course keeping)")
     est.add_argument("--method", choices=("auto", "welch", "multitaper", "fc"), default="auto",
                      help="auto (default): fc on a multisine trial, else welch; welch: "

@@ -237,7 +237,8 @@ def register(sub) -> None:
     q.add_argument("--td-max", type=number(above=0, maximum=1000, unit="s"), default=80.0)
     q.add_argument("--n", type=number(int, minimum=5, maximum=400), default=50,
                    help="map grid points per axis (default 50)")
-    q.add_argument("--out", default="sensitivity", metavar="DIR", help="folder for the CSVs")
+    q.add_argument("--out", default="runs/sensitivity", metavar="DIR",
+                   help="folder for the CSVs (default runs/sensitivity)")
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_autopilot_sensitivity)
     q = apsub.add_parser("pid", help="phase lead of the Bech PID (Table 4.3)",

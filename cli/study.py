@@ -57,7 +57,7 @@ def cmd_limits(args) -> int:
     if n > MAX_CELLS:
         raise ValueError(f"{n} trials asked for; at most {MAX_CELLS} per run")
     res = run_limits(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                     log_sample=args.log_sample, progress=not args.json)
+                     log_sample=args.log_sample, progress=not (args.json or args.quiet))
     if args.json:
         _print_json({"spec": spec.to_dict(), "checks": res.checks, "logged": res.logged,
                      "figures": [str(p) for p in res.figures]})
@@ -124,4 +124,6 @@ def register(sub) -> None:
                    help="also run this many trials through the trial life cycle with full "
                    "logs into DIR/trials (default 0)")
     q.add_argument("--json", action="store_true", help="print JSON")
+    q.add_argument("--quiet", action="store_true",
+                   help="no progress bar (it is drawn only on a terminal anyway)")
     q.set_defaults(func=cmd_limits)

@@ -159,7 +159,7 @@ def cmd_batch(args) -> int:
     specs = batch_specs(study, participant_ids(args.participants), _operator_table(args),
                         vary_seed=args.vary_seed)
     results = run_batch(specs, args.out, workers=args.workers, scheduler=args.scheduler,
-                        progress=not args.json, rerun_changed=args.rerun_changed,
+                        progress=not (args.json or args.quiet), rerun_changed=args.rerun_changed,
                         wait_s=args.wait)
     failed = [r for r in results if r["status"] == "failed"]
     busy = [r for r in results if r["status"] == "busy"]
@@ -403,6 +403,8 @@ def register(sub) -> None:
                    help="give every participant its own disturbance/gust seed per trial")
     _resume_options(b)
     b.add_argument("--json", action="store_true", help="print JSON")
+    b.add_argument("--quiet", action="store_true",
+                   help="no progress bar (it is drawn only on a terminal anyway)")
     b.set_defaults(func=cmd_batch)
 
     tr = sub.add_parser("trial", help="the pygame helm station for volunteers",

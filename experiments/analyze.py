@@ -17,6 +17,7 @@ from . import kinds
 from .attempts import is_attempt
 from .catalogue import CATALOGUE_FILE, Catalogue, CatalogueError, trial_folders
 from .notes import read_notes
+from .progress import Progress
 from .trial_log import SIDECAR, TrialLogError, read_trial
 from .workers import init_worker, stop_workers
 
@@ -103,18 +104,22 @@ def _index(res: AnalyzeResult, study: Path, folder: Path, log, a) -> None:
 
 def analyze_paths(paths, report_dir: Path | None = None,
                   options: AnalysisOptions = AnalysisOptions(), catalogue: bool = True,
-                  workers: int | None = None) -> AnalyzeResult:
+                  workers: int | None = None, quiet: bool = True) -> AnalyzeResult:
     """Analyse every trial under ``paths``; scores to the catalogue; optional reports
     (trial pages drawn by ``workers`` processes, default one per core, as figures
     dominate the time). A trial that cannot be read, analysed or drawn is skipped
-    with a line in ``failures``; the others go on."""
+    with a line in ``failures``; the others go on. ``quiet=False`` draws progress bars
+    (experiments.progress) for the analysis and the report pages."""
     res = AnalyzeResult()
     done = []
-    for folder in find_trials(paths):
+    folders = find_trials(paths)
+    bar = Progress(len(folders), "trials analysed", quiet=quiet)
+    for folder in folders:
         try:
             a, log, study = _analyze_folder(folder, options)
         except Exception as exc:  # one bad trial never stops the study
             res.failures.append(_problem(folder, exc))
+            bar.advance(ok=False)
             continue
         res.analyses.append(a)
         done.append(folder)
@@ -122,9 +127,11 @@ def analyze_paths(paths, report_dir: Path | None = None,
             res.flagged.extend(log.problems)
         if catalogue and study:
             _index(res, study, folder, log, a)
+        bar.advance()
+    bar.close()
     if report_dir is None or not res.analyses:
         return res
-    pages = _draw_pages(res, done, options, Path(report_dir), workers)
+    pages = _draw_pages(res, done, options, Path(report_dir), workers, quiet)
     kept = [(a, p) for a, p in zip(res.analyses, pages) if p is not None]
     res.trial_reports = [p for _, p in kept]
     sections = []
@@ -138,10 +145,19 @@ def analyze_paths(paths, report_dir: Path | None = None,
 
 
 def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
-                workers: int | None) -> list[Path | None]:
+                workers: int | None, quiet: bool = True) -> list[Path | None]:
     """Every trial's report page (None where drawing failed, with a line in failures)."""
     workers = workers or min(len(done), os.cpu_count() or 1)
     pages: list[Path | None] = []
+    bar = Progress(len(done), "report pages", quiet=quiet)
+    try:
+        return _draw(res, done, options, report_dir, workers, pages, bar)
+    finally:
+        bar.close()
+
+
+def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | None]:
+    """The pages, in ``workers`` processes when there are enough of them."""
     if workers > 1 and len(done) > 2:
         ctx = multiprocessing.get_context("spawn")
         pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
@@ -153,6 +169,7 @@ def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
                 except Exception as exc:
                     res.failures.append(_problem(f, exc))
                     pages.append(None)
+                bar.advance(pages[-1] is not None)
         except BaseException:
             stop_workers(pool)
             raise
@@ -164,4 +181,5 @@ def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
         except Exception as exc:
             res.failures.append(_problem(f, exc))
             pages.append(None)
+        bar.advance(pages[-1] is not None)
     return pages

@@ -1,38 +1,46 @@
-"""A dependency-free text progress bar for batch runs (to stderr)."""
+"""Progress bars with rate and ETA (tqdm) on stderr, for batch, analyze, reports and the
+limits study. Quiet when stderr is not a terminal (logs, pipes, CI) or when asked
+(``--quiet``); ``SHIPHANDLING_PROGRESS=1`` forces the bar on (for tests)."""
 
 from __future__ import annotations
 
+import os
 import sys
-import time
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "progress_wanted"]
+
+
+def progress_wanted(quiet: bool = False, stream=None) -> bool:
+    """Whether to draw a bar: not quiet, and a terminal (or forced by the environment)."""
+    if quiet:
+        return False
+    if os.environ.get("SHIPHANDLING_PROGRESS") == "1":
+        return True
+    stream = stream or sys.stderr
+    return bool(getattr(stream, "isatty", lambda: False)())
 
 
 class Progress:
-    """``Progress(total)``; call ``advance()`` per finished item; ``close()`` ends the line."""
+    """``Progress(total, label)``; ``advance(ok, n)`` per finished item; ``close()``."""
 
-    def __init__(self, total: int, label: str = "trials", stream=None, width: int = 30):
+    def __init__(self, total: int, label: str = "trials", stream=None, quiet: bool = False):
+        from tqdm import tqdm
+
         self.total, self.done, self.failed = total, 0, 0
-        self.label, self.width = label, width
-        self.stream = stream or sys.stderr
-        self.t0 = time.monotonic()
-        self._draw()
+        self.label = label
+        stream = stream or sys.stderr
+        self._bar = tqdm(total=total, unit=f" {label}", file=stream, dynamic_ncols=True,
+                         disable=not progress_wanted(quiet, stream), smoothing=0.1,
+                         bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt}{unit} "
+                                    "[{elapsed}<{remaining}, {rate_fmt}]{postfix}")
 
     def advance(self, ok: bool = True, n: int = 1) -> None:
         """``n`` more items finished (all ok, or all failed)."""
         self.done += n
         self.failed += 0 if ok else n
-        self._draw()
-
-    def _draw(self) -> None:
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(frac * self.width)
-        rate = self.done / max(time.monotonic() - self.t0, 1e-9)
-        fail = f", {self.failed} failed" if self.failed else ""
-        self.stream.write(f"\r[{bar:<{self.width}}] {self.done}/{self.total} {self.label} "
-                          f"({rate:.1f}/s{fail})")
-        self.stream.flush()
+        if self.failed:
+            self._bar.set_postfix_str(f"{self.failed} failed", refresh=False)
+        self._bar.update(n)
 
     def close(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
+        self._bar.close()

@@ -38,7 +38,8 @@ import numpy as np
 
 from .ship import ShipParams
 
-__all__ = ["DEFAULT_DT", "ShipState", "Simulation", "BatchSimulation", "BatchState"]
+__all__ = ["DEFAULT_DT", "ShipState", "Simulation", "BatchSimulation", "BatchState",
+           "derivatives", "model_params"]
 
 DEFAULT_DT = 0.05
 """Default fixed time step (s)."""
@@ -77,6 +78,18 @@ def _rk4(x, u, d, p, dt, lo, hi):
 def _params(ship: ShipParams, dt: float) -> tuple:
     TE = ship.TE_eff if ship.TE_eff > 0 else dt
     return (ship.K, ship.T1, ship.T2, ship.T3, ship.alpha, TE, ship.rate_max_eff)
+
+
+def derivatives(x, u: float, d: float, p: tuple) -> tuple:
+    """The state equations of the module docstring for one trial (plain floats):
+    ``x = (psi, r, z, delta)``, ``u`` commanded rudder already limited, ``d`` yaw-rate
+    disturbance, ``p`` from :func:`model_params`."""
+    return _derivatives(x, u, d, p, min, max)
+
+
+def model_params(ship: ShipParams, dt: float = DEFAULT_DT) -> tuple:
+    """``(K, T1, T2, T3, alpha, TE, rate)`` as the core integrates them (TE = 0 becomes dt)."""
+    return _params(ship, dt)
 
 
 def _check_dt(dt: float) -> float:

@@ -13,7 +13,7 @@ from .study import MethodRun
 __all__ = ["plot_commands", "plot_regions"]
 
 
-def plot_commands(run: MethodRun, path: Path, title: str) -> Path:
+def plot_commands(run: MethodRun, path: Path | None, title: str):
     fig, ax = pyplot().subplots(2, 1, figsize=(8, 6), dpi=100, sharex=True)
     for i in range(run.thrust.shape[1]):
         ax[0].plot(run.t, run.thrust[:, i], lw=1, label=f"No. {i + 1}")
@@ -31,7 +31,7 @@ def plot_commands(run: MethodRun, path: Path, title: str) -> Path:
     return save_figure(fig, path)
 
 
-def plot_regions(allocator, path: Path, title: str, n: int = 201) -> Path:
+def plot_regions(allocator, path: Path | None, title: str, n: int = 201):
     """Region index over each face of max(|X|, |Y|, |N|) = 1 (the paper's Figs. 5-6)."""
     fig, axes = pyplot().subplots(2, 3, figsize=(11, 7), dpi=100)
     g = np.linspace(-1, 1, n)

@@ -14,7 +14,7 @@ from .stability import MarginMap, td_boundary
 __all__ = ["plot_power_loss_curves", "plot_power_loss_map"]
 
 
-def plot_power_loss_curves(curves: dict[float, PowerLoss], path: Path, title: str,
+def plot_power_loss_curves(curves: dict[float, PowerLoss], path: Path | None, title: str,
                            no_wind: dict[float, PowerLoss] | None = None) -> Path:
     fig, ax = pyplot().subplots(figsize=(8, 5), dpi=110)
     for i, (Kp, pl) in enumerate(curves.items()):
@@ -41,7 +41,7 @@ def plot_power_loss_curves(curves: dict[float, PowerLoss], path: Path, title: st
     return save_figure(fig, path)
 
 
-def plot_power_loss_map(pl: PowerLoss, mm: MarginMap, ship, path: Path, title: str,
+def plot_power_loss_map(pl: PowerLoss, mm: MarginMap, ship, path: Path | None, title: str,
                         extra_line=None) -> Path:
     fig, ax = pyplot().subplots(figsize=(8, 6), dpi=110)
     Kp, TD = pl.Kp, pl.TD

@@ -39,7 +39,7 @@ def _hull(ax, vessel: VesselParams, north, east, psi, **style) -> None:
     ax.fill(np.append(e, e[0]), np.append(n, n[0]), **style)
 
 
-def plot_dp_track(a: DPTrialAnalysis, path: Path) -> Path:
+def plot_dp_track(a: DPTrialAnalysis, path: Path | None = None):
     """Plan view, north up: the track of midships, the target, the hull at start and end."""
     plt = pyplot()
     f, spec = a.frame, a.spec
@@ -74,7 +74,7 @@ def plot_dp_track(a: DPTrialAnalysis, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_dp_offsets(a: DPTrialAnalysis, path: Path) -> Path:
+def plot_dp_offsets(a: DPTrialAnalysis, path: Path | None = None):
     plt = pyplot()
     f = a.frame
     fig, ax = plt.subplots(2, 1, figsize=(9, 5.5), dpi=100, sharex=True)
@@ -93,7 +93,7 @@ def plot_dp_offsets(a: DPTrialAnalysis, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_dp_forces(a: DPTrialAnalysis, path: Path) -> Path:
+def plot_dp_forces(a: DPTrialAnalysis, path: Path | None = None):
     """tau commanded and delivered by the rate-limited thrusters."""
     plt = pyplot()
     f = a.frame
@@ -111,7 +111,7 @@ def plot_dp_forces(a: DPTrialAnalysis, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_dp_thrusters(a: DPTrialAnalysis, path: Path) -> Path:
+def plot_dp_thrusters(a: DPTrialAnalysis, path: Path | None = None):
     """Each thruster's azimuth (commanded, actual; red where slew-limited) and thrust."""
     plt = pyplot()
     f = a.frame
@@ -140,7 +140,7 @@ def plot_dp_thrusters(a: DPTrialAnalysis, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_allocator_comparison(table, path: Path) -> Path:
+def plot_allocator_comparison(table, path: Path | None = None):
     """Mean (bars) and standard deviation (whiskers) per allocator and weather."""
     plt = pyplot()
     metrics = (("rms_position_m", "rms position offset (m)"),

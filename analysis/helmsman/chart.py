@@ -92,7 +92,7 @@ def draw_lead_contours(ax, grid: ChartGrid, shade: bool = True) -> None:
     ax.set_ylabel("loop width 2 delta_c (deg)")
 
 
-def plot_chart(grid: ChartGrid, path: Path, ships: list[ShipParams] = (), highlight=()) -> Path:
+def plot_chart(grid: ChartGrid, path: Path | None = None, ships: list[ShipParams] = (), highlight=()):
     fig, ax = pyplot().subplots(figsize=(8, 5.5), dpi=110)
     draw_lead_contours(ax, grid)
     labels: dict[tuple, list[str]] = {}

@@ -25,7 +25,7 @@ def _title(a: TrialAnalysis) -> str:
     return f"{a.spec.participant} {a.spec.trial}: {a.ship.name} in '{a.spec.sea.name}'"
 
 
-def plot_time_histories(a: TrialAnalysis, path: Path) -> Path:
+def plot_time_histories(a: TrialAnalysis, path: Path | None = None):
     plt = _plt()
     f = a.frame
     run_in = a.spec.run_in_s
@@ -49,7 +49,7 @@ def plot_time_histories(a: TrialAnalysis, path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_spectra(a: TrialAnalysis, path: Path) -> Path:
+def plot_spectra(a: TrialAnalysis, path: Path | None = None):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4.8), dpi=100)
     cs = a.spectra
@@ -70,7 +70,7 @@ def plot_spectra(a: TrialAnalysis, path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_describing_function(a: TrialAnalysis, path: Path, truth=None) -> Path:
+def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=None):
     """Bode plot of G_H with its confidence band, the fit, and the coherence."""
     plt = _plt()
     fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), dpi=100, sharex=True,
@@ -127,7 +127,7 @@ def plot_describing_function(a: TrialAnalysis, path: Path, truth=None) -> Path:
     return _save(fig, path)
 
 
-def plot_open_loop(a: TrialAnalysis, path: Path) -> Path:
+def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
     """|L| and phase of L = G_H G_G G_S with crossover and phase margin; plant phase."""
     plt = _plt()
     fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), dpi=100, sharex=True)
@@ -168,7 +168,7 @@ def plot_open_loop(a: TrialAnalysis, path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_study_scores(rows: list[dict], path: Path) -> Path:
+def plot_study_scores(rows: list[dict], path: Path | None = None):
     """rms heading and rms rudder against theta_c, per L/V (as Fig. 2.16)."""
     plt = _plt()
     fig, ax = plt.subplots(1, 2, figsize=(10, 4.2), dpi=100)
@@ -188,7 +188,7 @@ def plot_study_scores(rows: list[dict], path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_ratings(rows: list[dict], path: Path) -> Path:
+def plot_ratings(rows: list[dict], path: Path | None = None):
     """The volunteers' ratings - raw NASA-TLX (0-100) and the handling-qualities rating
     (1-10) - against the required lead -theta_c and against the rms heading error."""
     plt = _plt()
@@ -212,7 +212,7 @@ def plot_ratings(rows: list[dict], path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_learning_curves(curves, path: Path, score: str = "rms_heading_deg") -> Path:
+def plot_learning_curves(curves, path: Path | None = None, score: str = "rms_heading_deg"):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
     for p in curves.columns:

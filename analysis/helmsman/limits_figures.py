@@ -27,7 +27,7 @@ def _edges(values: np.ndarray, log: bool) -> np.ndarray:
     return np.exp(e) if log else e
 
 
-def plot_limits_chart(ships: pd.DataFrame, path: Path, sea: str, grid_cells: bool = True) -> Path:
+def plot_limits_chart(ships: pd.DataFrame, path: Path | None, sea: str, grid_cells: bool = True):
     """theta_c chart (left) and the lost fraction of each style on the same plane: as
     grid cells for the chart's ship family, else as one labelled marker per ship (whose
     own required lead can differ from the family's contours)."""
@@ -84,14 +84,10 @@ def plot_limits_chart(ships: pd.DataFrame, path: Path, sea: str, grid_cells: boo
     family = "" if grid_cells else " of the chart family; each ship's own need is labelled"
     fig.suptitle(f"Allowable limits by simulation, sea '{sea}'; lines: required lead 20, 30, 40 deg"
                  f"{family} (T2' = 0.35, T3' = 0.60, TE = 2.5 s)", fontsize=10)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
-def plot_limits_scores(ships: pd.DataFrame, path: Path, sea: str) -> Path:
+def plot_limits_scores(ships: pd.DataFrame, path: Path | None, sea: str):
     """rms heading error, rms rudder and lost fraction against the required lead, one
     line per L/V and style (median, bars from the first to the third quartile)."""
     s = ships[ships["sea"] == sea]
@@ -128,7 +124,7 @@ def plot_limits_scores(ships: pd.DataFrame, path: Path, sea: str) -> Path:
     return save_figure(fig, path, rect=(0, 0, 1, 0.95))
 
 
-def plot_limits_crossover(checked: list[dict], path: Path) -> Path:
+def plot_limits_crossover(checked: list[dict], path: Path | None = None):
     """Identified crossover against the ship's omega_theta_c (claim 3)."""
     rows = [r for r in checked if r.get("identified_crossover_radps") is not None]
     plt = pyplot()

@@ -20,7 +20,7 @@ def _label(row) -> str:
                                               else f" / {row['instruments']}")
 
 
-def plot_condition_bode(dfc: pd.DataFrame, order: list[tuple], path: Path) -> Path:
+def plot_condition_bode(dfc: pd.DataFrame, order: list[tuple], path: Path | None = None):
     """One Bode plot (gain over phase) per condition, in ``order``: the mean G_H across
     participants and its 95 % CI band."""
     plt = pyplot()
@@ -50,7 +50,7 @@ def plot_condition_bode(dfc: pd.DataFrame, order: list[tuple], path: Path) -> Pa
     return save_figure(fig, path, rect=(0, 0, 1, 0.95))
 
 
-def plot_lead_against_need(table: pd.DataFrame, path: Path) -> Path:
+def plot_lead_against_need(table: pd.DataFrame, path: Path | None = None):
     """Per condition: the helmsman's lead at crossover (mean, 95 % CI) against the ship's
     required lead -theta_c, with the line lead = need and the ~30 deg human limit."""
     plt = pyplot()

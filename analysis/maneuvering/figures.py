@@ -59,7 +59,7 @@ def _pull_out(ax, m):
 _DRAW = {"ZigZag": _zigzag, "TurningCircle": _turning, "Spiral": _spiral, "PullOut": _pull_out}
 
 
-def plot_maneuver(result, path: Path) -> Path:
+def plot_maneuver(result, path: Path | None = None):
     """A PNG of one maneuver result of sim.maneuvers."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)

@@ -1,28 +1,67 @@
-"""matplotlib set-up shared by every figure: the Agg backend and saving a PNG."""
+"""matplotlib set-up shared by every figure, without pyplot's global state.
+
+Figures are ``matplotlib.figure.Figure`` objects made directly (no backend is selected
+and none is switched: a notebook's inline backend stays as it is, and a headless run
+needs no display); ``fig.savefig`` picks the canvas for the file type. A plot function
+given a path writes the file and returns the path; given none, it returns the Figure
+(which a notebook shows inline).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["pyplot", "save_figure"]
+__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS"]
+
+FIGURE_FORMATS = ("png", "svg", "pdf")
+"""File types a figure path may end with."""
 
 
-def pyplot():
-    """matplotlib.pyplot on the Agg backend (no display needed)."""
-    import matplotlib
+class _Figures:
+    """The part of matplotlib.pyplot the figure functions use, on plain Figures."""
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    @staticmethod
+    def subplots(nrows: int = 1, ncols: int = 1, *, figsize=None, dpi=None, layout=None,
+                 sharex=False, sharey=False, squeeze=True, subplot_kw=None, gridspec_kw=None):
+        from matplotlib.figure import Figure
 
-    return plt
+        fig = Figure(figsize=figsize, dpi=dpi, layout=layout)
+        axes = fig.subplots(nrows, ncols, sharex=sharex, sharey=sharey, squeeze=squeeze,
+                            subplot_kw=subplot_kw, gridspec_kw=gridspec_kw)
+        return fig, axes
+
+    @staticmethod
+    def get_cmap(name: str, n: int | None = None):
+        import matplotlib
+
+        cmap = matplotlib.colormaps[name]
+        return cmap if n is None else cmap.resampled(n)
+
+    @staticmethod
+    def close(fig) -> None:
+        """Nothing to release: these figures are not registered with pyplot."""
 
 
-def save_figure(fig, path: Path, rect=None) -> Path:
-    """Lay out (inside ``rect`` = (left, bottom, right, top) of the figure, if given),
-    write ``path`` (parents created) and close the figure."""
+_FIGURES = _Figures()
+
+
+def pyplot() -> _Figures:
+    """Figure factory (``subplots``, ``get_cmap``, ``close``) that needs no backend."""
+    return _FIGURES
+
+
+def save_figure(fig, path: Path | None, rect=None):
+    """Lay out (inside ``rect`` = (left, bottom, right, top) of the figure, if given) and
+    write ``path`` (parents created; PNG, SVG or PDF by its suffix), returning the path;
+    with no path, return the figure itself."""
+    if fig.get_layout_engine() is None:
+        fig.tight_layout(rect=rect)
+    if path is None:
+        return fig
     path = Path(path)
+    suffix = path.suffix.lower().lstrip(".")
+    if suffix not in FIGURE_FORMATS:
+        raise ValueError(f"figure file {str(path)!r}: give a .png, .svg or .pdf name")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout(rect=rect)
     fig.savefig(path)
-    pyplot().close(fig)
     return path

@@ -1,0 +1,59 @@
+"""The project's models and measurements as python-control objects.
+
+- :func:`analysis.ship_response.ship_tf`, ``gear_tf``, ``plant_tf``: (2.1), (2.2) and their
+  series as named transfer functions (``delta_cmd`` -> ``delta`` -> ``psi``);
+- :func:`nonlinear_ship`: the simulated ship + steering gear of sim.core - the nonlinear
+  Nomoto model (AII.1) with the cubic spiral term, the rudder angle and rate limits of
+  (AII.2) - as a ``control.NonlinearIOSystem`` (inputs ``delta_cmd``, ``disturbance``;
+  states ``psi``, ``r``, ``z``, ``delta``; outputs ``psi``, ``r``, ``delta``);
+- :func:`describing_function_frd` and :func:`measured_loop_frd`: a measured describing
+  function G_H (2.6), and the loop G_H G_G G_S it closes, as
+  ``control.FrequencyResponseData`` (so ``control.margin`` and ``bode_plot`` apply).
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from sim.core import derivatives, model_params
+from sim.frequency import plant_response
+from sim.ship import ShipParams
+
+from .helmsman.describing_function import DescribingFunction
+from .ship_response import gear_tf, plant_tf, ship_tf
+
+__all__ = ["ship_tf", "gear_tf", "plant_tf", "nonlinear_ship", "describing_function_frd",
+           "measured_loop_frd"]
+
+
+def nonlinear_ship(ship: ShipParams, dt_for_TE0: float = 0.05) -> control.NonlinearIOSystem:
+    """Ship + gear of sim.core as a continuous nonlinear I/O system. The commanded rudder
+    is clipped to the rudder limit and the gear's rate to its limit, as in the core;
+    with TE = 0 the gear is the core's one-step lag at ``dt_for_TE0``."""
+    p = model_params(ship, dt_for_TE0)
+    limit = ship.rudder_max
+
+    def update(t, x, u, params):
+        cmd = min(max(float(u[0]), -limit), limit)
+        return np.array(derivatives(tuple(float(v) for v in x), cmd, float(u[1]), p))
+
+    def output(t, x, u, params):
+        return np.array([x[0], x[1], x[3]])
+
+    return control.nlsys(update, output, inputs=["delta_cmd", "disturbance"],
+                         states=["psi", "r", "z", "delta"], outputs=["psi", "r", "delta"],
+                         name=f"nonlinear {ship.name}")
+
+
+def describing_function_frd(df: DescribingFunction) -> control.FrequencyResponseData:
+    """The measured G_H (heading error ``e`` -> helm ``delta_cmd``) on its frequencies."""
+    return control.frd(np.asarray(df.G, complex), np.asarray(df.omega, float), inputs="e",
+                       outputs="delta_cmd", name="helmsman G_H")
+
+
+def measured_loop_frd(df: DescribingFunction, ship: ShipParams) -> control.FrequencyResponseData:
+    """The loop G_H G_G G_S on the measured frequencies (``e`` -> ``psi``)."""
+    w = np.asarray(df.omega, float)
+    return control.frd(np.asarray(df.G, complex) * plant_response(ship, w), w, inputs="e",
+                       outputs="psi", name="loop G_H G_G G_S")

@@ -1,0 +1,151 @@
+"""The data dictionary: name, unit, type and description of every column of the trial
+logs (the kinds' own column tuples: experiments.kinds.course.session.COLUMNS,
+experiments.kinds.dp.session.dp_columns) and of the study table (the catalogue's
+columns), as Frictionless Table Schemas.
+
+The column names come from the code that writes them; this module only adds the words.
+The unit is read from the name's suffix (``_deg``, ``_radps``, ...). A column without a
+description raises (tests/test_export.py checks every kind's columns), so a new column
+cannot ship undocumented.
+"""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["UNIT_SUFFIXES", "unit_of", "describe", "field", "table_schema", "MISSING_VALUES"]
+
+UNIT_SUFFIXES = (("_radps", "rad/s"), ("_degps", "deg/s"), ("_degpm", "deg/min"),
+                 ("_deg", "deg"), ("_rad", "rad"), ("_mps", "m/s"), ("_Nm", "N m"), ("_N", "N"),
+                 ("_m", "m"), ("_s", "s"), ("_utc", "ISO 8601 UTC"), ("_percent", "%"))
+MISSING_VALUES = ["", "nan", "NaN"]
+"""How a missing number is written (Python's repr of NaN is ``nan``)."""
+
+_SAMPLES = {
+    # course keeping (experiments.kinds.course.session)
+    "t_s": "time of the sample from the start of the trial; row k is the state at k dt",
+    "heading_deg": "heading psi (compass), unwrapped",
+    "course_deg": "ordered course",
+    "heading_error_deg": "heading error e = ordered course - heading, wrapped to [-180, 180) (Fig. 2.7)",
+    "yaw_rate_degps": "rate a rate-of-turn indicator shows: ship yaw rate plus the output disturbance",
+    "helm_cmd_deg": "helm command delta* (commanded rudder) held over [t_k, t_k+1)",
+    "rudder_deg": "actual rudder angle delta after the steering gear (AII.2)",
+    "disturbance_degps": "yaw-rate disturbance i(t) added at the output (4.19)",
+    "device_raw": "the helm device's raw value (key direction, joystick axis, wheel angle); empty for virtual helmsmen",
+    "wall_s": "wall-clock time of the sample since the trial started (station only)",
+    "event": "events on this row ('|'-separated tokens: pause, resume, input_*, course_change, ...)",
+    "heading_rad": "heading psi, exact SI value the simulation used (replay feeds it back)",
+    "helm_cmd_rad": "helm command delta*, exact SI value",
+    "disturbance_radps": "yaw-rate disturbance i(t), exact SI value",
+    # DP (experiments.kinds.dp.session)
+    "north_m": "vessel position north of the target frame's origin (earth)",
+    "east_m": "vessel position east (earth)",
+    "north_offset_m": "position error north: the vessel's offset from the target",
+    "east_offset_m": "position error east",
+    "position_offset_m": "distance of the vessel from the target",
+    "heading_offset_deg": "heading error: vessel heading minus target heading, wrapped",
+    "u_mps": "surge velocity (body)",
+    "v_mps": "sway velocity (body)",
+    "r_degps": "yaw rate",
+    "X_cmd_N": "surge force commanded to the allocator",
+    "Y_cmd_N": "sway force commanded",
+    "N_cmd_Nm": "yaw moment commanded",
+    "X_act_N": "surge force the thrusters delivered at their actual state (28)",
+    "Y_act_N": "sway force delivered",
+    "N_act_Nm": "yaw moment delivered",
+    "feasible": "1 when the allocator met every thruster's sector, else 0",
+    "gust_mps": "wind gust u_k added to the mean wind (Davenport spectrum)",
+    "current_mps": "current speed c_k",
+    "input_x": "the person's surge deflection in [-1, 1] (empty for automatic DP)",
+    "input_y": "the person's sway deflection in [-1, 1]",
+    "input_n": "the person's yaw deflection in [-1, 1]",
+}
+_THRUSTER = {
+    "thrust_cmd_N": "thrust the allocator commanded to thruster {i}",
+    "azimuth_cmd_deg": "azimuth the allocator commanded to thruster {i}",
+    "thrust_N": "actual thrust of thruster {i} (after its thrust-rate limit)",
+    "azimuth_deg": "actual azimuth of thruster {i} (after its slew limit)",
+    "slew_limited": "1 while thruster {i}'s azimuth lags its command by more than one step's slew",
+}
+_STUDY = {
+    "key": "the trial folder, relative to the study folder (one row per attempt)",
+    "study": "study name from the protocol", "participant": "participant id",
+    "block": "protocol block", "sequence": "1-based position of the trial in the participant's session",
+    "trial": "trial name from the protocol", "ship": "ship preset (course keeping) or DP vessel",
+    "sea": "sea state (course keeping) or DP weather", "practice": "1 for a practice trial",
+    "status": "complete, aborted, incomplete or running", "path": "trial folder (relative)",
+    "start_utc": "when the trial started", "end_utc": "when the trial ended",
+    "n_samples": "rows in samples.csv", "kind": "trial kind (course, dp, ...)",
+    "allocator": "DP thrust allocator (empty for course keeping)",
+    "scores_json": "every analysis figure of the trial as JSON (the columns below are a subset)",
+    "updated_utc": "when this row was last written", "trial_key": "participant/trial, the same for every attempt",
+    "attempt": "attempt number (0 = the current one)", "fingerprint": "hash of the trial's spec",
+    "problems": "integrity problems found in the log, if any",
+    "tlx_raw": "NASA-TLX raw score (0-100), if asked", "tlx_weighted": "NASA-TLX weighted score",
+    "handling_rating": "Cooper-Harper-style handling rating (1-10), if asked",
+    "rms_heading_deg": "rms heading error after the run-in", "rms_rudder_deg": "rms rudder after the run-in",
+    "theta_c_deg": "phase compensation angle of ship + gear (ch. 2.4.1; negative = lead needed)",
+    "crossover_rad_s": "identified loop crossover frequency (2.6)",
+    "phase_margin_deg": "identified phase margin at the crossover",
+    "helmsman_lead_deg": "phase of the identified G_H at the crossover",
+    "coherence_mean": "mean coherence of disturbance and helm command in the band",
+    "rms_position_m": "DP: rms distance from the target after the run-in",
+    "thrust_cost": "DP: the paper's cost J = integral of ||T_ex|| dt over the commanded thrusts "
+                   "(Ioki & Kajiwara (25)), allocator units times s",
+    "slew_limit_s": "DP: time at the slew limit, mean over the thrusters",
+    "azimuth_reversals": "DP: times an azimuth reversed after turning at least 5 deg, summed over the thrusters",
+}
+_SQL_TYPES = {"TEXT": "string", "INTEGER": "integer", "REAL": "number"}
+_THR = re.compile(r"thr(\d+)_(.+)")
+
+
+def unit_of(name: str) -> str:
+    """The unit a column's name carries (empty when it has none)."""
+    if _THR.fullmatch(name):
+        name = _THR.fullmatch(name).group(2)
+    for suffix, unit in UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+def describe(name: str) -> str:
+    """The description of a log or study column (KeyError for an undocumented one)."""
+    m = _THR.fullmatch(name)
+    if m and m.group(2) in _THRUSTER:
+        return _THRUSTER[m.group(2)].format(i=m.group(1))
+    if name in _SAMPLES:
+        return _SAMPLES[name]
+    if name in _STUDY:
+        return _STUDY[name]
+    raise KeyError(f"column {name!r} has no description in experiments/data_dictionary.py")
+
+
+def field(name: str, type_: str) -> dict:
+    """One Table Schema field: name, type, unit (a custom property) and description."""
+    out = {"name": name, "type": type_, "description": describe(name)}
+    unit = unit_of(name)
+    if unit:
+        out["unit"] = unit
+    return out
+
+
+def table_schema(columns, types: dict[str, str] | None = None) -> dict:
+    """A Frictionless Table Schema for ``columns`` (numbers unless ``types`` says)."""
+    types = types or {}
+    return {"fields": [field(c, types.get(c, "number")) for c in columns],
+            "missingValues": MISSING_VALUES}
+
+
+def sample_types(columns) -> dict[str, str]:
+    return {c: "string" for c in columns if c == "event"}
+
+
+def study_types(frame_dtypes: dict[str, str]) -> dict[str, str]:
+    """Table Schema types of the study table's columns from their SQL/pandas types."""
+    out = {}
+    for c, t in frame_dtypes.items():
+        t = str(t)
+        out[c] = _SQL_TYPES.get(t, "integer" if t.startswith("int") else
+                                "number" if t.startswith("float") else "string")
+    return out
