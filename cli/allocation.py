@@ -160,7 +160,7 @@ def register(sub) -> None:
                    help="sector half-width, deg")
     q.add_argument("--samples", type=number(int, minimum=1, maximum=1_000_000), default=2000,
                    help="QP samples per face")
-    q.add_argument("--plot", metavar="FILE", help="PNG of the regions")
+    q.add_argument("--plot", metavar="FILE", help="figure of the regions (.png, .svg or .pdf)")
     q.add_argument("--save", metavar="FILE", help="store the regions and laws (.npz)")
     q.add_argument("--json", action="store_true", help="print JSON")
     q.set_defaults(func=cmd_allocation_regions)

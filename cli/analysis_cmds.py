@@ -47,7 +47,9 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
 
 def cmd_analyze(args) -> int:
     from analysis.helmsman.trial import AnalysisOptions
+    from analysis.report.plotting import set_figure_output
 
+    set_figure_output(args.figure_format, args.dpi)
     options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
                               overlap=args.overlap, prewhiten=args.prewhiten)
     return analyze_and_print(args.logdir, args.report, args.json, options, args.quiet)
@@ -75,6 +77,10 @@ def register(sub) -> None:
     a.add_argument("logdir", nargs="+", help="trial or study folders")
     a.add_argument("--report", metavar="DIR", help="write HTML reports here")
     a.add_argument("--json", action="store_true", help="print JSON (one object per trial)")
+    a.add_argument("--figure-format", choices=("png", "svg", "pdf"), default=None,
+                   help="report figures as PNG (default), SVG or PDF")
+    a.add_argument("--dpi", type=number(minimum=50, maximum=1200), default=None,
+                   help="resolution of the report figures (default: each figure's, 100-110)")
     a.add_argument("--quiet", action="store_true",
                    help="no progress bars (they are drawn only on a terminal anyway)")
     est = a.add_argument_group("estimator of the describing function (course keeping)")

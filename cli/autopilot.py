@@ -184,7 +184,7 @@ def register(sub) -> None:
         if name == "powerloss":
             q.add_argument("--kp", default="0.5,1,2,3", help="Kp values, comma-separated")
             q.add_argument("--td", help="TD values (s), comma-separated (default 0-80 s)")
-            q.add_argument("--plot", metavar="FILE", help="write a PNG")
+            q.add_argument("--plot", metavar="FILE", help="write the figure (.png, .svg or .pdf)")
             q.add_argument("--json", action="store_true", help="print JSON")
             q.set_defaults(func=cmd_autopilot_powerloss)
         else:
@@ -194,7 +194,8 @@ def register(sub) -> None:
                            help="largest TD, s (default 80)")
             q.add_argument("--n", type=number(int, minimum=2, maximum=1000), default=100,
                            help="grid points per axis (default 100)")
-            q.add_argument("--out", default="autopilot_map.png", help="PNG path")
+            q.add_argument("--out", default="autopilot_map.png",
+                           help="figure path (.png, .svg or .pdf)")
             q.add_argument("--weather-adjust", choices=["deadband", "dualgain"],
                            help="also draw its 1%% oscillation-loss line (Fig. 5.32)")
             q.add_argument("--width", type=number(above=0, maximum=45, unit="deg"), default=1.0,

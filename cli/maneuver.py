@@ -91,6 +91,6 @@ def register(sub) -> None:
                    help="zigzag: execute heading change, deg (default: the rudder angle)")
     m.add_argument("--step", type=number(above=0, maximum=10, unit="deg"), default=1.0,
                    help="spiral: rudder step, deg (default 1)")
-    m.add_argument("--plot", metavar="FILE", help="write a PNG of the maneuver")
+    m.add_argument("--plot", metavar="FILE", help="figure of the maneuver (.png, .svg or .pdf)")
     m.add_argument("--json", action="store_true", help="print JSON")
     m.set_defaults(func=cmd_maneuver)

@@ -86,6 +86,6 @@ def register(sub) -> None:
     d.add_argument("--dt", type=number(minimum=MIN_DT, maximum=MAX_DT, unit="s"), default=None,
                    help="sample interval, s (default: the core's time step, 0.05)")
     d.add_argument("--seed", type=number(int, minimum=0), default=0, help="random seed (default 0)")
-    d.add_argument("--plot", metavar="FILE", help="write a PNG of the spectra")
+    d.add_argument("--plot", metavar="FILE", help="figure of the spectra (.png, .svg or .pdf)")
     d.add_argument("--json", action="store_true", help="print JSON")
     d.set_defaults(func=cmd_disturbance)

@@ -37,7 +37,7 @@ def plot_regions(allocator, path: Path | None, title: str, n: int = 201):
     g = np.linspace(-1, 1, n)
     A, Bm = np.meshgrid(g, g, indexing="xy")
     names = ("X", "Y", "N")
-    cmap = pyplot().get_cmap("tab20", max(allocator.n_regions, 2))
+    cmap = region_colours(allocator.n_regions)
     for f, ax in enumerate(axes.T.ravel()):
         axis, sign = f // 2, (1.0 if f % 2 == 0 else -1.0)
         others = [k for k in range(3) if k != axis]
@@ -52,5 +52,18 @@ def plot_regions(allocator, path: Path | None, title: str, n: int = 201):
         ax.set_title(f"{names[axis]} = {sign:+.0f}", fontsize=9)
         ax.set_xlabel(names[others[0]])
         ax.set_ylabel(names[others[1]])
-    fig.suptitle(f"{title}: {allocator.n_regions} regions", fontsize=11)
-    return save_figure(fig, path)
+    fig.suptitle(f"{title}: {allocator.n_regions} regions (colour = region number)", fontsize=11)
+    from matplotlib.patches import Patch
+
+    fig.legend(handles=[Patch(color=cmap(k), label=str(k)) for k in range(allocator.n_regions)],
+               loc="center right", title="region", fontsize=8, ncol=1 + allocator.n_regions // 24)
+    return save_figure(fig, path, rect=(0, 0, 0.9, 1))
+
+
+def region_colours(n: int):
+    """``n`` distinct colours (tab20, then tab20b and tab20c: 60 before any repeats)."""
+    import matplotlib
+    from matplotlib.colors import ListedColormap
+
+    base = [c for name in ("tab20", "tab20b", "tab20c") for c in matplotlib.colormaps[name].colors]
+    return ListedColormap([base[k % len(base)] for k in range(max(n, 2))])

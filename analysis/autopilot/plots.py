@@ -59,7 +59,11 @@ def plot_power_loss_map(pl: PowerLoss, mm: MarginMap, ship, path: Path | None, t
     if extra_line is not None:
         ax.plot(*extra_line[0], color="tab:purple", lw=1.5, ls="-.", label=extra_line[1])
     ax.fill_between(k, 0, td_boundary(k, ship), color="tab:red", alpha=0.08)
-    ax.set_xlabel("Kp")
+    if np.isfinite(J).any():
+        i = np.unravel_index(np.nanargmin(J), J.shape)
+        ax.plot(Kp[i], TD[i], "*", color="gold", mec="k", ms=16, zorder=5,
+                label=f"minimum J {J[i]:.3f} % (Kp {Kp[i]:.2f}, TD {TD[i]:.1f} s)")
+    ax.set_xlabel("Kp (rad/rad)")
     ax.set_ylabel("TD (s)")
     ax.set_ylim(TD.min(), TD.max())
     ax.set_title(title + "\nblack J (%), blue phase margin, green dashed crossover (rad/s); "

@@ -140,12 +140,16 @@ def plot_dp_thrusters(a: DPTrialAnalysis, path: Path | None = None):
     return save_figure(fig, path)
 
 
+NOISE_TOLERANCE = {"rms_force_error_N": 1e-3, "slew_limit_s": 1e-9}
+"""Below these a comparison bar is floating-point noise and is drawn as zero (N, s)."""
+
+
 def plot_allocator_comparison(table, path: Path | None = None):
     """Mean (bars) and standard deviation (whiskers) per allocator and weather."""
     plt = pyplot()
     metrics = (("rms_position_m", "rms position offset (m)"),
                ("rms_heading_deg", "rms heading offset (deg)"),
-               ("thrust_cost", "J = integral ||T_ex|| dt"),
+               ("thrust_cost", "J = integral ||T_ex|| dt (allocator units x s)"),
                ("slew_limit_s", "time at slew limit (s)"),
                ("azimuth_reversals", "azimuth reversals"),
                ("rms_force_error_N", "rms force error (N)"))
@@ -155,11 +159,20 @@ def plot_allocator_comparison(table, path: Path | None = None):
     colors = pyplot().get_cmap("tab10")
     fig, ax = plt.subplots(2, 3, figsize=(12, 6.5), dpi=100)
     for x, (m, lab) in zip(ax.flat, metrics):
+        scale = np.nanmax(np.abs(table[f"{m}_mean"].to_numpy(float))) if len(table) else 0.0
+        tol = NOISE_TOLERANCE.get(m, 0.0)
         for j, alloc in enumerate(allocators):
             rows = table[table.allocator == alloc].set_index("weather").reindex(weathers)
             pos = np.arange(len(weathers)) + (j - (len(allocators) - 1) / 2) * width
-            x.bar(pos, rows[f"{m}_mean"], width * 0.92, yerr=rows[f"{m}_sd"].fillna(0.0),
+            mean, sd = rows[f"{m}_mean"].to_numpy(float), rows[f"{m}_sd"].fillna(0.0).to_numpy(float)
+            zero = np.abs(mean) <= tol            # rounding noise, not a force error
+            x.bar(pos, np.where(zero, 0.0, mean), width * 0.92, yerr=np.where(zero, 0.0, sd),
                   capsize=2, color=colors(j), label=alloc)
+        x.axhline(0.0, color="k", lw=0.8)
+        if not scale > tol:
+            x.set_ylim(-1, 1)
+            x.text(0.5, 0.6, "zero for every allocator", transform=x.transAxes, ha="center",
+                   fontsize=8, color="0.4")
         x.set_xticks(range(len(weathers)))
         x.set_xticklabels(weathers, fontsize=9)
         x.set_title(lab, fontsize=9)

@@ -60,11 +60,11 @@ def dp_study_section(analyses: list[DPTrialAnalysis], pages: list[Path], folder:
            + table(["participant", *cols], rows, raw_first=True))
     comp = allocator_table(analyses)
     if not comp.empty:
-        plot_allocator_comparison(comp, folder / "allocators.png")
+        fig_path = plot_allocator_comparison(comp, folder / "allocators.png")
         show = ["allocator", "weather", "trials"] + [f"{m}_mean" for m in
                                                       ("rms_position_m", "rms_heading_deg", "thrust_cost",
                                                        "slew_limit_s", "azimuth_reversals")]
         out += ("<h2>allocators compared (main trials, mean over trials)</h2>"
                 + table(show, comp[show].itertuples(index=False))
-                + "<img src='allocators.png' alt='allocators compared'>")
+                + f"<img src='{fig_path.name}' alt='allocators compared'>")
     return out

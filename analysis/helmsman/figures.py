@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from sim.frequency import plant_phase, plant_response
 
@@ -54,16 +55,21 @@ def plot_spectra(a: TrialAnalysis, path: Path | None = None):
     fig, ax = plt.subplots(figsize=(8, 4.8), dpi=100)
     cs = a.spectra
     if cs is not None:
-        m = cs.omega > 0
-        for key, label, color in (("i", "disturbance i (rad/s)^2 s", "tab:gray"),
-                                  ("e", "heading error (rad)^2 s", "tab:blue"),
-                                  ("d", "helm command (rad)^2 s", "tab:orange")):
-            ax.loglog(cs.omega[m], cs(key, key)[m], label=label, color=color, lw=1)
+        m = (cs.omega > 0) & (cs.omega <= 3)
+        top = 0.0
+        for key, label, color in (("i", "disturbance i, (rad/s)^2 s", "tab:gray"),
+                                  ("e", "heading error e, rad^2 s", "tab:blue"),
+                                  ("d", "helm command delta*, rad^2 s", "tab:orange")):
+            S = cs(key, key)[m]
+            top = max(top, float(np.nanmax(S)) if S.size else 0.0)
+            ax.loglog(cs.omega[m], S, label=label, color=color, lw=1)
         ax.set_xlim(cs.omega[m][0], 3)
+        if top > 0:                               # six decades: the rest is leakage noise
+            ax.set_ylim(top * 1e-6, top * 3)
     else:
         ax.text(0.5, 0.5, "spectra not estimated (see notes)", ha="center", transform=ax.transAxes)
     ax.set_xlabel("omega (rad/s)")
-    ax.set_ylabel("one-sided spectral density")
+    ax.set_ylabel("one-sided spectral density\n(unit of the signal squared x s)")
     ax.set_title(_title(a) + ": Welch spectra of the analysed part", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
@@ -218,7 +224,8 @@ def plot_learning_curves(curves, path: Path | None = None, score: str = "rms_hea
     for p in curves.columns:
         ax.plot(curves.index, curves[p], "o-", label=str(p))
     ax.set_xlabel("trial in session")
-    ax.set_ylabel(score.replace("_", " "))
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_ylabel(score.replace("_", " ").replace(" deg", " (deg)"))
     ax.grid(alpha=0.3)
     if len(curves.columns) <= 12:
         ax.legend(fontsize=8)

@@ -94,27 +94,27 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
     ``learning.png``) into ``folder``."""
     rows = [a.to_dict(arrays=False) for a in analyses]
     main = [r for a, r in zip(analyses, rows) if not a.spec.practice]
-    plot_study_scores([r for r in main or rows if r["rms_heading_deg"] is not None],
-                      folder / "scores.png")
+    scores_png = plot_study_scores([r for r in main or rows if r["rms_heading_deg"] is not None],
+                                   folder / "scores.png")
     frame = pd.DataFrame(rows)
     curves = learning_curves(frame) if {"participant", "sequence"} <= set(frame) else pd.DataFrame()
     extra = ""
     if not curves.empty and len(curves.index) > 1:
-        plot_learning_curves(curves, folder / "learning.png")
-        extra = "<h2>learning curves</h2><img src='learning.png' alt='learning curves'>"
+        learning = plot_learning_curves(curves, folder / "learning.png")
+        extra = f"<h2>learning curves</h2><img src='{learning.name}' alt='learning curves'>"
     cols = ("sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s", "phase_margin_deg",
             "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg", "coherence_mean")
     rated = [r for r in rows if r.get("tlx_raw") is not None or r.get("handling_rating") is not None]
     if rated:
         cols += ("tlx_raw", "handling_rating")
-        plot_ratings(rated, folder / "ratings.png")
+        ratings = plot_ratings(rated, folder / "ratings.png")
         extra += ("<h2>workload and handling ratings (NASA-TLX, Cooper-Harper style)</h2>"
-                  "<img src='ratings.png' alt='ratings against theta_c and scores'>")
+                  f"<img src='{ratings.name}' alt='ratings against theta_c and scores'>")
     cells = []
     for r, page in zip(rows, trial_pages):
         link = f"<a href='{html.escape(os.path.relpath(page, folder))}'>{_fmt(r['participant'])}</a>"
         cells.append([link] + [r.get(c) for c in cols])
-    return ("<h2>scores against theta_c (Fig. 2.16)</h2><img src='scores.png' alt='scores'>"
+    return (f"<h2>scores against theta_c (Fig. 2.16)</h2><img src='{scores_png.name}' alt='scores'>"
             + study_statistics_section(analyses, folder) + extra
             + f"<h2>course-keeping trials ({len(rows)})</h2>"
             + table(["participant", *cols], cells, raw_first=True))
@@ -190,13 +190,13 @@ def study_statistics_section(analyses, folder: Path) -> str:
                                       [[r.measure, r.test, r.k_conditions, r.n_participants,
                                         r.statistic, r.p_value] for r in shown.itertuples()]))
     if table_["measure"].eq("helmsman_lead_deg").any():
-        plot_lead_against_need(table_, folder / "lead_against_need.png")
+        lead = plot_lead_against_need(table_, folder / "lead_against_need.png")
         html_ += ("<h2>the helmsman's lead against the ship's need</h2>"
-                  "<img src='lead_against_need.png' alt='lead against required lead'>")
+                  f"<img src='{lead.name}' alt='lead against required lead'>")
     if not dfc.empty:
-        plot_condition_bode(dfc, order, folder / "describing_function_by_condition.png")
+        bode = plot_condition_bode(dfc, order, folder / "describing_function_by_condition.png")
         html_ += ("<h2>describing function per condition</h2><img "
-                  "src='describing_function_by_condition.png' alt='Bode plot per condition'>")
+                  f"src='{bode.name}' alt='Bode plot per condition'>")
     html_ += (f"<p>Learning: rms heading error changes by {_fmt(slope['statistic'])} deg "
               f"per trial in the session (least squares over {slope['n_trials']} trials, p = "
               f"{_fmt(slope['p_value'])}).</p><p>Tables as CSV: "

@@ -10,7 +10,8 @@ __all__ = ["fmt", "page", "table"]
 _CSS = ("body{font-family:sans-serif;max-width:980px;margin:2em auto;color:#222}"
         "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
         "text-align:right}td{white-space:nowrap}th{background:#f3f3f3}td.l,th.l{text-align:left}img{max-width:100%}"
-        ".note{color:#8a4b00}td small{color:#666}")
+        ".note{color:#8a4b00}td small{color:#666}"
+        ".wide{overflow-x:auto;max-width:100%}")
 
 
 def fmt(v) -> str:
@@ -41,4 +42,4 @@ def table(headers, rows, raw_first: bool = False, raw: bool = False) -> str:
         first = r[0] if raw_first or raw else fmt(r[0])
         body += (f"<tr><td class='l'>{first}</td>"
                  + "".join(f"<td>{cell(v)}</td>" for v in r[1:]) + "</tr>")
-    return f"<table><tr>{head}</tr>{body}</table>"
+    return f"<div class='wide'><table><tr>{head}</tr>{body}</table></div>"

@@ -9,9 +9,10 @@ given a path writes the file and returns the path; given none, it returns the Fi
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS"]
+__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS", "set_figure_output"]
 
 FIGURE_FORMATS = ("png", "svg", "pdf")
 """File types a figure path may end with."""
@@ -62,6 +63,26 @@ def save_figure(fig, path: Path | None, rect=None):
     suffix = path.suffix.lower().lstrip(".")
     if suffix not in FIGURE_FORMATS:
         raise ValueError(f"figure file {str(path)!r}: give a .png, .svg or .pdf name")
+    wanted = os.environ.get(_FORMAT_ENV, "")
+    if suffix == "png" and wanted in FIGURE_FORMATS:      # a report asked for another format
+        path = path.with_suffix(f".{wanted}")
+    dpi = os.environ.get(_DPI_ENV)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    fig.savefig(path, dpi=float(dpi) if dpi else None)
     return path
+
+
+_FORMAT_ENV, _DPI_ENV = "SHIPHANDLING_FIGURE_FORMAT", "SHIPHANDLING_FIGURE_DPI"
+
+
+def set_figure_output(fmt: str | None = None, dpi: float | None = None) -> None:
+    """Report figures in ``fmt`` (png, svg, pdf) at ``dpi`` from now on, in this process
+    and the worker processes it starts (an environment setting, so workers inherit it)."""
+    if fmt is not None:
+        if fmt not in FIGURE_FORMATS:
+            raise ValueError(f"--format must be one of {list(FIGURE_FORMATS)}, got {fmt!r}")
+        os.environ[_FORMAT_ENV] = fmt
+    if dpi is not None:
+        if not (50 <= dpi <= 1200):
+            raise ValueError(f"--dpi must be between 50 and 1200, got {dpi!r}")
+        os.environ[_DPI_ENV] = str(float(dpi))
