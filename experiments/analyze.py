@@ -16,6 +16,7 @@ from analysis.report.study_page import write_study_page
 from . import kinds
 from .attempts import is_attempt
 from .catalogue import CATALOGUE_FILE, Catalogue, CatalogueError, trial_folders
+from .export import study_datapackage
 from .notes import read_notes
 from .progress import Progress
 from .trial_log import SIDECAR, TrialLogError, read_trial
@@ -129,6 +130,9 @@ def analyze_paths(paths, report_dir: Path | None = None,
             _index(res, study, folder, log, a)
         bar.advance()
     bar.close()
+    if catalogue:
+        for study in sorted({s for s in map(_study_of, done) if s is not None}):
+            study_datapackage(study)
     if report_dir is None or not res.analyses:
         return res
     pages = _draw_pages(res, done, options, Path(report_dir), workers, quiet)

@@ -16,6 +16,7 @@ missing numbers as NaN), column names as they are (all valid MATLAB identifiers)
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -23,7 +24,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import kinds
 from .catalogue import Catalogue
 from .data_dictionary import sample_types, study_types, table_schema
 from .trial_log import SAMPLES, read_trial
@@ -130,14 +130,16 @@ def study_datapackage(study_dir: Path) -> Path:
     """``STUDY/datapackage.json`` describing every trial's samples.csv in place."""
     study_dir = Path(study_dir)
     resources = []
-    for folder in sorted(p.parent for p in study_dir.rglob(SAMPLES)):
-        try:
-            log = read_trial(folder)
-            kinds.spec_from_meta(log.meta)
-        except Exception:        # noqa: BLE001 - an unreadable trial is left out
+    for samples in sorted(study_dir.rglob(SAMPLES)):
+        try:                     # the header is enough: the columns the writer wrote
+            with open(samples, encoding="utf-8") as f:
+                columns = next(csv.reader([f.readline()]))
+        except (OSError, StopIteration, UnicodeDecodeError):
             continue
-        rel = str((folder / SAMPLES).relative_to(study_dir))
-        resources.append(_sample_resource(folder, rel, list(log.frame.columns)))
+        if not columns or columns[0] != "t_s":
+            continue
+        rel = str(samples.relative_to(study_dir))
+        resources.append(_sample_resource(samples.parent, rel, columns))
     path = study_dir / "datapackage.json"
     path.write_text(json.dumps(_package(study_dir.name, resources), indent=2) + "\n")
     return path
