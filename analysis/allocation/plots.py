@@ -18,7 +18,7 @@ def plot_commands(run: MethodRun, path: Path | None, title: str):
     for i in range(run.thrust.shape[1]):
         ax[0].plot(run.t, run.thrust[:, i], lw=1, label=f"No. {i + 1}")
         ax[1].plot(run.t, run.angle_deg[:, i], ".", ms=1.5, label=f"No. {i + 1}")
-    ax[0].set_ylabel("thrust command")
+    ax[0].set_ylabel("thrust command\n(allocator units)")
     ax[1].set_ylabel("angle command (deg)")
     ax[1].set_ylim(-185, 185)
     ax[1].set_yticks(range(-180, 181, 60))
@@ -50,8 +50,8 @@ def plot_regions(allocator, path: Path | None, title: str, n: int = 201):
                   vmax=allocator.n_regions - 0.5, interpolation="nearest")
         ax.contour(g, g, r, levels=np.arange(allocator.n_regions) + 0.5, colors="k", linewidths=0.8)
         ax.set_title(f"{names[axis]} = {sign:+.0f}", fontsize=9)
-        ax.set_xlabel(names[others[0]])
-        ax.set_ylabel(names[others[1]])
+        ax.set_xlabel(f"{names[others[0]]} (normalised)")
+        ax.set_ylabel(f"{names[others[1]]} (normalised)")
     fig.suptitle(f"{title}: {allocator.n_regions} regions (colour = region number)", fontsize=11)
     from matplotlib.patches import Patch
 

@@ -124,7 +124,7 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
     ax[2].set_ylim(0, 1.05)
     ax[0].set_ylabel("gain (dB, rad/rad)")
     ax[1].set_ylabel("phase (deg)\n(+ = lead)")
-    ax[2].set_ylabel("coherence\ni - delta*")
+    ax[2].set_ylabel("coherence\ni - delta* (0-1)")
     ax[2].set_xlabel("omega (rad/s)")
     ax[0].legend(fontsize=8, loc="best")
     ax[0].set_title(_title(a) + ": helmsman describing function (2.6)", fontsize=10)

@@ -19,7 +19,7 @@ def _zigzag(ax, m):
     for y in (m.execute_deg, -m.execute_deg):
         ax.axhline(y, color="k", lw=0.6, ls=":")
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("deg")
+    ax.set_ylabel("heading, rudder (deg)")
     ax.set_title(f"{m.ship}: {m.rudder_deg:g}/{m.execute_deg:g} zig-zag - overshoots "
                  f"{m.first_overshoot_deg:.1f}, {m.second_overshoot_deg:.1f} deg", fontsize=10)
     ax.legend(fontsize=8)
