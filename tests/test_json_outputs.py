@@ -1,5 +1,6 @@
-"""`--json` on the commands that print numbers (issue 18 item 6): `run` and
-`autopilot map` print one JSON document with the figures their text output prints."""
+"""`--json` on the commands that print numbers (issue 18 item 6): `autopilot map` prints
+one JSON document with the figures its text output prints (`run --json`:
+tests/test_trials.py::test_main_job_runs_headless)."""
 
 from __future__ import annotations
 
@@ -7,17 +8,6 @@ import json
 import re
 
 from helpers import run_cli
-
-
-def test_run_headless_json_is_one_document_with_trials_and_analyses(tmp_path):
-    r = run_cli("run", "--headless", "--participant", "virtual-1", "--out", str(tmp_path / "s"),
-                "--json")
-    assert r.returncode == 0, r.stderr
-    d = json.loads(r.stdout)                         # nothing else on stdout
-    assert len(d["trials"]) == len(d["analyses"]) == 5
-    assert {t["status"] for t in d["trials"]} == {"complete"}
-    assert d["report"].endswith("index.html")
-    assert all(a["rms_heading_deg"] > 0 for a in d["analyses"])
 
 
 def test_autopilot_map_json_matches_its_text(tmp_path):

@@ -9,7 +9,7 @@ import sys
 
 import nbformat
 import pytest
-from helpers import ROOT, run_cli
+from helpers import ROOT, run_cli, write_protocol
 from nbclient import NotebookClient
 
 
@@ -28,7 +28,10 @@ def test_figures_come_back_as_figures_and_leave_the_backend_alone():
 @pytest.mark.slow
 def test_the_example_notebook_runs_on_a_study(tmp_path, monkeypatch):
     study = tmp_path / "study"
-    r = run_cli("run", "--headless", "--participant", "virtual-1", "--out", str(study))
+    proto = write_protocol(tmp_path / "p.toml", "".join(
+        f'[[block.trial]]\nname = "{s}"\nship = "{s}"\nsea = "heavy"\nduration_s = 600.0\n'
+        f'run_in_s = 60.0\n' for s in ("A10-4", "A10-10")))
+    r = run_cli("batch", "--protocol", proto, "--participants", "1", "--out", str(study))
     assert r.returncode == 0, r.stderr
     nb = nbformat.read(ROOT / "examples" / "analysis_walkthrough.ipynb", as_version=4)
     monkeypatch.setenv("SHIPHANDLING_STUDY", str(study))

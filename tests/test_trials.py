@@ -183,7 +183,8 @@ def test_batch_cli_reports_and_a_bad_trial_does_not_stop_others(tmp_path):
     p = run_cli("batch", "--protocol", f, "--participants", 2, "--out", tmp_path / "s",
                 "--workers", 2)
     assert p.returncode == 0, p.stderr
-    assert "4 trials" in p.stdout and "4/4" in p.stderr
+    assert "4 trials" in p.stdout
+    assert "4/4" not in p.stderr                 # no bar when stderr is not a terminal
     bad = run_cli("batch", "--protocol", f, "--participants", 0, "--out", tmp_path / "s")
     assert bad.returncode == 2 and "participants" in bad.stderr
 
@@ -194,3 +195,10 @@ def test_main_job_runs_headless(tmp_path):
     assert "1 virtual helmsman" in p.stdout
     logs = sorted((tmp_path / "d").rglob(SAMPLES))
     assert len(logs) == 5 and all(read_trial(f.parent).status == "complete" for f in logs)
+    # --json (issue 18): one document with the trials (now skipped: complete) and analyses
+    j = run_cli("run", "--headless", "--participants", "1", "--out", tmp_path / "d", "--json")
+    assert j.returncode == 0, j.stderr
+    d = json.loads(j.stdout)                         # nothing else on stdout
+    assert len(d["trials"]) == len(d["analyses"]) == 5 and all(t["skipped"] for t in d["trials"])
+    assert d["report"].endswith("index.html")
+    assert all(a["rms_heading_deg"] > 0 for a in d["analyses"])
