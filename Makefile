@@ -17,8 +17,10 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(PY) main.py run
 
+# two pytest workers (pytest-xdist), a file's tests on one worker so module fixtures
+# run once: about 6 min on 2 cores instead of 9
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
 	$(PY) -m benchmarks
