@@ -17,9 +17,10 @@ def cmd_monitor(args) -> int:
         from experiments.follow import StudyFollower
         from experiments.notes import add_note
 
-        cur = StudyFollower(study).poll()
+        follower = StudyFollower(study)
+        cur = follower.poll()
         if cur is None:
-            raise ValueError(f"no trial in {args.study} to add a note to")
+            raise ValueError(f"no trial to add a note to: {follower.error}")
         note = add_note(cur.folder, args.note, cur.t_s)
         print(f"note at {note['t_s']:.1f} s of {cur.key}: {note['text']}")
         return 0

@@ -154,3 +154,17 @@ def test_text_after_pygame_quit_and_reinit_does_not_crash():
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 0 and "survived" in r.stdout, r.stderr[-500:]
+
+
+def test_a_damaged_trial_is_named_on_the_monitor_and_no_note_is_written(tmp_path):
+    r = run_cli("simulate", "--ship", "A10-10", "--sea", "heavy", "--duration", "10",
+                "--out", str(tmp_path), "--json")
+    folder = Path(json.loads(r.stdout)[0]["path"])
+    (folder / SIDECAR).write_text("garbage{")
+    mon = Monitor(tmp_path, pygame.Surface((900, 600)))
+    mon.poll(force=True)
+    mon.draw()
+    assert mon.current is None and "not valid JSON" in mon.follower.error
+    note = run_cli("monitor", str(tmp_path), "--note", "x")
+    assert note.returncode == 2 and "not valid JSON" in note.stderr
+    assert not notes_path(folder).exists()

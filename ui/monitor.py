@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import textwrap
 import time
 from pathlib import Path
 
@@ -120,8 +121,11 @@ class Monitor:
         size = max(14, H // 40)
         cur = self.current
         if cur is None:
-            text(s, self.follower.error or "waiting for a trial...", (W / 2, H / 2), size * 2,
-                 COLORS["dim"])
+            msg = self.follower.error or "waiting for a trial..."
+            lines = textwrap.wrap(msg, width=max(20, int(W / (size * 0.75))))[:8]
+            for k, line in enumerate(lines):
+                text(s, line, (W / 2, H / 2 + (k - len(lines) / 2) * size * 1.6), int(size * 1.3),
+                     COLORS["dim"])
             self._note_line(s, W, H, size)
             return s
         kind = kinds.get(cur.kind)
