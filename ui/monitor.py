@@ -49,6 +49,7 @@ class Monitor:
     """One monitor window (or off-screen surface) on one study folder."""
 
     def __init__(self, study_dir: Path, surface: pygame.Surface, clock=time.monotonic):
+        pygame.font.init()
         self.follower = StudyFollower(study_dir)
         self.surface = surface
         self.clock = clock
