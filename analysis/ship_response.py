@@ -15,12 +15,16 @@ must add to stabilise the loop. Negative theta_c means the controller must add
 
 from __future__ import annotations
 
-import control
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from sim.frequency import HELMSMAN_BAND, PhaseCompensation, phase_compensation, plant_phase
 from sim.ship import ShipParams, loop_width
 from sim.units import DEG
+
+if TYPE_CHECKING:                 # python-control is imported where a transfer function is made
+    import control
 
 __all__ = [
     "ship_tf",
@@ -36,22 +40,28 @@ def _ship_den(ship: ShipParams) -> np.ndarray:
     return np.polymul(np.polymul([ship.T1, 1.0], [ship.T2, 1.0]), [1.0, 0.0])
 
 
-def ship_tf(ship: ShipParams) -> control.TransferFunction:
+def ship_tf(ship: ShipParams) -> "control.TransferFunction":
     """G_S(s) of (2.1), heading over rudder, with the compass integrator
     (signals ``delta`` -> ``psi``, rad)."""
+    import control
+
     return control.tf([ship.K * ship.T3, ship.K], _ship_den(ship), inputs="delta",
                       outputs="psi", name=f"ship {ship.name}")
 
 
-def gear_tf(ship: ShipParams) -> control.TransferFunction:
+def gear_tf(ship: ShipParams) -> "control.TransferFunction":
     """G_G(s) of (2.2) with the running pump units (TE / pumps)
     (signals ``delta_cmd`` -> ``delta``, rad)."""
+    import control
+
     return control.tf([1.0], [ship.TE_eff, 1.0], inputs="delta_cmd", outputs="delta",
                       name=f"gear {ship.name}")
 
 
-def plant_tf(ship: ShipParams) -> control.TransferFunction:
+def plant_tf(ship: ShipParams) -> "control.TransferFunction":
     """G_G G_S: heading over commanded rudder (``delta_cmd`` -> ``psi``)."""
+    import control
+
     return control.tf([ship.K * ship.T3, ship.K], np.polymul(_ship_den(ship), [ship.TE_eff, 1.0]),
                       inputs="delta_cmd", outputs="psi", name=f"ship+gear {ship.name}")
 

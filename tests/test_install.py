@@ -25,3 +25,17 @@ def test_the_installed_entry_point_runs_the_same_cli(tmp_path):
     bad = subprocess.run([str(exe), "simulate", "--ship", "A10-4"], capture_output=True,
                          text=True, cwd=tmp_path, timeout=120)
     assert bad.returncode == 2 and bad.stderr.startswith("usage: shiphandling")
+
+
+def test_the_cli_and_ships_start_without_the_heavy_libraries():
+    """Importing the CLI and listing the ships load none of python-control, scipy.signal,
+    matplotlib, pandas or pygame (issue 21 item 5: `ships` took 1.4-1.8 s, 1.0 s of it
+    importing python-control)."""
+    code = ("import sys, io, contextlib\nfrom main import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n    rc = main(['ships'])\n"
+            "print(rc, sorted(m for m in ('scipy.signal', 'control', 'matplotlib', 'pandas', "
+            "'pygame') if m in sys.modules))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       cwd=Path(__file__).resolve().parents[1])
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "0 []"
