@@ -32,6 +32,7 @@ from .attempts import next_attempt_folder
 from .catalogue import Catalogue, CatalogueError
 from .locks import LockBusy, TrialLock
 from .nmea import attach, pace
+from .notes import notes_path
 from .trial_log import (
     SIDECAR,
     TrialLogError,
@@ -241,6 +242,9 @@ class TrialLifecycle:
             write_json_atomic(folder / SIDECAR, meta)
         target = next_attempt_folder(folder, why)
         folder.rename(target)
+        notes = notes_path(folder)
+        if notes.exists():                # the experimenter's notes go with their attempt
+            notes.rename(notes_path(target))
         if meta is not None:
             self._index(target, meta)
         return str(target)

@@ -168,3 +168,15 @@ def test_a_damaged_trial_is_named_on_the_monitor_and_no_note_is_written(tmp_path
     note = run_cli("monitor", str(tmp_path), "--note", "x")
     assert note.returncode == 2 and "not valid JSON" in note.stderr
     assert not notes_path(folder).exists()
+
+
+def test_notes_follow_their_attempt_when_a_trial_is_rerun(tmp_path):
+    """--rerun-changed moves the old attempt aside; its notes go with it and the new
+    attempt starts without them (a note never lands on the wrong trial)."""
+    args = ["simulate", "--ship", "A10-10", "--sea", "heavy", "--seed", 1, "--out", tmp_path]
+    first = json.loads(run_cli(*args, "--duration", 20, "--json").stdout)[0]
+    add_note(Path(first["path"]), "first attempt: helm sticky", 5.0)
+    second = json.loads(run_cli(*args, "--duration", 10, "--rerun-changed", "--json").stdout)[0]
+    old = Path(second["moved_aside"])
+    assert [n["text"] for n in read_notes(old)] == ["first attempt: helm sticky"]
+    assert read_notes(Path(second["path"])) == []
