@@ -72,7 +72,7 @@ def _resource(name: str, path: str, schema: dict, description: str) -> dict:
             "schema": schema}
 
 
-def _sample_resource(folder: Path, rel: str, columns) -> dict:
+def _sample_resource(rel: str, columns) -> dict:
     name = "samples-" + "".join(ch if ch.isalnum() else "-" for ch in rel.lower()).strip("-")
     return _resource(name[:120], rel, table_schema(columns, sample_types(columns)),
                      "per-sample log of one trial (columns: experiments/data_dictionary.py)")
@@ -109,8 +109,7 @@ def export_study(study_dir: Path, out_dir: Path, formats=("csv",), samples=()) -
         stem = out_dir / "samples" / key.replace("/", "__")
         stem.parent.mkdir(parents=True, exist_ok=True)
         written += _write(log.frame, stem, formats)
-        resources.append(_sample_resource(study_dir / key, f"samples/{stem.name}.csv",
-                                          list(log.frame.columns)))
+        resources.append(_sample_resource(f"samples/{stem.name}.csv", list(log.frame.columns)))
     package = _package(study_dir.name, resources)
     (out_dir / "datapackage.json").write_text(json.dumps(package, indent=2) + "\n")
     study_datapackage(study_dir)
@@ -139,7 +138,7 @@ def study_datapackage(study_dir: Path) -> Path:
         if not columns or columns[0] != "t_s":
             continue
         rel = str(samples.relative_to(study_dir))
-        resources.append(_sample_resource(samples.parent, rel, columns))
+        resources.append(_sample_resource(rel, columns))
     path = study_dir / "datapackage.json"
     path.write_text(json.dumps(_package(study_dir.name, resources), indent=2) + "\n")
     return path

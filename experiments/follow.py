@@ -21,7 +21,7 @@ from analysis.helmsman.trial import AnalysisOptions
 from . import kinds
 from .catalogue import trial_folders
 from .notes import read_notes
-from .trial_log import SAMPLES, SIDECAR, TrialLogError, read_trial
+from .trial_log import SAMPLES, SIDECAR, TrialLogError, read_sidecar, read_trial
 
 __all__ = ["Followed", "StudyFollower", "latest_trial"]
 
@@ -146,7 +146,7 @@ class StudyFollower:
             if ".superseded" in folder.name:
                 continue
             try:
-                meta = read_trial(folder).meta
+                meta = read_sidecar(folder)      # the status is all that is needed here
             except (TrialLogError, OSError, ValueError):
                 continue
             if meta.get("status") == "complete":

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -114,6 +115,7 @@ class Adapted:
     style: str
     omega_c: float
     omega_theta_c: float
+    theta_c: float
     lead_wanted_rad: float
     lead_rad: float
     T_lead: float
@@ -143,6 +145,13 @@ class Adapted:
         return self.Kp * (1 + self.T_lead * s) * np.exp(-s * tau) / (1 + self.TN * s)
 
 
+@lru_cache(maxsize=4096)
+def _least_lag(ship: ShipParams):
+    """theta_c and its frequency (sim.frequency), once per ship: every participant of a
+    study adapts to the same ships."""
+    return phase_compensation(ship)
+
+
 def adapt(traits: HumanTraits, ship: ShipParams, dt: float) -> Adapted:
     """The steering law of ``traits`` for ``ship`` at time step ``dt`` (s), ch. 2.3.2.
 
@@ -155,7 +164,7 @@ def adapt(traits: HumanTraits, ship: ShipParams, dt: float) -> Adapted:
     """
     if not (isinstance(dt, float) and 0 < dt <= 1):
         raise ControllerError(f"time step dt must be in (0, 1] s, got {dt!r}")
-    pc = phase_compensation(ship)
+    pc = _least_lag(ship)
     w = min(max(traits.crossover_scale * pc.omega, CROSSOVER_BAND[0]), CROSSOVER_BAND[1])
     need = -(float(plant_phase(ship, w)) + math.pi)         # lead the plant needs at w
     wanted = need + traits.margin_rad
@@ -179,7 +188,7 @@ def adapt(traits: HumanTraits, ship: ShipParams, dt: float) -> Adapted:
         on, off = traits.deadzone_rad + traits.hysteresis_rad, traits.deadzone_rad - traits.hysteresis_rad
     else:
         on, off = traits.hysteresis_rad, -1.0          # never back to midships
-    return Adapted(traits.style, w, pc.omega, wanted, lead, T_lead, Kp, n_delay, b0, b1, a1,
+    return Adapted(traits.style, w, pc.omega, pc.theta_c, wanted, lead, T_lead, Kp, n_delay, b0, b1, a1,
                    ra, rb, traits.remnant_rms_rad, amplitude, on, off, dt, traits.TN_s)
 
 

@@ -25,7 +25,6 @@ import numpy as np
 from experiments.kinds.course.kind import HELMSMAN_SEED_TAG
 from sim.core import BatchSimulation
 from sim.disturbance import random_phase_series, yaw_disturbance_spectrum
-from sim.frequency import phase_compensation
 from sim.human_operators import HumanHelmsmen, HumanTraits, adapt, wrap_errors
 from sim.sea import SeaState
 from sim.ship import ShipParams, loop_width
@@ -97,6 +96,7 @@ class CellResult:
     lost: np.ndarray
     time_to_loss_s: np.ndarray
     histories: dict[int, dict[str, np.ndarray]]
+    laws: list          # the steering law each cell's helmsman settled on (Adapted)
 
 
 def _disturbances(cells: list[Cell]) -> np.ndarray:
@@ -163,19 +163,18 @@ def run_cells(cells: list[Cell], loss: LossCriterion = LossCriterion(),
     t_loss = np.where(lost, (first + w + np.argmax(over, axis=0)) * dt, np.nan)
     for j in keep:
         kept[j]["disturbance"] = dist[:, j].copy()
-    return CellResult(rms_e, rms_r, max_window, lost, t_loss, kept)
+    return CellResult(rms_e, rms_r, max_window, lost, t_loss, kept, laws)
 
 
 def cell_row(cell: Cell, result: CellResult, j: int) -> dict:
     """One row of the grid CSV for cell ``j`` of ``result``."""
-    law = adapt(cell.traits, cell.ship, cell.dt)
-    pc = phase_compensation(cell.ship)
+    law = result.laws[j]
     return {
         "ship": cell.ship.name, "L_over_V_s": cell.ship.L_over_V,
         "loop_width_deg": loop_width(cell.ship.K, cell.ship.alpha) / DEG, "sea": cell.sea.name,
         "participant": cell.participant, "style": cell.traits.style,
-        "theta_c_deg": pc.theta_c / DEG, "required_lead_deg": -pc.theta_c / DEG,
-        "omega_theta_c_radps": pc.omega, "omega_c_radps": law.omega_c,
+        "theta_c_deg": law.theta_c / DEG, "required_lead_deg": -law.theta_c / DEG,
+        "omega_theta_c_radps": law.omega_theta_c, "omega_c_radps": law.omega_c,
         "lead_given_deg": law.lead_rad / DEG, "lead_wanted_deg": law.lead_wanted_rad / DEG,
         "lead_max_deg": cell.traits.lead_max_rad / DEG, "tau_s": cell.traits.tau_s,
         "rms_heading_deg": float(result.rms_heading_deg[j]),

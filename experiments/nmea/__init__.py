@@ -48,7 +48,7 @@ def stream_log(log, settings: NmeaSettings, speed: float = 1.0) -> dict:
     try:
         for row in frame.itertuples(index=False, name=None):
             if speed > 0:
-                wait = row[0] / speed - (time.monotonic() - t0)
+                wait = feed.value(row, "t_s") / speed - (time.monotonic() - t0)
                 if wait > 0:
                     time.sleep(wait)
             feed(row)
