@@ -69,3 +69,40 @@ def test_spectra_show_six_decades_below_the_peak(tmp_path):
     ax = plot_spectra(a).axes[0]
     lo, hi = ax.get_ylim()
     assert np.log10(hi / lo) <= 6.5 and "squared" in ax.get_ylabel()
+
+
+def test_regions_have_distinct_colours_and_a_legend():
+    import math
+
+    from analysis.allocation.plots import plot_regions
+    from shipdata.dp import LAYOUT_FILES, load_layout
+    from sim.dp.allocation import ExplicitAllocator
+
+    layout = load_layout(LAYOUT_FILES["table1"]).with_theta_max(math.radians(60))
+    alloc = ExplicitAllocator.build(layout)
+    fig = plot_regions(alloc, None, "Table 1, 60 deg", n=41)
+    legend = fig.legends[0]
+    assert [t.get_text() for t in legend.get_texts()] == [str(k) for k in range(alloc.n_regions)]
+    colours = {tuple(round(c, 4) for c in h.get_facecolor()) for h in legend.legend_handles}
+    assert len(colours) == alloc.n_regions                   # no colour stands for two regions
+
+
+def test_a_wide_study_table_scrolls_inside_the_page():
+    from analysis.report.html import page, table
+
+    html = page("t", table([f"column {k}" for k in range(30)], [list(range(30))]))
+    assert "<div class='wide'><table>" in html and ".wide{overflow-x:auto" in html
+
+
+def test_screenshots_print_no_pygame_banner_and_example_outputs_are_ignored(tmp_path):
+    import subprocess
+
+    from helpers import ROOT
+
+    r = run_cli("trial", "--screenshots", str(tmp_path / "shots"))
+    assert r.returncode == 0, r.stderr
+    assert "pygame" not in (r.stdout + r.stderr).lower() and "screenshots in" in r.stdout
+    ignored = subprocess.run(["git", "check-ignore", "limits.png", "map.png", "figs/x.png",
+                              "runs/shots-dp/a.png", "sensitivity/x.csv"], cwd=ROOT,
+                             capture_output=True, text=True)
+    assert len(ignored.stdout.split()) == 5
