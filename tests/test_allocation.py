@@ -196,3 +196,90 @@ def test_cli(tmp_path):
                          (["--tau", "1,nan,0"], "finite"), (["--tau", "1,0"], "three values")]:
         b = run_cli("allocation", "solve", *args)
         assert b.returncode == 2 and needle in b.stderr and "Traceback" not in b.stderr
+
+
+NARROW = ("table1-10", load_layout().with_theta_max(10 * DEG))
+
+
+def _special_taus(ex, rng):
+    """Axis directions, cube corners and edges (face ties), tau = 0, and points on region
+    boundaries (the midpoint of a short step that changes region, bisected)."""
+    axes = np.vstack([np.eye(3), -np.eye(3)])
+    corners = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)], float)
+    edges = np.array([[1, 1, 0], [0, -1, 1], [-1, 0, -1], [0.5, 0.5, 0.2]], float)
+    a = rng.uniform(-1, 1, (4000, 3))
+    b = a + 1e-3 * rng.normal(size=a.shape)
+    ra, rb = ex.allocate_batch(a)["region"], ex.allocate_batch(b)["region"]
+    lo, hi = a[ra != rb], b[ra != rb]
+    for _ in range(40):                  # bisect onto the boundary
+        mid = 0.5 * (lo + hi)
+        same = ex.allocate_batch(mid)["region"] == ex.allocate_batch(lo)["region"]
+        lo, hi = np.where(same[:, None], mid, lo), np.where(same[:, None], hi, mid)
+    return np.vstack([axes, corners, edges, np.zeros((1, 3)), lo])
+
+
+def _angle_diff_deg(a, b):
+    return np.abs((np.asarray(a) - np.asarray(b) + 180.0) % 360.0 - 180.0)
+
+
+@pytest.mark.parametrize("name,layout", LAYOUTS + [NARROW], ids=[n for n, _ in LAYOUTS] + ["10"])
+def test_the_float_path_equals_the_batch_and_the_qp(name, layout):
+    """allocate_floats (plain floats, the region table) against allocate_batch and the
+    online QP, on random commands, large ones, face ties and boundary points."""
+    ex, qp = ExplicitAllocator.build(layout), QPAllocator(layout)
+    rng = np.random.default_rng(11)
+    taus = np.vstack([rng.uniform(-1, 1, (600, 3)), rng.uniform(-1, 1, (100, 3)) * 80,
+                      rng.uniform(-1, 1, (100, 3)) * 1e-3, _special_taus(ex, rng)])
+    b = ex.allocate_batch(taus)
+    floats = [ex.allocate_floats(*t) for t in taus.tolist()]
+    T = np.array([f.T_ex for f in floats])
+    scale = np.maximum(1.0, np.abs(taus).max(axis=1))[:, None]
+    assert np.array_equal([f.feasible for f in floats], b["feasible"])
+    np.testing.assert_allclose(T / scale, b["T_ex"] / scale, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([f.thrust for f in floats]) / scale,
+                               b["thrust"] / scale, rtol=0, atol=1e-12)
+    moving = b["thrust"] > 1e-6 * scale
+    assert _angle_diff_deg(np.array([f.angle_deg for f in floats]), b["angle_deg"])[moving].max() < 1e-6
+    ref = [qp.allocate(t) for t in taus]
+    assert np.array_equal([r.feasible for r in ref], b["feasible"])
+    T_ref = np.array([r.T_ex for r in ref])
+    np.testing.assert_allclose(T / scale, T_ref / scale, rtol=0, atol=1e-9)
+    thr, ang = layout.thrust_and_angle(b["T_ex"])
+    np.testing.assert_allclose(b["thrust"], thr, rtol=1e-12, atol=1e-15)
+    assert _angle_diff_deg(b["angle_deg"], ang)[moving].max() < 1e-6
+    assert np.all(np.abs(b["angle_deg"]) <= 180.0)
+    if name == "10":
+        assert not all(r.feasible for r in ref)          # the narrow layout tests the fallback
+
+
+@pytest.mark.parametrize("deg", [90, 60, 30, 10])
+def test_every_resolved_cell_of_the_region_table_lies_in_its_region(deg):
+    """The table's claim: a cell that names a region holds only taus of that region."""
+    ex = ExplicitAllocator.build(load_layout().with_theta_max(deg * DEG))
+    table, g = ex.table.table, ex.table.grid
+    assert ex.table.resolved_fraction > 0.85
+    rng = np.random.default_rng(deg)
+    f, i, j = (rng.integers(0, s, 20000) for s in (6, g, g))
+    keep = table[f, i, j] >= 0
+    f, i, j = f[keep], i[keep], j[keep]
+    uv = np.stack([i, j], 1) + rng.uniform(0, 1, (f.size, 2))
+    uv = uv * 2.0 / g - 1.0
+    axis, sign = f // 2, np.where(f % 2, -1.0, 1.0)
+    taus = np.zeros((f.size, 3))
+    others = np.array([(1, 2), (0, 2), (0, 1)])[axis]
+    taus[np.arange(f.size), axis] = sign
+    taus[np.arange(f.size), others[:, 0]] = uv[:, 0]
+    taus[np.arange(f.size), others[:, 1]] = uv[:, 1]
+    taus *= rng.uniform(0.01, 50, (f.size, 1))
+    worst = np.array([np.max(ex.H[r] @ t) for r, t in zip(table[f, i, j], taus)])
+    assert worst.max() <= 1e-12 * np.abs(taus).max()
+    assert np.array_equal(ex.table.lookup_batch(taus), table[f, i, j])
+
+
+def test_the_float_path_refuses_bad_commands():
+    ex = ExplicitAllocator.build(load_layout().with_theta_max(60 * DEG))
+    for bad in [("a", 0, 0), (0, None, 0), (0, 0, float("nan")), (math.inf, 0, 0)]:
+        with pytest.raises(AllocationError, match="tau must be"):
+            ex.allocate_floats(*bad)
+    r = ex.allocate_floats(0, 0, 0)
+    assert r.feasible and r.T_ex == (0.0,) * 6 and r.region >= 0

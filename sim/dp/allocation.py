@@ -9,7 +9,8 @@ Three allocators share ``allocate(tau) -> Allocation`` (and ``allocate_batch``):
   iterates stop at a tolerance);
 - :class:`ExplicitAllocator` - the paper's method: c(tau) piecewise linear over finitely
   many convex regions, computed offline and evaluated online by point location and a
-  linear map, for one tau or a batch.
+  linear map, for one tau or a batch; :meth:`ExplicitAllocator.allocate_floats` is
+  the same law on plain floats (sim.dp.float_law), the fastest way to allocate one tau.
 
 The constraints are homogeneous in T_ex, so each region is a polyhedral cone through
 the origin and each law is linear, c = K_r tau: this is why the paper may work on the
@@ -29,10 +30,14 @@ sectors. tau = 0 gives T_ex = 0.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from .float_law import FloatAllocation, FloatLaw
+from .region_table import RegionTable
 from .thrusters import LayoutError, ThrusterLayout
 
 __all__ = ["Allocation", "ConventionalAllocator", "QPAllocator", "ExplicitAllocator",
@@ -171,8 +176,12 @@ class QPAllocator(_Base):
 class ExplicitAllocator(_Base):
     """Piecewise-linear explicit solution: regions H_r tau <= 0, laws T_ex = M_r tau.
 
-    Build with :meth:`build` (offline), store with :meth:`save`, reload with
-    :meth:`load`; evaluation is a matrix product, a per-region maximum and a gather.
+    Build with :meth:`build` (offline; shipdata.dp stores and reloads the regions).
+    Online, the region of tau comes from a precomputed table on the unit cube
+    (sim.dp.region_table) or, for directions on a region boundary, from every region's
+    rows; the law is then one 2n x 3 product. :meth:`allocate` returns numpy arrays
+    (what the DP plant logs), :meth:`allocate_floats` plain floats, and
+    :meth:`allocate_batch` arrays over many taus.
     """
 
     name = "explicit"
@@ -186,7 +195,20 @@ class ExplicitAllocator(_Base):
         self._H_all = np.vstack([h if h.size else np.zeros((1, 3)) for h in self.H])
         sizes = [max(len(h), 1) for h in self.H]
         self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-        self._qp = None
+        centers = [t.center for t in layout.thrusters]
+        self._rot = np.array([[math.cos(c), math.sin(c)] for c in centers])
+        self._idle_deg = np.degrees(np.arctan2(np.sin(centers), np.cos(centers)))
+
+    @cached_property
+    def table(self) -> RegionTable:
+        """The point-location table (built on first use: about 0.1 s)."""
+        return RegionTable(self.H)
+
+    @cached_property
+    def _floats(self) -> FloatLaw:
+        layout = self.layout
+        return FloatLaw(self.H, self.M, self.table, [t.center for t in layout.thrusters],
+                        _FEAS_TOL, lambda x, y, n: least_violation(layout, np.array([x, y, n])))
 
     @property
     def n_regions(self) -> int:
@@ -245,20 +267,60 @@ class ExplicitAllocator(_Base):
             return least_violation(self.layout, tau), bool(not np.any(tau))
         return self.M[r] @ tau, True
 
+    def allocate_floats(self, x, y, n) -> FloatAllocation:
+        """The allocation of tau = (x, y, n) in plain floats (sim.dp.float_law): about
+        1 us, where :meth:`allocate` spends most of its time in numpy on 3-vectors.
+        Equal to :meth:`allocate` and :meth:`allocate_batch` to rounding."""
+        try:
+            x, y, n = float(x), float(y), float(n)
+        except (TypeError, ValueError):
+            raise AllocationError(f"tau must be three numbers (X, Y, N), got "
+                                  f"{(x, y, n)!r}") from None
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(n)):
+            raise AllocationError(f"tau must be finite, got {[x, y, n]}")
+        return self._floats.allocate(x, y, n)
+
     def allocate_batch(self, taus) -> dict:
         t = _check_tau(np.atleast_2d(taus))
-        v = t @ self._H_all.T                                     # (N, rows)
-        worst = np.maximum.reduceat(v, self._starts, axis=1)      # (N, R)
-        r = np.argmin(worst, axis=1)
-        best = worst[np.arange(t.shape[0]), r]
-        scale = np.maximum(1.0, np.max(np.abs(t), axis=1))
-        ok = best <= _FEAS_TOL * scale
-        T = np.einsum("nij,nj->ni", self.M[r], t)
-        for i in np.flatnonzero(~ok):
+        N = t.shape[0]
+        r = self.table.lookup_batch(t)
+        ok = r >= 0
+        rest = np.flatnonzero(~ok)                  # boundary cells, tau = 0: every row
+        if rest.size:
+            worst = np.maximum.reduceat(t[rest] @ self._H_all.T, self._starts, axis=1)
+            r[rest] = np.argmin(worst, axis=1)
+            scale = np.maximum(1.0, np.max(np.abs(t[rest]), axis=1))
+            ok[rest] = worst[np.arange(rest.size), r[rest]] <= _FEAS_TOL * scale
+        T = np.empty((N, self.M.shape[1]))
+        order = np.argsort(r, kind="stable")      # int16: a radix sort
+        bounds = np.searchsorted(r[order], np.arange(self.n_regions + 1))
+        for k in range(self.n_regions):
+            idx = order[bounds[k]:bounds[k + 1]]
+            T[idx] = t[idx] @ self.M[k].T
+        for i in np.flatnonzero(~ok):     # tau = 0 is in a region (every row gives 0)
             T[i] = least_violation(self.layout, t[i])
-        ok |= ~np.any(t, axis=1)
-        thrust, angle = self.layout.thrust_and_angle(T)
-        return {"thrust": thrust, "angle_deg": angle, "T_ex": T, "feasible": ok, "region": r}
+        thrust, angle = self._thrust_and_angle(T)
+        return {"thrust": thrust, "angle_deg": angle, "T_ex": T, "feasible": ok,
+                "region": r.astype(np.intp)}
+
+    def _thrust_and_angle(self, T: np.ndarray):
+        """Thrusts and force directions (deg) of T_ex rows: the local force rotated by
+        each centre direction, one arctan2 (layout.thrust_and_angle to rounding)."""
+        tx, ty = T[:, 0::2], T[:, 1::2]
+        thrust = tx * tx
+        thrust += ty * ty
+        np.sqrt(thrust, out=thrust)
+        cs, sn = self._rot[:, 0], self._rot[:, 1]
+        ux = cs * tx
+        ux -= sn * ty
+        uy = sn * tx
+        uy += cs * ty
+        angle = np.arctan2(uy, ux, out=ux)
+        angle *= 180.0 / np.pi
+        idle = thrust <= 1e-12
+        if idle.any():
+            angle[idle] = np.broadcast_to(self._idle_deg, angle.shape)[idle]
+        return thrust, angle
 
 
 def _has_interior(rows: np.ndarray, linprog) -> bool:
