@@ -104,3 +104,63 @@ def test_unstable_ship_diverges_open_loop():
 def test_bad_dt_is_refused():
     with pytest.raises(ValueError, match="dt"):
         Simulation(load_ship("E10-10"), dt=0.0)
+
+
+def _reference_rk4(x, u, d, p, dt):
+    """The textbook RK4 of sim.core.derivatives on tuples (the form the core had before
+    it was written out): the steppers must give these bits."""
+    from sim.core import derivatives
+
+    k1 = derivatives(x, u, d, p)
+    k2 = derivatives(tuple(a + 0.5 * dt * b for a, b in zip(x, k1)), u, d, p)
+    k3 = derivatives(tuple(a + 0.5 * dt * b for a, b in zip(x, k2)), u, d, p)
+    k4 = derivatives(tuple(a + dt * b for a, b in zip(x, k3)), u, d, p)
+    return tuple(a + dt / 6.0 * (b + 2.0 * c + 2.0 * e + f)
+                 for a, b, c, e, f in zip(x, k1, k2, k3, k4))
+
+
+def _same_bits(a, b) -> bool:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+@pytest.mark.parametrize("dt", [0.05, 0.1])
+def test_both_steppers_give_the_reference_bits(dt):
+    """Simulation.step (floats written out) and BatchSimulation.step (numpy in place, one
+    ship and mixed ships) equal the textbook RK4 of the state equations to the bit,
+    including signed zeros, through rudder-limit and rate-limit saturation."""
+    from sim.core import model_params
+
+    ships = [load_ship(n) for n in ["E10-10", "D5-5", "A40-4", "S10-0"]]
+    rng = np.random.default_rng(21)
+    n = 800
+    helm = rng.normal(0, 40 * DEG, (len(ships), n))       # often beyond the 35 deg limit
+    helm[:, ::9], helm[:, ::13] = 0.0, -0.0
+    dist = rng.normal(0, 0.004, (len(ships), n))
+    same = BatchSimulation(ships[0], 3, dt, psi0=0.2)
+    mixed = BatchSimulation(ships, dt=dt, psi0=0.2)
+    singles = [Simulation(s, dt, psi0=0.2) for s in ships]
+    refs = [(0.2, 0.0, 0.0, 0.0) for _ in ships]
+    params = [model_params(s, dt) for s in ships]
+    kept, at_rate, at_limit = [], 0, 0
+    for k in range(n):
+        m = mixed.step(helm[:, k], dist[:, k])
+        o = same.step(helm[0, k], dist[0, k])
+        kept.append((k, m, m.psi.copy()))
+        for j, (sim, ship) in enumerate(zip(singles, ships)):
+            u = max(-ship.rudder_max, min(ship.rudder_max, float(helm[j, k])))
+            refs[j] = _reference_rk4(refs[j], u, float(dist[j, k]), params[j], dt)
+            before = sim.state.delta
+            s = sim.step(helm[j, k], dist[j, k])
+            at_rate += abs(s.delta - before) >= 0.999 * ship.rate_max_eff * dt
+            at_limit += abs(u) == ship.rudder_max
+            psi, r, z, delta = refs[j]
+            assert _same_bits([s.psi, s.r, s.z, s.delta, s.delta_cmd], [psi, r, z, delta, u])
+            assert _same_bits([m.psi[j], m.r[j], m.delta[j], m.delta_cmd[j]], [psi, r, delta, u])
+            if j == 0:
+                assert all(_same_bits(getattr(o, f), [getattr(s, f)] * 3)
+                           for f in ("psi", "r", "delta", "delta_cmd"))
+    assert at_rate > 100 and at_limit > 100           # both limits were exercised
+    # a returned state is a snapshot: later steps do not change it
+    k, m, psi = kept[100]
+    assert _same_bits(m.psi, psi)
