@@ -59,28 +59,42 @@ def _print_nmea(r: dict) -> None:
 
 def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
                        wait_s: float = 0.0, nmea=None, speed: float = 0.0,
-                       collect: list | None = None) -> int:
-    """Run ``specs`` one after another into ``out``; a trial another process is
-    writing is reported busy and the others go on (exit 1 at the end). With ``collect``
-    the results are appended there and nothing is printed."""
+                       collect: list | None = None, group_size: int | None = None) -> int:
+    """Run ``specs`` into ``out`` - together on the batched core where they can
+    (experiments.grouped), else one after another; a trial another process is writing is
+    reported busy and the others go on (exit 1 at the end). With ``collect`` the results
+    are appended there and nothing is printed."""
+    from experiments.batch import one_blas_thread
+    from experiments.grouped import GROUP_SIZE, iter_specs
     from experiments.lifecycle import run_trial
 
-    results = [] if collect is None else collect
+    if nmea is not None or speed > 0:      # rows go out as they are made: one by one
+        done = ((i, run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea,
+                              speed=speed)) for i, s in enumerate(specs))
+    else:
+        done = iter_specs(specs, out, rerun_changed, wait_s, group_size or GROUP_SIZE)
     quiet = collect is not None
-    for s in specs:
-        r = run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea, speed=speed)
-        results.append(r)
-        if not as_json and not quiet:
-            if r["status"] == "busy":
-                print(f"{s.summary()}\n  -> {r['path']} (skipped: {r['error']})")
-            else:
-                state = "already complete, skipped" if r["skipped"] else f"{r['n_samples']} samples"
-                print(f"{s.summary()}\n  -> {r['path']} ({state})")
-                _print_nmea(r)
-            _warn(r.get("warnings", []))
+    by_index = {}
+    with one_blas_thread():
+        for i, r in done:
+            by_index[i] = r
+            if not as_json and not quiet:
+                _print_result(specs[i], r)
+    results = [] if collect is None else collect
+    results += [by_index[i] for i in sorted(by_index)]      # in spec order
     if as_json and not quiet:
         _print_json(results)
     return 1 if any(r["status"] != "complete" for r in results) else 0
+
+
+def _print_result(spec, r: dict) -> None:
+    if r["status"] == "busy":
+        print(f"{spec.summary()}\n  -> {r['path']} (skipped: {r['error']})")
+    else:
+        state = "already complete, skipped" if r["skipped"] else f"{r['n_samples']} samples"
+        print(f"{spec.summary()}\n  -> {r['path']} ({state})")
+        _print_nmea(r)
+    _warn(r.get("warnings", []))
 
 
 def _warn(lines) -> None:
@@ -105,8 +119,35 @@ def cmd_simulate(args) -> int:
         specs = [single_trial_spec(args.ship, args.sea, args.duration,
                                    0 if args.seed is None else args.seed, args.participant,
                                    args.operator)]
+    if args.scores_only:
+        if args.nmea or args.speed:
+            raise ValueError("--scores-only runs without logs: it takes no --nmea or --speed")
+        return scores_and_print(specs, args)
     return simulate_and_print(specs, args.out, args.json, args.rerun_changed, args.wait,
-                              nmea=_nmea_settings(args), speed=args.speed)
+                              nmea=_nmea_settings(args), speed=args.speed,
+                              group_size=args.group_size)
+
+
+def scores_and_print(specs, args) -> int:
+    """``--scores-only``: the trials' scores without logs, into OUT/scores.csv."""
+    from experiments.batch import run_scores
+    from experiments.grouped import SCORE_GROUP_SIZE
+
+    rows, path, previous = run_scores(
+        specs, args.out, workers=getattr(args, "workers", 1), scheduler=getattr(args, "scheduler", None),
+        progress=not (args.json or getattr(args, "quiet", False)),
+        group_size=args.group_size or SCORE_GROUP_SIZE)
+    if args.json:
+        _print_json(rows)
+        return 0
+    for r in rows[:20]:
+        print(f"{r['key']}: rms heading error {r['rms_heading_deg']:.3f} deg, rms rudder "
+              f"{r['rms_rudder_deg']:.3f} deg")
+    if len(rows) > 20:
+        print(f"... and {len(rows) - 20} more")
+    print(f"{len(rows)} trials scored without per-sample logs -> {path}"
+          + (f" (the earlier table is now {previous.name})" if previous else ""))
+    return 0
 
 
 def cmd_replay(args) -> int:
@@ -153,14 +194,17 @@ def _ship(ref):
 
 def cmd_batch(args) -> int:
     from experiments.batch import batch_specs, participant_ids, run_batch
+    from experiments.grouped import GROUP_SIZE
     from experiments.protocol import load_protocol
 
     study = load_protocol(args.protocol)
     specs = batch_specs(study, participant_ids(args.participants), _operator_table(args),
                         vary_seed=args.vary_seed)
+    if args.scores_only:
+        return scores_and_print(specs, args)
     results = run_batch(specs, args.out, workers=args.workers, scheduler=args.scheduler,
                         progress=not (args.json or args.quiet), rerun_changed=args.rerun_changed,
-                        wait_s=args.wait)
+                        wait_s=args.wait, group_size=args.group_size or GROUP_SIZE)
     failed = [r for r in results if r["status"] == "failed"]
     busy = [r for r in results if r["status"] == "busy"]
     skipped = sum(1 for r in results if r.get("skipped") and r["status"] == "complete")
@@ -210,6 +254,18 @@ def cmd_trials_reindex(args) -> int:
         for p in r["problems"]:
             print(f"skipped: {p}", file=sys.stderr)
     return 1 if r["problems"] else 0
+
+
+def _grouping_options(p) -> None:
+    from experiments.group_size import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
+
+    p.add_argument("--group-size", type=number(int, minimum=1, maximum=MAX_GROUP_SIZE),
+                   default=None, metavar="N",
+                   help=f"virtual trials stepped together on the batched core (default "
+                   f"{GROUP_SIZE}, {SCORE_GROUP_SIZE} with --scores-only; 1: one by one)")
+    p.add_argument("--scores-only", action="store_true",
+                   help="no per-sample logs: run the trials on the batched core and write "
+                   "their scores to OUT/scores.csv (for sweeps)")
 
 
 def _resume_options(p) -> None:
@@ -363,6 +419,7 @@ def register(sub) -> None:
     m.add_argument("--out", required=True, metavar="DIR", help="study folder for the logs")
     _nmea_options(m, "run at this many times real time (default 0: as fast as possible)")
     _resume_options(m)
+    _grouping_options(m)
     m.add_argument("--json", action="store_true", help="print JSON")
     m.set_defaults(func=cmd_simulate)
 
@@ -402,6 +459,7 @@ def register(sub) -> None:
     b.add_argument("--vary-seed", action="store_true",
                    help="give every participant its own disturbance/gust seed per trial")
     _resume_options(b)
+    _grouping_options(b)
     b.add_argument("--json", action="store_true", help="print JSON")
     b.add_argument("--quiet", action="store_true",
                    help="no progress bar (it is drawn only on a terminal anyway)")

@@ -1,8 +1,10 @@
 """Many virtual trials in parallel: local processes or a Dask cluster.
 
-Every task is one trial spec run by :func:`experiments.lifecycle.run_trial` into the
-same study folder layout and catalogue as a single run; a failing trial is reported
-and the others go on. Rerunning skips trials already complete (resume after a kill);
+Every task is a run of trial specs (experiments.grouped.plan: up to GROUP_SIZE trials
+that can step together on the batched core, or one trial) run through the one life
+cycle into the same study folder layout and catalogue as a single run; a failing
+trial is reported and the others go on. Every worker, and the batch itself with one
+worker, uses one BLAS thread (threadpoolctl). Rerunning skips trials already complete (resume after a kill);
 a trial another process is writing is reported ``busy`` and left alone. Local workers
 die with the batch (experiments.workers). The study folder is made absolute before
 tasks are sent, so Dask workers write where the client expects, provided they see the
@@ -17,19 +19,21 @@ import zlib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 from specs.identity import MAX_PARTICIPANTS
 
 from . import kinds
 from .checks import ProtocolError
-from .lifecycle import run_trial
+from .grouped import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE, plan, run_group, score_specs
 from .progress import Progress
 from .protocol import Study
 from .workers import init_worker, stop_workers
 
-__all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dict", "SINGLE_THREAD_ENV",
-           "MAX_PARTICIPANTS", "check_operators"]
+__all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dicts", "SINGLE_THREAD_ENV",
+           "MAX_PARTICIPANTS", "check_operators", "one_blas_thread", "run_scores",
+           "score_spec_dicts", "check_scores_only", "SCORES"]
 
 SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Environment for worker processes: one BLAS thread each. Without it the workers'
@@ -100,35 +104,49 @@ def check_operators(study: Study, specs: list) -> None:
                                 ) from None
 
 
-def run_spec_dict(spec_dict: dict, study_dir: str, rerun_changed: bool = False,
-                  wait_s: float = 0.0) -> dict:
-    """Worker entry point (picklable): run one trial, never raise."""
-    try:
-        return run_trial(kinds.spec_from_dict(spec_dict), Path(study_dir), None, rerun_changed,
-                         wait_s)
-    except Exception as exc:  # reported per trial; the batch goes on
-        return {"key": spec_dict.get("participant", "?") + "/" + spec_dict.get("trial", "?"),
+def one_blas_thread():
+    """A context in which numpy's BLAS (and OpenMP) pools use one thread: a worker's
+    idle BLAS threads would otherwise spin on the other cores (threadpoolctl)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
+
+
+def run_spec_dicts(spec_dicts: list[dict], study_dir: str, rerun_changed: bool = False,
+                   wait_s: float = 0.0) -> list[dict]:
+    """Worker entry point (picklable): run one run of trials (experiments.grouped),
+    never raise; a trial that could not run is reported ``failed``."""
+    def failed(d, exc):
+        return {"key": d.get("participant", "?") + "/" + d.get("trial", "?"),
                 "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
 
+    try:
+        specs = [kinds.spec_from_dict(d) for d in spec_dicts]
+    except Exception as exc:
+        return [failed(d, exc) for d in spec_dicts]
+    with one_blas_thread():
+        try:
+            return run_group(specs, Path(study_dir), rerun_changed, wait_s, stop_on_change=False)
+        except Exception as exc:  # reported per trial; the batch goes on
+            return [failed(d, exc) for d in spec_dicts]
 
-def run_batch(specs: list, study_dir: Path, workers: int = 1,
-              scheduler: str | None = None, progress: bool = True, rerun_changed: bool = False,
-              wait_s: float = 0.0) -> list[dict]:
-    """Run ``specs`` with ``workers`` local processes, or on the Dask scheduler at
-    ``scheduler`` (an address such as tcp://127.0.0.1:8786, or a Client/LocalCluster
-    object). Returns the per-trial summaries in completion order."""
+
+def _check_sizes(workers, group_size) -> None:
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise ValueError(f"--workers must be a whole number from 1 to 256, got {workers!r}")
-    study_dir = Path(study_dir).resolve()
-    study_dir.mkdir(parents=True, exist_ok=True)
-    dicts = [s.to_dict() for s in specs]
-    bar = Progress(len(dicts)) if progress else None
-    results = []
+    if isinstance(group_size, bool) or not isinstance(group_size, int) or not \
+            1 <= group_size <= MAX_GROUP_SIZE:
+        raise ValueError(f"--group-size must be a whole number from 1 to {MAX_GROUP_SIZE}, "
+                         f"got {group_size!r}")
 
-    def done(r):
-        results.append(r)
-        if bar:
-            bar.advance(r.get("status") == "complete")
+
+def _execute(fn, dicts: list[dict], runs_for, workers: int, scheduler, done, lost) -> None:
+    """Call ``fn(run's spec dicts)`` for every run of ``runs_for(parts)`` (index lists;
+    ``parts`` is the number of workers), here, in ``workers`` local processes or on the
+    Dask scheduler; ``done(run, result)`` as each finishes, ``lost(run, exc)`` for a Dask
+    task that could not run at all."""
+    def payload(run):
+        return [dicts[i] for i in run]
 
     if scheduler is not None:
         from dask.distributed import Client
@@ -136,37 +154,130 @@ def run_batch(specs: list, study_dir: Path, workers: int = 1,
 
         client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
         try:
-            futures = client.map(run_spec_dict, dicts, study_dir=str(study_dir),
-                                 rerun_changed=rerun_changed, wait_s=wait_s, pure=False)
-            by_future = {f.key: d for f, d in zip(futures, dicts)}
+            runs = runs_for(max(1, sum(client.nthreads().values())))
+            futures = client.map(fn, [payload(r) for r in runs], pure=False)
+            by_key = {f.key: r for f, r in zip(futures, runs)}
             for fut in dask_completed(futures):
                 try:
-                    done(fut.result())
+                    result = fut.result()
                 except Exception as exc:   # the task could not run there at all
-                    d = by_future.get(fut.key, {})
-                    done({"key": f"{d.get('participant', '?')}/{d.get('trial', '?')}",
-                          "status": "failed",
-                          "error": f"on the Dask cluster: {type(exc).__name__}: "
-                                   f"{str(exc).splitlines()[0] if str(exc) else ''}"})
+                    lost(by_key[fut.key], exc)
+                    continue
+                done(by_key[fut.key], result)
         finally:
             if client is not scheduler:
                 client.close()
     elif workers == 1:
-        for d in dicts:
-            done(run_spec_dict(d, str(study_dir), rerun_changed, wait_s))
+        for run in runs_for(1):
+            done(run, fn(payload(run)))
     else:
         ctx = multiprocessing.get_context("spawn")   # fresh interpreters see the env
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=init_worker)
         try:
             with _env(SINGLE_THREAD_ENV):    # workers are spawned by submit: inside
-                futs = [pool.submit(run_spec_dict, d, str(study_dir), rerun_changed, wait_s)
-                        for d in dicts]
+                futs = {pool.submit(fn, payload(run)): run for run in runs_for(workers)}
             for f in as_completed(futs):
-                done(f.result())
+                done(futs[f], f.result())
         except BaseException:
             stop_workers(pool)
             raise
         pool.shutdown()
+
+
+def run_batch(specs: list, study_dir: Path, workers: int = 1,
+              scheduler: str | None = None, progress: bool = True, rerun_changed: bool = False,
+              wait_s: float = 0.0, group_size: int = GROUP_SIZE) -> list[dict]:
+    """Run ``specs`` with ``workers`` local processes, or on the Dask scheduler at
+    ``scheduler`` (an address such as tcp://127.0.0.1:8786, or a Client/LocalCluster
+    object), in runs of up to ``group_size`` trials stepped together (1: one by one).
+    Returns the per-trial summaries in completion order."""
+    _check_sizes(workers, group_size)
+    study_dir = Path(study_dir).resolve()
+    study_dir.mkdir(parents=True, exist_ok=True)
+    dicts = [s.to_dict() for s in specs]
+    bar = Progress(len(dicts)) if progress else None
+    results = []
+
+    def done(run, rs):
+        for r in rs:
+            results.append(r)
+            if bar:
+                bar.advance(r.get("status") == "complete")
+
+    def lost(run, exc):
+        why = str(exc).splitlines()[0] if str(exc) else ""
+        done(run, [{"key": f"{dicts[i].get('participant', '?')}/{dicts[i].get('trial', '?')}",
+                    "status": "failed",
+                    "error": f"on the Dask cluster: {type(exc).__name__}: {why}"} for i in run])
+
+    fn = partial(run_spec_dicts, study_dir=str(study_dir), rerun_changed=rerun_changed,
+                 wait_s=wait_s)
+    _execute(fn, dicts, lambda parts: plan(specs, group_size, parts), workers, scheduler,
+             done, lost)
     if bar:
         bar.close()
     return results
+
+
+SCORES = "scores.csv"
+"""The table ``--scores-only`` writes into the study folder."""
+
+
+def score_spec_dicts(spec_dicts: list[dict], tolerance_deg: float = 2.0) -> list[dict]:
+    """Worker entry point (picklable): scores of one run of trials without logs."""
+    specs = [kinds.spec_from_dict(d) for d in spec_dicts]
+    with one_blas_thread():
+        return score_specs(specs, size=len(specs), tolerance_deg=tolerance_deg)
+
+
+def check_scores_only(specs: list) -> None:
+    """ValueError naming the first trial that cannot run without a log."""
+    for s in specs:
+        if kinds.kind_of(s).batch_key(s) is None:
+            raise ValueError(f"trial {s.key}: --scores-only runs trials on the batched core "
+                             "without logs, and this trial's helmsman has no batched form "
+                             "(course keeping with a PD, McRuer, human-limited helmsman or an "
+                             "autopilot without weather adjust can)")
+
+
+def run_scores(specs: list, study_dir: Path, workers: int = 1, scheduler=None,
+               progress: bool = True, group_size: int = SCORE_GROUP_SIZE) -> tuple[list, Path,
+                                                                               Path | None]:
+    """Scores of ``specs`` without per-sample logs (experiments.grouped.score_specs),
+    locally or on Dask like :func:`run_batch`, written to ``study_dir/scores.csv`` in spec
+    order. An earlier table there is kept as ``scores.previous-N.csv``. Returns (rows,
+    path, where the earlier table went or None)."""
+    import pandas as pd
+
+    check_scores_only(specs)
+    _check_sizes(workers, group_size)
+    study_dir = Path(study_dir).resolve()
+    study_dir.mkdir(parents=True, exist_ok=True)
+    rows: list = [None] * len(specs)
+    bar = Progress(len(specs)) if progress else None
+
+    def done(run, got):
+        for i, r in zip(run, got):
+            rows[i] = r
+            if bar:
+                bar.advance(True)
+
+    def lost(run, exc):
+        raise exc
+
+    _execute(score_spec_dicts, [s.to_dict() for s in specs],
+             lambda parts: plan(specs, group_size, parts), workers, scheduler, done, lost)
+    if bar:
+        bar.close()
+    path = study_dir / SCORES
+    previous = None
+    if path.exists():
+        n = 1
+        while (study_dir / f"scores.previous-{n}.csv").exists():
+            n += 1
+        previous = study_dir / f"scores.previous-{n}.csv"
+        path.rename(previous)
+    tmp = path.with_name(path.name + ".tmp")
+    pd.DataFrame(rows).to_csv(tmp, index=False)
+    tmp.replace(path)
+    return rows, path, previous

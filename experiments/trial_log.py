@@ -53,6 +53,7 @@ __all__ = [
     "SIDECAR",
     "SAMPLES",
     "integrity_problems",
+    "format_block",
 ]
 
 SIDECAR = "trial.json"
@@ -110,6 +111,56 @@ def _fmt(v) -> str:
     if isinstance(v, str):
         return v
     return repr(float(v))
+
+
+REPR_BAND = (1e-4, 1e9)
+"""Where pyarrow's shortest round-trip formatting of a non-integral float64 writes what
+Python's ``repr`` writes (the same digits; positional notation on both sides). Outside
+it - and for integral values (repr adds ``.0``), NaN and infinities - the formats
+differ, and :func:`float_strings` uses ``repr``."""
+
+
+def float_strings(values):
+    """``repr(float(v))`` of every value, as an Arrow string array: formatted by Arrow
+    (C++, about 5x faster than ``repr``) inside :data:`REPR_BAND`, by ``repr`` for the
+    rest (checked against ``repr`` in tests/test_trial_log.py)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    x = np.ascontiguousarray(values, dtype=float)
+    a = np.abs(x)
+    with np.errstate(invalid="ignore"):
+        odd = ~((a >= REPR_BAND[0]) & (a < REPR_BAND[1])) | (x == np.floor(x))
+    out = pc.cast(pa.array(x), pa.string())
+    where = np.flatnonzero(odd)
+    if where.size:
+        fixed = pa.array([repr(v) for v in x[where].tolist()], pa.string())
+        out = pc.replace_with_mask(out, pa.array(odd), fixed)
+    return out
+
+
+def format_block(columns: list) -> tuple[str, int]:
+    """CSV lines (each ending in a newline) of columns given as 1-D arrays or constant
+    strings, every number written as ``repr(float(v))`` (:func:`float_strings`), and
+    the number of rows: the bytes :meth:`TrialLogWriter.write_row` writes row by row."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    n = max((len(c) for c in columns if not isinstance(c, str)), default=0)
+    if not n:
+        return "", 0
+    arrays = []
+    for c in columns:
+        if isinstance(c, str):
+            arrays.append(pa.array([c] * n, pa.string()))
+            continue
+        if len(c) != n:
+            raise ValueError(f"every column of a block needs {n} values, got {len(c)}")
+        arrays.append(float_strings(c))
+    sink = io.BytesIO()
+    pacsv.write_csv(pa.table(arrays, names=[f"c{i}" for i in range(len(arrays))]), sink,
+                    pacsv.WriteOptions(include_header=False, quoting_style="none"))
+    return sink.getvalue().decode("ascii"), n
 
 
 class TrialLogWriter:
@@ -224,6 +275,24 @@ class TrialLogWriter:
         self.n_samples += 1
         if not self.background and self.clock() - self._last_sync >= self.sync_interval_s:
             self._sync()
+
+    def write_block(self, columns: list) -> None:
+        """Many samples at once, formatted as :meth:`write_row` formats each (``repr``
+        of every number), in one write: ``columns`` holds one entry per column, a 1-D
+        array of its values or a string repeated on every row (the event column must be
+        a string; pending events go with row-by-row writing only). The rows reach the
+        disk when the log is closed (or at the next sync)."""
+        if len(columns) != len(self.columns):
+            raise ValueError(f"a block needs {len(self.columns)} columns, got {len(columns)}")
+        if self._events:
+            raise ValueError("events are pending: write their rows with write_row")
+        if not isinstance(columns[self._event_at], str):
+            raise ValueError("the event column of a block must be one string")
+        text, n = format_block(columns)
+        if n:
+            with self._lock:
+                self._pending.append(text[:-1])
+            self.n_samples += n
 
     def _record_events(self, t_s: float) -> None:
         self.meta.setdefault("events", []).extend(
@@ -363,6 +432,45 @@ def _no_samples(folder: Path, meta: dict, status: str, warning: str) -> TrialLog
     return TrialLog(folder, frame, meta, status, [warning], [])
 
 
+_SCAN_CHUNK = 1 << 22
+"""Bytes read at a time when checking the lines of a samples file (4 MiB)."""
+
+
+@dataclass
+class _Lines:
+    """What a scan of a samples file found: its header, the number of complete lines
+    (ending in a newline), the field count of each, and whether a last line lacks its
+    newline."""
+
+    header: str
+    n_complete: int
+    fields: np.ndarray
+    truncated: bool
+
+
+def _scan_lines(path: Path) -> _Lines:
+    """Field counts of every complete line of ``path`` from its commas and newlines,
+    read in chunks (the file is never held whole: numpy over 4 MiB at a time)."""
+    counts: list[np.ndarray] = []
+    carry = 0                  # commas of the line that runs on past the chunk
+    first, last = b"", b"\n"
+    with open(path, "rb") as fh:
+        while chunk := fh.read(_SCAN_CHUNK):
+            if not first:
+                first = chunk.split(b"\n", 1)[0]
+            last = chunk[-1:]
+            buf = np.frombuffer(chunk, np.uint8)
+            newlines = np.flatnonzero(buf == 10)
+            per_line = np.bincount(np.searchsorted(newlines, np.flatnonzero(buf == 44)),
+                                   minlength=newlines.size + 1)
+            per_line[0] += carry
+            counts.append(per_line[:-1] + 1)
+            carry = int(per_line[-1]) if newlines.size else int(per_line[0])
+    fields = np.concatenate(counts) if counts else np.zeros(0, np.int64)
+    header = first.decode("utf-8", errors="replace").rstrip("\r")
+    return _Lines(header, int(fields.size), fields, last != b"\n")
+
+
 def read_trial(folder: Path) -> TrialLog:
     """Read a trial folder into a DataFrame (exact floats) plus its sidecar.
 
@@ -372,6 +480,10 @@ def read_trial(folder: Path) -> TrialLog:
     (:func:`integrity_problems`). An unfinished trial whose writer died before its
     first row (logs written before the header came first) reads as no rows, with a
     warning.
+
+    The lines are checked by counting their commas in chunks (numpy), and pandas parses
+    the file itself, so a read takes about the time and memory of ``pandas.read_csv``
+    on the same file (``python -m benchmarks analysis``).
     """
     folder = Path(folder)
     meta = read_sidecar(folder)
@@ -386,36 +498,37 @@ def read_trial(folder: Path) -> TrialLog:
         return _no_samples(folder, meta, status, f"{folder}: no samples file: the writer "
                            "stopped before its first row")
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        scan = _scan_lines(path)
     except OSError as exc:
         raise TrialLogError(f"{path}: cannot read ({exc})") from None
     warnings = []
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
-        lines.pop()
-    elif lines:
-        warnings.append(f"{path}: line {len(lines)} is truncated (no end of line); dropped")
-        lines.pop()
-    if not lines:
+    n_lines = scan.n_complete          # complete lines, the header included
+    if scan.truncated:
+        warnings.append(f"{path}: line {n_lines + 1} is truncated (no end of line); dropped")
+    if n_lines == 0:
         if status == "complete":
             raise TrialLogError(f"{path}: empty file (no header)")
         return _no_samples(folder, meta, status, f"{path}: empty: the writer stopped before "
                            "its header")
-    header = lines[0].split(",")
+    header = scan.header.split(",")
     if tuple(header) != columns:
         raise TrialLogError(f"{path}: line 1: the header does not match the sidecar's columns "
                             f"(got {header[:4]}...)")
-    for n, line in enumerate(lines[1:], start=2):
-        if line.count(",") != len(columns) - 1:
-            if n == len(lines) and status != "complete":
-                warnings.append(f"{path}: line {n} is incomplete; dropped")
-                lines = lines[:-1]
-                break
-            raise TrialLogError(f"{path}: line {n}: expected {len(columns)} fields, "
-                                f"got {line.count(',') + 1}")
-    frame = pd.read_csv(io.StringIO("\n".join(lines) + "\n"), **_EXACT_FLOATS,
-                        dtype={"event": str}, keep_default_na=False,
-                        na_values={c: ["nan", "NaN"] for c in columns if c != "event"})
+    bad = np.flatnonzero(scan.fields[1:] != len(columns)) + 2       # 1-based line numbers
+    if bad.size:
+        first = int(bad[0])
+        if bad.size == 1 and first == n_lines and status != "complete":
+            warnings.append(f"{path}: line {first} is incomplete; dropped")
+            n_lines -= 1
+        else:
+            raise TrialLogError(f"{path}: line {first}: expected {len(columns)} fields, "
+                                f"got {int(scan.fields[first - 1])}")
+    try:
+        frame = pd.read_csv(path, nrows=n_lines - 1, **_EXACT_FLOATS, dtype={"event": str},
+                            keep_default_na=False, encoding_errors="replace",
+                            na_values={c: ["nan", "NaN"] for c in columns if c != "event"})
+    except (OSError, ValueError) as exc:
+        raise TrialLogError(f"{path}: cannot be parsed ({exc})") from None
     numeric = [c for c in columns if c != "event"]
     for c in numeric:
         if frame[c].dtype.kind != "f":

@@ -47,6 +47,7 @@ __all__ = [
     "PDHelmsman",
     "McRuerHelmsman",
     "tune_lead",
+    "tustin_lead_lag",
     "ControllerError",
 ]
 
@@ -219,14 +220,7 @@ class McRuerHelmsman:
             self.reset(None)
 
     def _tustin(self):
-        from scipy.signal import cont2discrete, tf2ss
-
-        num = self.Kp * np.array([self.TL, 1.0])
-        den = np.polymul([self.TI, 1.0], [self.TN, 1.0])
-        A, B, C, D = tf2ss(num, den)
-        Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, D), self.dt, method="bilinear")
-        return ([[float(v) for v in row] for row in Ad], [float(v) for v in Bd[:, 0]],
-                [float(v) for v in Cd[0]], float(Dd[0, 0]))
+        return tustin_lead_lag(self.Kp, self.TL, self.TI, self.TN, self.dt)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         self._x = [0.0, 0.0]
@@ -255,6 +249,35 @@ class McRuerHelmsman:
         return {"kind": self.kind, "Kp": self.Kp, "TL": self.TL, "TI": self.TI,
                 "tau": self.tau, "TN": self.TN, "remnant_rms": self._remnant.rms,
                 "remnant_omega": self.remnant_omega}
+
+
+def tustin_lead_lag(Kp: float, TL: float, TI: float, TN: float, dt: float):
+    """Tustin's (bilinear) discretisation of Kp (1 + TL s)/((1 + TI s)(1 + TN s)) at step
+    ``dt``, as ``(Ad, Bd, Cd, Dd)`` of plain floats (2 x 2, 2, 2, scalar).
+
+    The same operations as scipy.signal's ``tf2ss`` (controllable canonical form of the
+    normalised transfer function) and ``cont2discrete(..., method="bilinear")`` (the
+    generalised bilinear transform with alpha = 1/2), written with numpy so the helmsman
+    does not import scipy.signal (about 0.8 s); tests/test_controllers_tustin.py checks
+    the bits against scipy.signal."""
+    num = Kp * np.array([TL, 1.0])
+    den = np.polymul([TI, 1.0], [TN, 1.0])
+    num, den = num / den[0], den / den[0]
+    if abs(num[0]) <= 1e-14:                      # tf2ss trims a vanishing lead term
+        num = num[1:]
+    num = np.hstack((np.zeros(3 - num.size), num))[None, :]
+    A = np.r_[-np.array([den[1:]]), np.eye(1, 2)]
+    B = np.eye(2, 1)
+    C = num[:, 1:] - np.outer(num[:, 0], den[1:])
+    D = num[:, :1]
+    alpha = 0.5
+    ima = np.eye(2) - alpha * dt * A
+    Ad = np.linalg.solve(ima, np.eye(2) + (1.0 - alpha) * dt * A)
+    Bd = np.linalg.solve(ima, dt * B)
+    Cd = np.linalg.solve(ima.transpose(), C.transpose()).transpose()
+    Dd = D + alpha * np.dot(C, Bd)
+    return ([[float(v) for v in row] for row in Ad], [float(v) for v in Bd[:, 0]],
+            [float(v) for v in Cd[0]], float(Dd[0, 0]))
 
 
 def tune_lead(ship: ShipParams, margin_deg: float = 30.0, extra_lag_rad=lambda w: 0.0,

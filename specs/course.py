@@ -97,6 +97,14 @@ class TrialSpec(TrialIdentity):
                 c = course
         return c
 
+    def course_series(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`course_at` at every time of ``t`` (s), the same values (rad)."""
+        t = np.asarray(t, float)
+        out = np.full(t.shape, float(self.course_schedule[0][1]))
+        for ts, course in self.course_schedule:
+            out[ts <= t + 1e-12] = course
+        return out
+
     def with_ship(self, ship: ShipParams) -> "TrialSpec":
         return replace(self, ship=ship)
 
@@ -133,13 +141,21 @@ class TrialSpec(TrialIdentity):
                 f"(run-in {self.run_in_s:.0f} s), course {courses}")
 
 
-def trial_disturbance(spec: TrialSpec) -> tuple[np.ndarray, MultisineDesign | None]:
+def trial_disturbance(spec: TrialSpec, spectra: dict | None = None
+                      ) -> tuple[np.ndarray, MultisineDesign | None]:
     """The yaw-rate disturbance i_k (rad/s) for every step of ``spec``, and the
-    multisine design when there is one. Deterministic in the spec."""
+    multisine design when there is one. Deterministic in the spec. ``spectra`` (a dict
+    kept by the caller) reuses the yaw spectrum (4.19) of a (ship, sea) already met:
+    many trials of one ship and sea share it."""
     n = spec.n_steps
     if spec.disturbance == "none" or spec.sea.calm:
         return np.zeros(n), None
-    spectrum = yaw_disturbance_spectrum(spec.ship, spec.sea)
+    key = (spec.ship, spec.sea)
+    spectrum = None if spectra is None else spectra.get(key)
+    if spectrum is None:
+        spectrum = yaw_disturbance_spectrum(spec.ship, spec.sea)
+        if spectra is not None:
+            spectra[key] = spectrum
     if spec.disturbance == "random":
         rng = np.random.default_rng(spec.seed)
         return random_phase_series(spectrum, spec.duration_s, spec.dt, rng), None

@@ -468,7 +468,8 @@ def test_a_stale_display_is_refused_within_seconds(tmp_path):
 @pytest.mark.slow
 def test_a_dask_client_killed_mid_batch_leaves_only_complete_trials(tmp_path):
     """Tasks queued when the client dies never start; the ones running finish their
-    trial (a complete, indexed log); nothing is left half-written or running."""
+    trials (complete, indexed logs); nothing is left half-written or running. Trials
+    run two to a task here (``--group-size 2``), so 8 trials are 4 tasks on 2 workers."""
     dask = pytest.importorskip("dask.distributed")
     proto = protocol(tmp_path, names=("a",), ships=("A10-10",), duration=20000.0)
     study = tmp_path / "s"
@@ -476,7 +477,8 @@ def test_a_dask_client_killed_mid_batch_leaves_only_complete_trials(tmp_path):
                            dashboard_address=None) as cluster:
         p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
                               "--participants", "8", "--out", str(study), "--scheduler",
-                              cluster.scheduler_address], cwd=ROOT, stdout=subprocess.DEVNULL,
+                              cluster.scheduler_address, "--group-size", "2"], cwd=ROOT,
+                             stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL)
         deadline = time.monotonic() + 60
         while not list(study.rglob(PART)) and time.monotonic() < deadline:

@@ -83,17 +83,45 @@ def test_replay_of_a_hand_edited_log_names_the_row(tmp_path):
     assert p.returncode == 2 and "line 11" in p.stderr and "Traceback" not in p.stderr
 
 
+def protocol_one_by_one(tmp_path, trials, duration):
+    """A protocol whose helmsman has no batched form (an autopilot with weather adjust),
+    so simulate runs its trials one after another."""
+    return write_protocol(tmp_path / "p.toml",
+                          "".join(SHORT.format(n=n, s=s, d=duration) for n, s in trials),
+                          extra='[virtual]\nkind = "autopilot"\nweather_adjust = "deadband"\n')
+
+
+def _wait_for(predicate, timeout_s=60.0):
+    deadline = time.monotonic() + timeout_s
+    while not predicate() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert predicate(), "timed out"
+
+
+def _check_attempts(out, killed: list[str], n_trials: int = 3):
+    """The catalogue after resuming: every trial complete, the killed attempts kept and
+    indexed as attempt 1."""
+    with Catalogue(out) as cat:
+        df = cat.frame()
+    current = df[df.attempt == 0]
+    assert list(current["status"]) == ["complete"] * n_trials
+    attempts = df[df.attempt > 0]
+    assert sorted(attempts.trial_key) == sorted(f"P001/{k}" for k in killed)
+    assert set(attempts.status) == {"incomplete"}
+    assert all((out / p).exists() for p in df["path"])
+
+
 def test_kill_9_during_simulate_then_resume(tmp_path):
-    f = protocol(tmp_path, trials=(("a", "A10-10"), ("b", "A10-20"), ("c", "E10-10")),
-                 duration=3600.0)
+    """One by one: the trial being written when simulate is killed is incomplete, the
+    finished one is kept, and the rerun moves the killed attempt aside."""
+    trials = (("a", "A10-10"), ("b", "A10-20"), ("c", "E10-10"))
+    f = protocol_one_by_one(tmp_path, trials, duration=3600.0)
     out = tmp_path / "s"
     proc = subprocess.Popen([sys.executable, "main.py", "simulate", "--protocol", str(f),
                              "--participant", "P001", "--out", str(out)], cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     first = out / "P001" / "01-main-a" / SAMPLES
-    deadline = time.monotonic() + 60
-    while not first.exists() and time.monotonic() < deadline:
-        time.sleep(0.02)
+    _wait_for(first.exists)
     time.sleep(0.3)                                  # into the second trial
     proc.send_signal(signal.SIGKILL)
     proc.wait(10)
@@ -106,16 +134,41 @@ def test_kill_9_during_simulate_then_resume(tmp_path):
     assert [r["skipped"] for r in res] == [True, False, False]
     assert res[1]["moved_aside"].endswith("02-main-b.incomplete-1")
     assert read_trial(res[1]["moved_aside"]).status == "incomplete"   # kept, not lost
-    with Catalogue(out) as cat:
-        df = cat.frame()
-    current = df[df.attempt == 0]
-    assert list(current["status"]) == ["complete"] * 3
-    attempts = df[df.attempt > 0]      # the killed attempt is indexed as attempt 1 of trial b
-    assert list(attempts.trial_key) == ["P001/02-main-b"] and list(attempts.status) == ["incomplete"]
-    assert all((out / p).exists() for p in df["path"])
+    _check_attempts(out, ["02-main-b"])
     listed = run_cli("trials", "list", out, "--json")
     assert [(r["trial"], r["attempt"]) for r in json.loads(listed.stdout)] == [
         ("a", 0), ("b", 0), ("b", 1), ("c", 0)]
+
+
+def test_kill_9_during_a_grouped_simulate_then_resume(tmp_path):
+    """Trials stepped together (experiments.grouped): killed while the group runs, every
+    trial of it reads incomplete (sidecar running, no live lock), nothing is lost, and
+    the rerun gives the logs an uninterrupted run gives, byte for byte."""
+    trials = (("a", "A10-10"), ("b", "A10-20"), ("c", "E10-10"))
+    f = protocol(tmp_path, trials=trials, duration=3600.0)
+    out = tmp_path / "s"
+    proc = subprocess.Popen([sys.executable, "main.py", "simulate", "--protocol", str(f),
+                             "--participant", "P001", "--out", str(out)], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    folders = [out / "P001" / f"0{i + 1}-main-{n}" for i, (n, _) in enumerate(trials)]
+    _wait_for(lambda: all((d / "trial.json").exists() for d in folders))
+    time.sleep(0.3)                                  # stepping: 3 x 72,000 steps
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    assert [read_trial(d).status for d in folders] == ["incomplete"] * 3
+    assert not any((d / SAMPLES).exists() for d in folders)
+    p = run_cli("simulate", "--protocol", f, "--participant", "P001", "--out", out, "--json")
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    assert [r["skipped"] for r in res] == [False] * 3
+    assert [Path(r["moved_aside"]).name for r in res] == [
+        f"{d.name}.incomplete-1" for d in folders]
+    _check_attempts(out, [d.name for d in folders])
+    clean = tmp_path / "clean"
+    assert run_cli("simulate", "--protocol", f, "--participant", "P001", "--out",
+                   clean).returncode == 0
+    for d in folders:
+        assert (d / SAMPLES).read_bytes() == (clean / "P001" / d.name / SAMPLES).read_bytes()
 
 
 WRITER = r"""

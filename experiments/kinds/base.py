@@ -109,6 +109,20 @@ class TrialKind:
         the spec's own disturbance series (replay feeds the recorded ones)."""
         raise NotImplementedError
 
+    def batch_key(self, spec):
+        """A key shared by the trials this kind can step together with ``spec``
+        (experiments.grouped), or None: ``spec`` runs alone."""
+        return None
+
+    def run_together(self, sessions: list) -> list:
+        """Step opened sessions of one batch key together; each session's log columns
+        (experiments.trial_log.TrialLogWriter.write_block), in order."""
+        raise NotImplementedError
+
+    def score_together(self, specs: list, tolerance_deg: float) -> list[dict]:
+        """Run specs of one batch key together without logs; each one's scores."""
+        raise NotImplementedError
+
     def error_sample(self, observation) -> float:
         """The feedback score's sample at one step (its rms is the score)."""
         raise NotImplementedError

@@ -20,10 +20,19 @@ from ..base import SpecContext, TrialKind, fmt_optional
 from .replay import replay_course
 from .session import COLUMNS, CourseSession
 
-__all__ = ["CourseKind", "HELMSMAN_SEED_TAG"]
+__all__ = ["CourseKind", "HELMSMAN_SEED_TAG", "helmsman_rng"]
 
 HELMSMAN_SEED_TAG = 0x48454C4D
 """Third word of a virtual helmsman's seed, after the trial seed and participant number."""
+
+
+def helmsman_rng(spec: TrialSpec) -> np.random.Generator:
+    """The virtual helmsman's generator of a trial: ``default_rng([seed, participant
+    number, HELMSMAN_SEED_TAG])`` (its remnant)."""
+    from ...protocol import participant_number
+
+    return np.random.default_rng([spec.seed, participant_number(spec.participant),
+                                  HELMSMAN_SEED_TAG])
 
 
 class CourseKind(TrialKind):
@@ -130,15 +139,34 @@ class CourseKind(TrialKind):
         return COLUMNS
 
     def virtual_operator(self, spec: TrialSpec):
-        from ...protocol import participant_number
-
         op = spec.operator.build(spec.ship, spec.dt)
-        op.reset(np.random.default_rng([spec.seed, participant_number(spec.participant),
-                                        HELMSMAN_SEED_TAG]))
+        op.reset(helmsman_rng(spec))
         return op
 
     def session(self, spec, folder, helm, helm_info=None, extra_meta=None, inputs=None):
         return CourseSession(spec, folder, helm, helm_info, extra_meta, disturbance=inputs)
+
+    def batch_key(self, spec):
+        from .batch_run import batch_key
+
+        return batch_key(spec)
+
+    def run_together(self, sessions):
+        from .batch_run import log_columns, run_histories
+
+        h = run_histories([s.spec for s in sessions], [s.disturbance for s in sessions],
+                          rngs=[helmsman_rng(s.spec) for s in sessions])
+        return [log_columns(h, j, getattr(s.helm, "raw", float("nan")))
+                for j, s in enumerate(sessions)]
+
+    def score_together(self, specs, tolerance_deg):
+        from specs.course import trial_disturbance
+
+        from .batch_run import run_scores
+
+        spectra: dict = {}
+        return run_scores(specs, [trial_disturbance(s, spectra)[0] for s in specs],
+                          [helmsman_rng(s) for s in specs], tolerance_deg)
 
     def error_sample(self, obs) -> float:
         """Heading error (deg)."""

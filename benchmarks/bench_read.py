@@ -1,0 +1,66 @@
+"""Reading a 2-hour course-keeping log (144,000 rows at 20 Hz, about 33 MB of CSV):
+``read_trial`` against ``pandas.read_csv`` of the same samples file, in time (medians
+of 5) and in peak memory (the rise of the process's peak resident set over what its
+imports took, each reader in a fresh interpreter).
+Target (issue 21): read_trial <= 1.5x pandas.read_csv in both.
+"""
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
+
+REPEAT = 5
+
+_PROBE = r"""
+import json, resource, sys, time
+import pandas as pd
+from experiments.trial_log import read_trial
+which, folder = sys.argv[1], sys.argv[2]
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+times = []
+for _ in range({repeat}):
+    t0 = time.perf_counter()
+    if which == "pandas":
+        frame = pd.read_csv(folder + "/samples.csv")
+    else:
+        frame = read_trial(folder).frame
+    times.append(time.perf_counter() - t0)
+    del frame
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({{"times": times, "rise_kib": peak - base}}))
+"""
+
+
+def probe(which: str, folder: Path) -> dict:
+    out = subprocess.run([sys.executable, "-c", _PROBE.format(repeat=REPEAT), which,
+                          str(folder)], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def main():
+    from experiments.batch import batch_specs
+    from experiments.lifecycle import run_trial
+    from experiments.protocol import load_protocol
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        (tmp / "p.toml").write_text(PROTOCOL.format(duration=7200.0))
+        spec = batch_specs(load_protocol(tmp / "p.toml"), ["P001"])[0]
+        folder = Path(run_trial(spec, tmp / "s")["path"])
+        size = (folder / "samples.csv").stat().st_size
+        print(f"2-hour log: {spec.n_steps:,} rows, {size / 2**20:.1f} MiB")
+        base, ours = probe("pandas", folder), probe("read_trial", folder)
+        tb, to = statistics.median(base["times"]), statistics.median(ours["times"])
+        mb, mo = base["rise_kib"] / 1024, ours["rise_kib"] / 1024
+        print(f"baseline pandas.read_csv: {tb:.3f} s, peak memory +{mb:.0f} MiB")
+        print(f"read_trial:               {to:.3f} s ({to / tb:.2f}x; "
+              f"{'meets' if to <= 1.5 * tb else 'misses'} <= 1.5x), peak memory +{mo:.0f} MiB "
+              f"({mo / mb:.2f}x; {'meets' if mo <= 1.5 * mb else 'misses'} <= 1.5x)")
+
+
+if __name__ == "__main__":
+    main()

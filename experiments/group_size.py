@@ -1,0 +1,10 @@
+"""How many virtual trials are stepped together on the batched core (experiments.grouped);
+a module of its own so the command line can name them without importing the runner."""
+
+GROUP_SIZE = 64
+"""Trials stepped together when they are logged (memory: about 0.7 MB per trial per
+10 minutes of samples, held until written)."""
+MAX_GROUP_SIZE = 4096
+"""The largest ``--group-size`` accepted."""
+SCORE_GROUP_SIZE = 2048
+"""Trials stepped together for scores only (no histories are kept)."""

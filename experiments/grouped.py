@@ -1,0 +1,197 @@
+"""Virtual trials run in groups on the batched core, through the one life cycle.
+
+``simulate`` and ``batch`` hand their specs here. Trials whose kind can run them
+together (``TrialKind.batch_key``: course keeping with a PD, McRuer, autopilot or
+human-limited helmsman) and that share the key (dt and length) are run
+:data:`GROUP_SIZE` at a time; the rest run one by one (experiments.lifecycle.run_trial).
+
+A group goes through the life cycle of experiments.lifecycle trial by trial: each is
+claimed (locked; skipped when complete; moved aside when unfinished), opened (sidecar
+``running``, CSV header, indexed), then the group is stepped together and each log is
+written in one formatted block and finalised (complete, indexed, unlocked). The CSV
+bytes are those the trial writes alone (tests/test_batched_trials.py). The crash-safety
+rule holds: until its log is finalised a trial's sidecar says ``running`` under its
+lock, so a killed group leaves every unfinished trial recognisably incomplete, and
+the next run moves it aside and runs it again. A spec that contradicts a complete log
+(SpecChanged) stops the run where the one-by-one path would: the trials before it in
+the group are run, then the error is raised.
+
+:func:`score_specs` runs trials without logs (scores only, ``--scores-only``).
+"""
+
+from __future__ import annotations
+
+from . import kinds
+from .group_size import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
+from .lifecycle import LockBusy, SpecChanged, TrialLifecycle, run_trial, virtual_operator
+
+__all__ = ["GROUP_SIZE", "MAX_GROUP_SIZE", "SCORE_GROUP_SIZE", "plan", "iter_specs", "run_specs", "run_group",
+           "score_specs"]
+
+
+
+def _key(spec):
+    k = kinds.kind_of(spec)
+    key = k.batch_key(spec)
+    return None if key is None else (k.name, key)
+
+
+def plan(specs: list, size: int = GROUP_SIZE, parts: int = 1) -> list[list[int]]:
+    """Indices of ``specs`` in runs: trials that share a batch key in groups of at most
+    ``size`` (in order of first appearance), split evenly and into a multiple of
+    ``parts`` groups where there are enough trials (so ``parts`` workers get equal
+    shares), and one-trial runs for the rest."""
+    keyed: dict = {}
+    order: list = []
+    for i, spec in enumerate(specs):
+        key = _key(spec)
+        if key is None:
+            order.append([i])
+            continue
+        if key not in keyed:
+            keyed[key] = []
+            order.append(keyed[key])
+        keyed[key].append(i)
+    runs: list[list[int]] = []
+    for members in order:
+        m = len(members)
+        groups = -(-m // size)
+        if m >= parts > 1:
+            groups = -(-max(groups, parts) // parts) * parts
+        groups = min(groups, m)
+        bounds = [round(g * m / groups) for g in range(groups + 1)]
+        runs += [members[a:b] for a, b in zip(bounds, bounds[1:])]
+    return runs
+
+
+def iter_specs(specs: list, study_dir, rerun_changed: bool = False, wait_s: float = 0.0,
+               size: int = GROUP_SIZE, stop_on_change: bool = True):
+    """Run ``specs`` into ``study_dir`` (grouped where possible), yielding
+    ``(index, summary)`` as each trial finishes; summaries as
+    experiments.lifecycle.run_trial returns them. ``stop_on_change=False`` reports a
+    SpecChanged trial as ``failed`` and goes on (``batch``); True raises it (``simulate``)."""
+    for run in plan(specs, size):
+        results = run_group([specs[i] for i in run], study_dir, rerun_changed, wait_s,
+                            stop_on_change)
+        for i, r in zip(run, results):
+            yield i, r
+
+
+def run_specs(specs: list, study_dir, rerun_changed: bool = False, wait_s: float = 0.0,
+              size: int = GROUP_SIZE, stop_on_change: bool = True) -> list[dict]:
+    """:func:`iter_specs`, the summaries in spec order."""
+    results: list = [None] * len(specs)
+    for i, r in iter_specs(specs, study_dir, rerun_changed, wait_s, size, stop_on_change):
+        results[i] = r
+    return results
+
+
+def _failed(spec, exc: BaseException) -> dict:
+    return {"key": f"{spec.participant}/{spec.trial}", "status": "failed",
+            "error": f"{type(exc).__name__}: {exc}"}
+
+
+def _base(life: TrialLifecycle, spec) -> dict:
+    return {"key": spec.key, "path": str(life.folder(spec))}
+
+
+def run_group(specs: list, study_dir, rerun_changed: bool = False, wait_s: float = 0.0,
+              stop_on_change: bool = True) -> list[dict]:
+    """Run trials that share a batch key together (one spec: alone); summaries in
+    order (module docstring; ``stop_on_change`` as :func:`iter_specs`)."""
+    if len(specs) == 1 or _key(specs[0]) is None:
+        out = []
+        for s in specs:
+            try:
+                out.append(run_trial(s, study_dir, rerun_changed=rerun_changed, wait_s=wait_s))
+            except SpecChanged as exc:
+                if stop_on_change:
+                    raise
+                out.append(_failed(s, exc))
+        return out
+    results: list = [None] * len(specs)
+    claimed, stop = [], None
+    for j, spec in enumerate(specs):
+        life = TrialLifecycle(study_dir, rerun_changed, wait_s)
+        try:
+            claim = life.claim(spec)
+        except LockBusy as exc:
+            results[j] = {**_base(life, spec), "status": "busy", "skipped": True,
+                          "error": str(exc)}
+            continue
+        except SpecChanged as exc:
+            if not stop_on_change:
+                results[j] = _failed(spec, exc)
+                continue
+            stop = exc
+            break
+        if claim.skip:
+            results[j] = {**_base(life, spec), "status": "complete", "skipped": True,
+                          "warnings": life.warnings}
+            continue
+        claimed.append((j, life, claim))
+    if claimed:
+        _run_claimed(claimed, results, raise_errors=stop_on_change)
+    if stop is not None:
+        raise stop
+    return results
+
+
+def _run_claimed(claimed: list, results: list, raise_errors: bool) -> None:
+    """Open, step together, write and finish the claimed trials. A log that cannot be
+    written fails its own trial only: the others are written, then the first such error
+    is raised (``raise_errors``) or reported as that trial's ``failed`` summary."""
+    opened = []
+    try:
+        for j, life, claim in claimed:
+            opened.append((j, life, claim, life.open(claim, virtual_operator(claim.spec))))
+    except BaseException:
+        for _, life, claim, session in opened:
+            life.finish(claim, session, "aborted", error="another trial of its group could "
+                        "not be opened")
+        for _, _, claim in claimed[len(opened):]:
+            claim.release()
+        raise
+    sessions = [s for *_, s in opened]
+    kind = kinds.kind_of(sessions[0].spec)
+    try:
+        blocks = kind.run_together(sessions)
+    except BaseException as exc:
+        for _, life, claim, session in opened:
+            life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
+        raise
+    first_error = None
+    for (j, life, claim, session), block in zip(opened, blocks):
+        try:
+            session.writer.write_block(block)
+            session.k = session.spec.n_steps
+            meta = life.finish(claim, session, "complete")
+        except Exception as exc:            # this trial's log could not be written
+            first_error = first_error or exc
+            results[j] = _failed(session.spec, exc)
+            continue
+        results[j] = {**_base(life, session.spec), "status": "complete", "skipped": False,
+                      "moved_aside": claim.moved_aside, "n_samples": meta["n_samples"],
+                      "warnings": life.warnings}
+    if first_error is not None and raise_errors:
+        raise first_error
+
+
+def score_specs(specs: list, size: int = SCORE_GROUP_SIZE, tolerance_deg: float = 2.0
+                ) -> list[dict]:
+    """Scores of ``specs`` without logs: one dict per spec (in order) with its identity
+    (key, participant, block, trial, kind and the kind's catalogue fields) and the
+    kind's scores (``TrialKind.score_together``). Every spec must be batchable."""
+    rows: list = [None] * len(specs)
+    for run in plan(specs, size):
+        group = [specs[i] for i in run]
+        kind = kinds.kind_of(group[0])
+        if _key(group[0]) is None:
+            raise ValueError(f"trial {group[0].key}: its helmsman cannot run without a log "
+                             "(--scores-only takes PD, McRuer, autopilot without weather "
+                             "adjust, and human-limited helmsmen)")
+        for i, spec, scores in zip(run, group, kind.score_together(group, tolerance_deg)):
+            rows[i] = {"key": spec.key, "participant": spec.participant, "block": spec.block,
+                       "sequence": spec.sequence, "trial": spec.trial, "kind": spec.kind,
+                       **kind.catalogue_fields(spec), "seed": spec.seed, **scores}
+    return rows
