@@ -1,7 +1,8 @@
 """Reading a 2-hour course-keeping log (144,000 rows at 20 Hz, about 33 MB of CSV):
 ``read_trial`` against ``pandas.read_csv`` of the same samples file, in time (medians
-of 5) and in peak memory (the rise of the process's peak resident set over what its
-imports took, each reader in a fresh interpreter).
+of 5 after a first read) and in peak memory (the first read's rise of the peak resident
+set over the resident set just before it, each reader in a fresh interpreter that has
+imported both).
 Target (issue 21): read_trial <= 1.5x pandas.read_csv in both.
 """
 import json
@@ -16,22 +17,30 @@ from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 REPEAT = 5
 
 _PROBE = r"""
-import json, resource, sys, time
+import gc, json, os, resource, sys, time
 import pandas as pd
 from experiments.trial_log import read_trial
 which, folder = sys.argv[1], sys.argv[2]
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+def read():
+    if which == "pandas":
+        return pd.read_csv(folder + "/samples.csv")
+    return read_trial(folder).frame
+
+gc.collect()
+page = os.sysconf("SC_PAGE_SIZE")
+with open("/proc/self/statm") as fh:
+    before = int(fh.read().split()[1]) * page / 1024          # resident now, KiB
+frame = read()                                               # the first read: memory
+rise = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+del frame
 times = []
 for _ in range({repeat}):
     t0 = time.perf_counter()
-    if which == "pandas":
-        frame = pd.read_csv(folder + "/samples.csv")
-    else:
-        frame = read_trial(folder).frame
+    frame = read()
     times.append(time.perf_counter() - t0)
     del frame
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({{"times": times, "rise_kib": peak - base}}))
+print(json.dumps({{"times": times, "rise_kib": rise}}))
 """
 
 

@@ -37,11 +37,14 @@ import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from .locks import is_locked, lock_path
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "TrialLogError",
@@ -60,9 +63,13 @@ SIDECAR = "trial.json"
 SAMPLES = "samples.csv"
 PART = SAMPLES + ".part"
 FORMAT_VERSION = 2
-# pandas >= 3 parses repr() floats exactly by default (and deprecates the option);
-# older pandas needs the round-trip parser for bit-exact reads.
-_EXACT_FLOATS = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+def _exact_floats() -> dict:
+    """pandas >= 3 parses repr() floats exactly by default (and deprecates the option);
+    older pandas needs the round-trip parser for bit-exact reads. (pandas is imported
+    where logs are read, not by writers: a trial starts without it.)"""
+    import pandas as pd
+
+    return {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 
 
 class TrialLogError(ValueError):
@@ -342,7 +349,7 @@ class TrialLog:
     """A trial read back: samples, sidecar, status and what the reader had to repair."""
 
     folder: Path
-    frame: pd.DataFrame
+    frame: "pd.DataFrame"
     meta: dict
     status: str
     warnings: list[str] = field(default_factory=list)
@@ -404,7 +411,7 @@ def effective_status(folder: Path, meta: dict) -> str:
     return "running" if alive else "incomplete"
 
 
-def integrity_problems(frame: pd.DataFrame, meta: dict, status: str) -> list[str]:
+def integrity_problems(frame: "pd.DataFrame", meta: dict, status: str) -> list[str]:
     """What is wrong with a log's rows against its sidecar: a complete or aborted log
     whose row count differs from ``n_samples``; ``t_s`` that does not start at 0 and
     advance by dt (a duplicated, missing or reordered row)."""
@@ -427,6 +434,8 @@ def integrity_problems(frame: pd.DataFrame, meta: dict, status: str) -> list[str
 
 def _no_samples(folder: Path, meta: dict, status: str, warning: str) -> TrialLog:
     """The log of an unfinished trial whose writer died before any row: no rows."""
+    import pandas as pd
+
     frame = pd.DataFrame({c: pd.Series(dtype=str if c == "event" else float)
                           for c in meta["columns"]})
     return TrialLog(folder, frame, meta, status, [warning], [])
@@ -446,6 +455,20 @@ class _Lines:
     n_complete: int
     fields: np.ndarray
     truncated: bool
+
+
+def _ends(path: Path) -> tuple[str, bool, bool]:
+    """The first line of a samples file, whether the file ends in a newline, and
+    whether it holds any newline at all - from its first and last bytes only."""
+    with open(path, "rb") as fh:
+        head = fh.read(1 << 16)
+        if not head:
+            return "", True, False
+        fh.seek(-1, os.SEEK_END)
+        ends = fh.read(1) == b"\n"
+    first = head.split(b"\n", 1)[0]
+    has_newline = b"\n" in head or ends
+    return first.decode("utf-8", errors="replace").rstrip("\r"), ends, has_newline
 
 
 def _scan_lines(path: Path) -> _Lines:
@@ -469,6 +492,50 @@ def _scan_lines(path: Path) -> _Lines:
     fields = np.concatenate(counts) if counts else np.zeros(0, np.int64)
     header = first.decode("utf-8", errors="replace").rstrip("\r")
     return _Lines(header, int(fields.size), fields, last != b"\n")
+
+
+def _parse(path: Path, n_rows: int | None, columns: tuple):
+    """The first ``n_rows`` data rows (None: all) by pandas (exact floats; only "nan"
+    and "NaN" are missing values; blank lines kept as rows), or None when pandas finds a
+    line with too many fields."""
+    import pandas as pd
+
+    try:
+        return pd.read_csv(path, nrows=n_rows, **_exact_floats(), dtype={"event": str},
+                           keep_default_na=False, encoding_errors="replace",
+                           skip_blank_lines=False,
+                           na_values={c: ["nan", "NaN"] for c in columns if c != "event"})
+    except pd.errors.ParserError:
+        return None
+    except (OSError, ValueError) as exc:
+        raise TrialLogError(f"{path}: cannot be parsed ({exc})") from None
+
+
+def _has_short_rows(frame, columns: tuple) -> bool:
+    """Whether a row may have lost fields: its last field is missing or empty (a short
+    or blank line parses so), or that numeric column did not parse as numbers at all.
+    A last column that is legitimately NaN only costs the full check."""
+    if columns[-1] == "event":
+        return True
+    last = frame[columns[-1]]
+    return last.dtype.kind != "f" or bool(last.isna().any())
+
+
+def _check_fields(path: Path, columns: tuple, status: str, warnings: list) -> int:
+    """Every line's field count (:func:`_scan_lines`): TrialLogError naming the first
+    wrong line, except a last line of an unfinished log, which is dropped with a
+    warning. Returns the number of complete lines to read."""
+    scan = _scan_lines(path)
+    n_lines = scan.n_complete
+    bad = np.flatnonzero(scan.fields[1:] != len(columns)) + 2       # 1-based line numbers
+    if bad.size:
+        first = int(bad[0])
+        if bad.size == 1 and first == n_lines and status != "complete":
+            warnings.append(f"{path}: line {first} is incomplete; dropped")
+            return n_lines - 1
+        raise TrialLogError(f"{path}: line {first}: expected {len(columns)} fields, "
+                            f"got {int(scan.fields[first - 1])}")
+    return n_lines
 
 
 def read_trial(folder: Path) -> TrialLog:
@@ -498,37 +565,40 @@ def read_trial(folder: Path) -> TrialLog:
         return _no_samples(folder, meta, status, f"{folder}: no samples file: the writer "
                            "stopped before its first row")
     try:
-        scan = _scan_lines(path)
+        header_line, ends_in_newline, has_newline = _ends(path)
     except OSError as exc:
         raise TrialLogError(f"{path}: cannot read ({exc})") from None
     warnings = []
-    n_lines = scan.n_complete          # complete lines, the header included
-    if scan.truncated:
-        warnings.append(f"{path}: line {n_lines + 1} is truncated (no end of line); dropped")
-    if n_lines == 0:
+    if not has_newline:              # not even the header line is complete
         if status == "complete":
             raise TrialLogError(f"{path}: empty file (no header)")
         return _no_samples(folder, meta, status, f"{path}: empty: the writer stopped before "
                            "its header")
-    header = scan.header.split(",")
+    header = header_line.split(",")
     if tuple(header) != columns:
         raise TrialLogError(f"{path}: line 1: the header does not match the sidecar's columns "
                             f"(got {header[:4]}...)")
-    bad = np.flatnonzero(scan.fields[1:] != len(columns)) + 2       # 1-based line numbers
-    if bad.size:
-        first = int(bad[0])
-        if bad.size == 1 and first == n_lines and status != "complete":
-            warnings.append(f"{path}: line {first} is incomplete; dropped")
-            n_lines -= 1
-        else:
-            raise TrialLogError(f"{path}: line {first}: expected {len(columns)} fields, "
-                                f"got {int(scan.fields[first - 1])}")
-    try:
-        frame = pd.read_csv(path, nrows=n_lines - 1, **_EXACT_FLOATS, dtype={"event": str},
-                            keep_default_na=False, encoding_errors="replace",
-                            na_values={c: ["nan", "NaN"] for c in columns if c != "event"})
-    except (OSError, ValueError) as exc:
-        raise TrialLogError(f"{path}: cannot be parsed ({exc})") from None
+    # Fast path: pandas parses the whole file. It refuses a line with too many fields;
+    # a short line (or a blank one) leaves its last field empty, i.e. NaN - and only
+    # then, or on a refusal, is every line's field count checked (_check_fields), which
+    # names the first wrong line or drops an unfinished log's cut last line.
+    frame = _parse(path, None, columns)
+    if frame is not None and not ends_in_newline:
+        warnings.append(f"{path}: line {len(frame) + 1} is truncated (no end of line); "
+                        "dropped")
+        frame = frame.iloc[:-1] if len(frame) else frame
+    if frame is None or _has_short_rows(frame, columns):
+        scan_warnings: list[str] = []
+        n_lines = _check_fields(path, columns, status, scan_warnings)
+        if not ends_in_newline:
+            scan_warnings.insert(0, f"{path}: line {n_lines + 1} is truncated (no end of "
+                                 "line); dropped")
+        warnings = scan_warnings
+        frame = _parse(path, n_lines - 1, columns)
+        if frame is None:
+            raise TrialLogError(f"{path}: cannot be parsed as CSV")
+    import pandas as pd
+
     numeric = [c for c in columns if c != "event"]
     for c in numeric:
         if frame[c].dtype.kind != "f":

@@ -188,3 +188,101 @@ def test_a_writer_killed_before_its_first_row_reads_as_an_empty_unfinished_log(t
     write_json_atomic(tmp_path / "none" / SIDECAR, dict(meta, status="complete"))
     with pytest.raises(TrialLogError, match="no samples.csv"):
         read_trial(tmp_path / "none")
+
+
+def _reference_read(folder, status_complete: bool):
+    """The reader as it was before it let pandas parse the file (split the text into
+    lines, check every line's comma count in Python): (row count, warnings' line
+    numbers) or the line an error names."""
+    import io
+
+    import pandas as pd
+
+    text = (folder / SAMPLES).read_text(errors="replace")
+    lines = text.split("\n")
+    marks = []
+    if lines and lines[-1] == "":
+        lines.pop()
+    elif lines:
+        marks.append(("truncated", len(lines)))
+        lines.pop()
+    if not lines:
+        return ("empty",)
+    for n, line in enumerate(lines[1:], start=2):
+        if line.count(",") != len(COLUMNS) - 1:
+            if n == len(lines) and not status_complete:
+                marks.append(("incomplete", n))
+                lines = lines[:-1]
+                break
+            return ("error", n)
+    frame = pd.read_csv(io.StringIO("\n".join(lines) + "\n"), dtype={"event": str},
+                        keep_default_na=False, na_values=["nan", "NaN"])
+    for c in COLUMNS:
+        if c != "event" and frame[c].dtype.kind != "f":
+            bad = pd.to_numeric(frame[c], errors="coerce").isna() & ~frame[c].isin(["nan", "NaN"])
+            if bad.any():
+                return ("error", int(np.flatnonzero(bad.to_numpy())[0]) + 2)
+    return ("rows", len(frame), marks)
+
+
+def _damage(lines: list[str], how: str) -> str:
+    """A samples file's text damaged one way (lines without their newlines)."""
+    L = list(lines)
+    if how == "blank line":
+        L.insert(9, "")
+    elif how == "short then long":             # the comma counts cancel
+        L[4] = L[4].rsplit(",", 1)[0]
+        L[12] = L[12] + ",1.0"
+    elif how == "long row":
+        L[7] = L[7] + ",2.0"
+    elif how == "short last row":
+        L[-1] = L[-1].rsplit(",", 3)[0]
+    elif how == "garbage cut":
+        return "\n".join(L) + "\n" + L[-1][:17] + "e"
+    elif how == "cut in a number":
+        return "\n".join(L)[:-6]
+    elif how == "crlf":
+        return "\r\n".join(L) + "\r\n"
+    elif how == "header only, cut":
+        return L[0][:20]
+    elif how == "header only":
+        return L[0] + "\n"
+    return "\n".join(L) + "\n"
+
+
+@pytest.mark.parametrize("status", ["complete", None])
+@pytest.mark.parametrize("how", ["none", "blank line", "short then long", "long row",
+                                 "short last row", "garbage cut", "cut in a number", "crlf",
+                                 "header only, cut", "header only"])
+def test_damaged_files_read_as_the_line_by_line_reader_read_them(tmp_path, how, status):
+    """The fast reader (pandas parses; lines are counted only when something is off)
+    keeps the old reader's verdicts: the same rows, the same warnings, the same line in
+    an error."""
+    folder = tmp_path / "t"
+    data, w = write_log(folder, n=30, close=status)
+    path = folder / (SAMPLES if status else PART)
+    if status is None:
+        w._sync()
+    lines = path.read_text().split("\n")[:-1]
+    path.write_text(_damage(lines, how))
+    if status is None and not (folder / SAMPLES).exists():
+        (folder / SAMPLES).write_bytes(path.read_bytes())    # read it under its final name
+        path.unlink()
+    ref = _reference_read(folder, status == "complete")
+    if ref[0] == "empty":
+        if status == "complete":
+            with pytest.raises(TrialLogError, match="empty file"):
+                read_trial(folder)
+        else:
+            log = read_trial(folder)
+            assert len(log.frame) == 0 and "before its header" in log.warnings[0]
+        return
+    if ref[0] == "error":
+        with pytest.raises(TrialLogError, match=f"line {ref[1]}:"):
+            read_trial(folder)
+        return
+    log = read_trial(folder)
+    assert len(log.frame) == ref[1]
+    for what, line in ref[2]:
+        assert any(f"line {line} " in x and what in x for x in log.warnings), (log.warnings, ref)
+    assert len(log.warnings) == len(ref[2])
