@@ -23,11 +23,14 @@ import random
 import sqlite3
 import time
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from . import kinds
 from .attempts import attempt_of, current_name
+
+if TYPE_CHECKING:
+    import pandas as pd
+
 from .trial_log import SIDECAR, TrialLogError, effective_status, read_sidecar, read_trial, utc_now
 
 __all__ = ["Catalogue", "CatalogueError", "CATALOGUE_FILE", "listing", "LIST_COLUMNS",
@@ -239,10 +242,12 @@ class Catalogue:
         """:meth:`reindex`, returning only the problems (older name)."""
         return self.reindex()[1]
 
-    def frame(self) -> pd.DataFrame:
+    def frame(self) -> "pd.DataFrame":
         """All rows as a DataFrame, ordered by participant, sequence and attempt; the
         status of rows still marked running is refreshed (no live writer: incomplete)."""
         try:
+            import pandas as pd
+
             df = pd.read_sql_query("SELECT * FROM trials ORDER BY participant, sequence, "
                                    "attempt", self._db)
         except (sqlite3.Error, pd.errors.DatabaseError) as exc:
@@ -291,7 +296,7 @@ def rebuild(study_dir: Path) -> dict:
     return {"indexed": indexed, "problems": problems, "moved": moved, "reason": reason}
 
 
-def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], pd.DataFrame, list[str]]:
+def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], "pd.DataFrame", list[str]]:
     """What ``trials list`` shows: (problems, rows, columns). The columns are
     :data:`LIST_COLUMNS` plus the list columns of the default kind and of every kind in
     the study (text columns before ``status``, scores before ``path``)."""

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bounded_search import minimize_bounded
 from .ship import ShipParams
 from .units import DEG
 
@@ -67,10 +68,9 @@ def phase_compensation(
     """Phase compensation angle theta_c over 0 < omega <= ``band`` (ch. 2.4.1).
 
     The maximum of the continuous phase of G_G G_S is searched on a log grid from
-    band/1000 to band and refined by a bounded scalar search around the best point.
+    band/1000 to band and refined by a bounded scalar search around the best point
+    (Brent's, sim.bounded_search: scipy's fminbound steps without importing scipy).
     """
-    from scipy.optimize import minimize_scalar
-
     if not band > 0:
         raise ValueError(f"helmsman band must be > 0 rad/s, got {band!r}")
     grid = np.logspace(np.log10(band) - 3, np.log10(band), n)
@@ -78,14 +78,10 @@ def phase_compensation(
     k = int(np.argmax(ph))
     w_best, ph_best = grid[k], ph[k]
     if 0 < k < n - 1:
-        res = minimize_scalar(
-            lambda w: -plant_phase(ship, w, gear=gear),
-            bounds=(grid[k - 1], grid[k + 1]),
-            method="bounded",
-            options={"xatol": 1e-10},
-        )
-        if -res.fun > ph_best:
-            w_best, ph_best = float(res.x), float(-res.fun)
+        x, fun = minimize_bounded(lambda w: -plant_phase(ship, w, gear=gear),
+                                  grid[k - 1], grid[k + 1], xatol=1e-10)
+        if -fun > ph_best:
+            w_best, ph_best = float(x), float(-fun)
     return PhaseCompensation(theta_c=float(ph_best + np.pi), omega=float(w_best))
 
 
