@@ -160,30 +160,59 @@ def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
         bar.close()
 
 
+_FORKED: tuple = ()
+"""(analyses, report folder) the forked page workers draw from (inherited, not sent)."""
+
+
+def _forked_page(i: int) -> str:
+    analyses, report_dir = _FORKED
+    return str(_write_page(analyses[i], report_dir))
+
+
 def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | None]:
-    """The pages, in ``workers`` processes when there are enough of them."""
-    if workers > 1 and len(done) > 2:
-        ctx = multiprocessing.get_context("spawn")
-        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
-        try:
-            futs = [pool.submit(_report_page, str(f), options, str(report_dir)) for f in done]
-            for f, fut in zip(done, futs):
-                try:
-                    pages.append(Path(fut.result()))
-                except Exception as exc:
-                    res.failures.append(_problem(f, exc))
-                    pages.append(None)
-                bar.advance(pages[-1] is not None)
-        except BaseException:
-            stop_workers(pool)
-            raise
-        pool.shutdown()
-        return pages
-    for f, a in zip(done, res.analyses):
+    """The pages, in ``workers`` processes when there are enough of them.
+
+    Where the platform can fork, this process draws the first page itself (importing
+    matplotlib and filling its font and text caches once) and forked workers, which
+    inherit all that and the analyses already made, draw the rest; elsewhere spawned
+    workers re-analyse each trial from its folder."""
+    def one(f, a):
         try:
             pages.append(_write_page(a, report_dir))
         except Exception as exc:
             res.failures.append(_problem(f, exc))
             pages.append(None)
         bar.advance(pages[-1] is not None)
+
+    if workers <= 1 or len(done) <= 2:
+        for f, a in zip(done, res.analyses):
+            one(f, a)
+        return pages
+    fork = "fork" in multiprocessing.get_all_start_methods()
+    if fork:
+        one(done[0], res.analyses[0])
+        global _FORKED
+        _FORKED = (res.analyses, Path(report_dir))
+        ctx, first = multiprocessing.get_context("fork"), 1
+    else:
+        ctx, first = multiprocessing.get_context("spawn"), 0
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
+    try:
+        if fork:
+            futs = [pool.submit(_forked_page, i) for i in range(first, len(done))]
+        else:
+            futs = [pool.submit(_report_page, str(f), options, str(report_dir)) for f in done]
+        for f, fut in zip(done[first:], futs):
+            try:
+                pages.append(Path(fut.result()))
+            except Exception as exc:
+                res.failures.append(_problem(f, exc))
+                pages.append(None)
+            bar.advance(pages[-1] is not None)
+    except BaseException:
+        stop_workers(pool)
+        raise
+    finally:
+        _FORKED = ()
+    pool.shutdown()
     return pages

@@ -10,7 +10,7 @@ import numpy as np
 from sim.dp.vessel import VesselParams
 
 from ..report.notes import mark_notes
-from ..report.plotting import pyplot, save_figure
+from ..report.plotting import page_figure, pyplot, save_figure
 from .trial import DPTrialAnalysis
 
 __all__ = ["plot_dp_track", "plot_dp_offsets", "plot_dp_forces", "plot_dp_thrusters",
@@ -41,11 +41,12 @@ def _hull(ax, vessel: VesselParams, north, east, psi, **style) -> None:
 
 def plot_dp_track(a: DPTrialAnalysis, path: Path | None = None):
     """Plan view, north up: the track of midships, the target, the hull at start and end."""
-    plt = pyplot()
     f, spec = a.frame, a.spec
     vessel = spec.vessel
     target = spec.target
-    fig, ax = plt.subplots(1, 2, figsize=(11, 5), dpi=100)
+    fig, ax = page_figure("dp track", path, 1, 2, figsize=(11, 5),
+                          margins=dict(left=0.014, right=0.986, bottom=0.117, top=0.871,
+                                       wspace=0.021))
     late = f.t_s >= _run_in(a)
     _hull(ax[0], vessel, f.north_m.iloc[0], f.east_m.iloc[0], f.heading_rad.iloc[0],
           color="0.85", ec="0.5", label="start")
@@ -75,9 +76,10 @@ def plot_dp_track(a: DPTrialAnalysis, path: Path | None = None):
 
 
 def plot_dp_offsets(a: DPTrialAnalysis, path: Path | None = None):
-    plt = pyplot()
     f = a.frame
-    fig, ax = plt.subplots(2, 1, figsize=(9, 5.5), dpi=100, sharex=True)
+    fig, ax = page_figure("dp offsets", path, 2, 1, figsize=(9, 5.5), sharex=True,
+                          margins=dict(left=0.075, right=0.983, bottom=0.106, top=0.938,
+                                       hspace=0.095))
     ax[0].plot(f.t_s, f.north_offset_m, lw=0.8, label="north")
     ax[0].plot(f.t_s, f.east_offset_m, lw=0.8, label="east")
     ax[0].plot(f.t_s, f.position_offset_m, lw=1.0, color="k", label="distance")
@@ -95,9 +97,10 @@ def plot_dp_offsets(a: DPTrialAnalysis, path: Path | None = None):
 
 def plot_dp_forces(a: DPTrialAnalysis, path: Path | None = None):
     """tau commanded and delivered by the rate-limited thrusters."""
-    plt = pyplot()
     f = a.frame
-    fig, ax = plt.subplots(3, 1, figsize=(9, 6.5), dpi=100, sharex=True)
+    fig, ax = page_figure("dp forces", path, 3, 1, figsize=(9, 6.5), sharex=True,
+                          margins=dict(left=0.087, right=0.983, bottom=0.09, top=0.947,
+                                       hspace=0.13))
     for x, (c, d, lab, scale) in zip(ax, (("X_cmd_N", "X_act_N", "X (kN)", 1e-3),
                                           ("Y_cmd_N", "Y_act_N", "Y (kN)", 1e-3),
                                           ("N_cmd_Nm", "N_act_Nm", "N (MN m)", 1e-6))):
@@ -113,11 +116,12 @@ def plot_dp_forces(a: DPTrialAnalysis, path: Path | None = None):
 
 def plot_dp_thrusters(a: DPTrialAnalysis, path: Path | None = None):
     """Each thruster's azimuth (commanded, actual; red where slew-limited) and thrust."""
-    plt = pyplot()
     f = a.frame
     names = list(a.thrusters["thruster"])
-    fig, ax = plt.subplots(2, len(names), figsize=(4 * len(names), 5.5), dpi=100, sharex=True,
-                           squeeze=False)
+    fig, ax = page_figure("dp thrusters", path, 2, len(names), figsize=(4 * len(names), 5.5),
+                          sharex=True, squeeze=False,
+                          margins=dict(left=0.07, right=0.988, bottom=0.106, top=0.883,
+                                       wspace=0.197, hspace=0.104))
     for i, name in enumerate(names, start=1):
         top, bot = ax[0, i - 1], ax[1, i - 1]
         top.plot(f.t_s, f[f"thr{i}_azimuth_cmd_deg"], ".", ms=1, color="0.6", label="commanded")

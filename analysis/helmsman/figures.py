@@ -11,7 +11,7 @@ from matplotlib.ticker import MaxNLocator
 from sim.frequency import plant_phase, plant_response
 
 from ..report.notes import mark_notes
-from ..report.plotting import pyplot, save_figure
+from ..report.plotting import page_figure, pyplot, save_figure
 from .trial import TrialAnalysis
 
 __all__ = ["plot_time_histories", "plot_spectra", "plot_describing_function",
@@ -27,10 +27,11 @@ def _title(a: TrialAnalysis) -> str:
 
 
 def plot_time_histories(a: TrialAnalysis, path: Path | None = None):
-    plt = _plt()
     f = a.frame
     run_in = a.spec.run_in_s
-    fig, ax = plt.subplots(3, 1, figsize=(9, 6.5), dpi=100, sharex=True)
+    fig, ax = page_figure("course time histories", path, 3, 1, figsize=(9, 6.5), sharex=True,
+                          margins=dict(left=0.11, right=0.983, bottom=0.09, top=0.947,
+                                       hspace=0.16))
     ax[0].plot(f.t_s, f.heading_error_deg, color="tab:blue", lw=0.8)
     ax[0].set_ylabel("heading error (deg)\n(course - heading)")
     ax[1].plot(f.t_s, f.helm_cmd_deg, color="tab:orange", lw=0.8, label="helm command delta*")
@@ -51,8 +52,8 @@ def plot_time_histories(a: TrialAnalysis, path: Path | None = None):
 
 
 def plot_spectra(a: TrialAnalysis, path: Path | None = None):
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(8, 4.8), dpi=100)
+    fig, ax = page_figure("course spectra", path, figsize=(8, 4.8),
+                          margins=dict(left=0.122, right=0.97, bottom=0.127, top=0.928))
     cs = a.spectra
     if cs is not None:
         m = (cs.omega > 0) & (cs.omega <= 3)
@@ -78,9 +79,10 @@ def plot_spectra(a: TrialAnalysis, path: Path | None = None):
 
 def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=None):
     """Bode plot of G_H with its confidence band, the fit, and the coherence."""
-    plt = _plt()
-    fig, ax = plt.subplots(3, 1, figsize=(8, 7.5), dpi=100, sharex=True,
-                           gridspec_kw={"height_ratios": [3, 3, 1.6]})
+    fig, ax = page_figure("course describing function", path, 3, 1, figsize=(8, 7.5),
+                          sharex=True, gridspec_kw={"height_ratios": [3, 3, 1.6]},
+                          margins=dict(left=0.13, right=0.981, bottom=0.081, top=0.954,
+                                       hspace=0.1))
     df = a.df
     if df is None:
         ax[0].text(0.5, 0.5, "describing function not estimated (see notes)", ha="center",
@@ -135,8 +137,9 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
 
 def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
     """|L| and phase of L = G_H G_G G_S with crossover and phase margin; plant phase."""
-    plt = _plt()
-    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), dpi=100, sharex=True)
+    fig, ax = page_figure("course open loop", path, 2, 1, figsize=(8, 6.5), sharex=True,
+                          margins=dict(left=0.105, right=0.981, bottom=0.094, top=0.947,
+                                       hspace=0.075))
     df = a.df
     if df is None:
         ax[0].text(0.5, 0.5, "no describing function, no open loop", ha="center",

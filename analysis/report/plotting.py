@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS", "set_figure_output"]
+__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS", "set_figure_output", "page_figure"]
 
 FIGURE_FORMATS = ("png", "svg", "pdf")
 """File types a figure path may end with."""
@@ -45,6 +45,62 @@ class _Figures:
 
 _FIGURES = _Figures()
 
+_PAGE_FIGURES: dict = {}
+"""Report figures kept for reuse in this process: (key, shape) -> (fig, axes, template)."""
+
+
+def _children(fig) -> tuple[set, set]:
+    return set(fig.axes), {id(a) for ax in fig.axes for a in ax.get_children()}
+
+
+def page_figure(key: str, path, nrows: int = 1, ncols: int = 1, *, figsize, dpi=100,
+                margins: dict, sharex=False, sharey=False, gridspec_kw=None, squeeze=True):
+    """``(fig, axes)`` for one figure of a report page, laid out with fixed ``margins``
+    (``Figure.subplots_adjust`` keywords) instead of a layout pass at every save.
+
+    With a ``path`` (a report being written) the figure of ``key`` and this shape is
+    made once per process and reused: the artists the last call drew (lines,
+    collections, patches, texts, legends, extra axes) are removed and autoscaling is
+    turned back on, so the axes, their ticks and the text metrics are built once -
+    most of a figure's cost; the colour cycle starts again (tests/test_report_figures.py
+    checks a reused figure draws the pixels of a fresh one). With no path (a notebook) the figure is new every time,
+    since the caller keeps it."""
+    shape = (key, nrows, ncols, tuple(figsize), dpi, sharex, sharey, repr(gridspec_kw), squeeze)
+    if path is not None and shape in _PAGE_FIGURES:
+        fig, axes, (kept_axes, kept) = _PAGE_FIGURES[shape]
+        _reset(fig, kept_axes, kept)
+        return fig, axes
+    fig, axes = _FIGURES.subplots(nrows, ncols, figsize=figsize, dpi=dpi, sharex=sharex,
+                                  sharey=sharey, gridspec_kw=gridspec_kw, squeeze=squeeze)
+    fig.subplots_adjust(**margins)
+    fig._shiphandling_fixed_layout = True
+    if path is not None:
+        _PAGE_FIGURES[shape] = (fig, axes, _children(fig))
+    return fig, axes
+
+
+def _reset(fig, kept_axes: set, kept: set) -> None:
+    """Back to the template: remove what the last drawing added."""
+    for ax in list(fig.axes):
+        if ax not in kept_axes:
+            ax.remove()
+    for t in list(fig.texts) + list(fig.legends):
+        t.remove()
+    fig._suptitle = None
+    for ax in fig.axes:
+        for a in list(ax.get_children()):
+            if id(a) not in kept:
+                a.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        ax.set_title("")
+        ax.set_title("", loc="left")
+        ax.set_title("", loc="right")
+        ax.set_prop_cycle(None)                 # colours start again from the first
+        ax.set_autoscale_on(True)
+        ax.relim()
+        ax.ignore_existing_data_limits = True
+
 
 def pyplot() -> _Figures:
     """Figure factory (``subplots``, ``get_cmap``, ``close``) that needs no backend."""
@@ -55,7 +111,7 @@ def save_figure(fig, path: Path | None, rect=None):
     """Lay out (inside ``rect`` = (left, bottom, right, top) of the figure, if given) and
     write ``path`` (parents created; PNG, SVG or PDF by its suffix), returning the path;
     with no path, return the figure itself."""
-    if fig.get_layout_engine() is None:
+    if fig.get_layout_engine() is None and not getattr(fig, "_shiphandling_fixed_layout", False):
         fig.tight_layout(rect=rect)
     if path is None:
         return fig

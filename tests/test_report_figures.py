@@ -1,0 +1,83 @@
+"""Report figures reused from page to page (analysis.report.plotting.page_figure) look
+exactly like figures drawn fresh: nothing of one trial's drawing is left on the next
+(notes, legends, limits), course and DP pages alike; notebooks get new figures."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import write_protocol
+from PIL import Image
+
+import analysis.report.plotting as plotting
+from analysis.dp.figures import dp_trial_figures
+from analysis.helmsman.figures import trial_figures
+from analysis.helmsman.trial import AnalysisOptions
+from experiments.analyze import _analyze_folder
+from experiments.batch import batch_specs
+from experiments.lifecycle import run_trial
+from experiments.notes import add_note
+from experiments.protocol import load_protocol
+
+COURSE = """
+[[block.trial]]
+name = "a"
+ship = "E10-10"
+sea = "heavy"
+duration_s = 240.0
+run_in_s = 30.0
+[[block.trial]]
+name = "b"
+ship = "A40-4"
+sea = "standard"
+duration_s = 120.0
+run_in_s = 20.0
+"""
+DP = """
+[[block.trial]]
+name = "{name}"
+kind = "dp"
+allocator = "{allocator}"
+sector_deg = 60.0
+weather = "moderate"
+duration_s = 60.0
+run_in_s = 10.0
+"""
+
+
+def _analyses(tmp_path, text, notes=False):
+    specs = batch_specs(load_protocol(write_protocol(tmp_path / "p.toml", text)), ["P001"])
+    folders = [Path(run_trial(s, tmp_path / "s")["path"]) for s in specs]
+    if notes:
+        add_note(folders[0], "helmsman distracted", 100.0 if specs[0].kind == "course" else 30.0)
+    return [_analyze_folder(f, AnalysisOptions())[0] for f in folders]
+
+
+def _pixels(paths: dict) -> dict:
+    return {k: np.asarray(Image.open(p).convert("RGB")) for k, p in paths.items()}
+
+
+@pytest.mark.parametrize("kind", ["course", "dp"])
+def test_a_reused_figure_draws_what_a_fresh_one_draws(tmp_path, kind):
+    if kind == "course":
+        first, second = _analyses(tmp_path, COURSE, notes=True)
+        draw = trial_figures
+    else:
+        first, second = _analyses(tmp_path, DP.format(name="q", allocator="qp")
+                                  + DP.format(name="c", allocator="conventional"), notes=True)
+        draw = dp_trial_figures
+    plotting._PAGE_FIGURES.clear()
+    fresh = _pixels(draw(second, tmp_path / "fresh"))
+    draw(first, tmp_path / "first")                # notes, other limits, other legends
+    reused = _pixels(draw(second, tmp_path / "reused"))
+    assert len(plotting._PAGE_FIGURES) == len(fresh)  # one kept figure per page figure
+    for name in fresh:
+        assert fresh[name].shape == reused[name].shape, name
+        assert np.array_equal(fresh[name], reused[name]), name
+
+
+def test_notebooks_get_a_new_figure_every_time(tmp_path):
+    a, _ = _analyses(tmp_path, COURSE)
+    from analysis.helmsman.figures import plot_time_histories
+
+    f1, f2 = plot_time_histories(a), plot_time_histories(a)
+    assert f1 is not f2 and len(f1.axes) == len(f2.axes) == 3
