@@ -147,9 +147,10 @@ def float_strings(values):
 
 
 def format_block(columns: list) -> tuple[str, int]:
-    """CSV lines (each ending in a newline) of columns given as 1-D arrays or constant
-    strings, every number written as ``repr(float(v))`` (:func:`float_strings`), and
-    the number of rows: the bytes :meth:`TrialLogWriter.write_row` writes row by row."""
+    """CSV lines (each ending in a newline) of columns given as 1-D arrays, constant
+    strings or Arrow string arrays already formatted (:func:`float_strings`), every
+    number written as ``repr(float(v))``, and the number of rows: the bytes
+    :meth:`TrialLogWriter.write_row` writes row by row."""
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
@@ -163,7 +164,7 @@ def format_block(columns: list) -> tuple[str, int]:
             continue
         if len(c) != n:
             raise ValueError(f"every column of a block needs {n} values, got {len(c)}")
-        arrays.append(float_strings(c))
+        arrays.append(c if isinstance(c, pa.Array) else float_strings(c))
     sink = io.BytesIO()
     pacsv.write_csv(pa.table(arrays, names=[f"c{i}" for i in range(len(arrays))]), sink,
                     pacsv.WriteOptions(include_header=False, quoting_style="none"))

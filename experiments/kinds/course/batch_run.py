@@ -103,12 +103,13 @@ def run_histories(specs, disturbances, operators=None, rngs=None) -> Histories:
     return Histories(np.arange(n_steps) * specs[0].dt, *arrays)
 
 
-def log_columns(h: Histories, j: int, device_raw: float = math.nan) -> list:
+def log_columns(h: Histories, j: int, device_raw: float = math.nan, t=None) -> list:
     """Trial ``j``'s columns in :data:`COLUMNS` order, as course_row forms them (degrees from
-    the SI values by the same products); constant columns as strings."""
+    the SI values by the same products); constant columns as strings; ``t`` the time
+    column already formatted (experiments.trial_log.float_strings), shared by a group."""
     psi, course, e, rate = h.psi[:, j], h.course[:, j], h.error[:, j], h.rate[:, j]
     cmd, delta, i = h.cmd[:, j], h.delta[:, j], h.disturbance[:, j]
-    return [h.t, psi * _D, course * _D, e * _D, rate * _D, cmd * _D, delta * _D, i * _D,
+    return [h.t if t is None else t, psi * _D, course * _D, e * _D, rate * _D, cmd * _D, delta * _D, i * _D,
             repr(float(device_raw)), "nan", "", psi, cmd, i]
 
 

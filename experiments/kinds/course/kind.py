@@ -154,9 +154,12 @@ class CourseKind(TrialKind):
     def run_together(self, sessions):
         from .batch_run import log_columns, run_histories
 
+        from ...trial_log import float_strings
+
         h = run_histories([s.spec for s in sessions], [s.disturbance for s in sessions],
                           rngs=[helmsman_rng(s.spec) for s in sessions])
-        return [log_columns(h, j, getattr(s.helm, "raw", float("nan")))
+        t = float_strings(h.t)                      # the same times in every trial's log
+        return [log_columns(h, j, getattr(s.helm, "raw", float("nan")), t)
                 for j, s in enumerate(sessions)]
 
     def score_together(self, specs, tolerance_deg):
