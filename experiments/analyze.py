@@ -164,6 +164,13 @@ _FORKED: tuple = ()
 """(analyses, report folder) the forked page workers draw from (inherited, not sent)."""
 
 
+def _forked_worker() -> None:
+    from analysis.report.plotting import forget_inherited_figures
+
+    init_worker()
+    forget_inherited_figures()
+
+
 def _forked_page(i: int) -> str:
     analyses, report_dir = _FORKED
     return str(_write_page(analyses[i], report_dir))
@@ -172,10 +179,10 @@ def _forked_page(i: int) -> str:
 def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | None]:
     """The pages, in ``workers`` processes when there are enough of them.
 
-    Where the platform can fork, this process draws the first page itself (importing
-    matplotlib and filling its font and text caches once) and forked workers, which
-    inherit all that and the analyses already made, draw the rest; elsewhere spawned
-    workers re-analyse each trial from its folder."""
+    Where the platform can fork, forked workers inherit the imports and the analyses
+    already made (and start their own figures and fonts: analysis.report.plotting.
+    forget_inherited_figures); elsewhere spawned workers re-analyse each trial from its
+    folder."""
     def one(f, a):
         try:
             pages.append(_write_page(a, report_dir))
@@ -189,20 +196,19 @@ def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | No
             one(f, a)
         return pages
     fork = "fork" in multiprocessing.get_all_start_methods()
+    global _FORKED
     if fork:
-        one(done[0], res.analyses[0])
-        global _FORKED
         _FORKED = (res.analyses, Path(report_dir))
-        ctx, first = multiprocessing.get_context("fork"), 1
+        ctx, init = multiprocessing.get_context("fork"), _forked_worker
     else:
-        ctx, first = multiprocessing.get_context("spawn"), 0
-    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init_worker)
+        ctx, init = multiprocessing.get_context("spawn"), init_worker
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init)
     try:
         if fork:
-            futs = [pool.submit(_forked_page, i) for i in range(first, len(done))]
+            futs = [pool.submit(_forked_page, i) for i in range(len(done))]
         else:
             futs = [pool.submit(_report_page, str(f), options, str(report_dir)) for f in done]
-        for f, fut in zip(done[first:], futs):
+        for f, fut in zip(done, futs):
             try:
                 pages.append(Path(fut.result()))
             except Exception as exc:

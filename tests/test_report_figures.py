@@ -81,3 +81,23 @@ def test_notebooks_get_a_new_figure_every_time(tmp_path):
 
     f1, f2 = plot_time_histories(a), plot_time_histories(a)
     assert f1 is not f2 and len(f1.axes) == len(f2.axes) == 3
+
+
+def test_pages_drawn_by_forked_workers_equal_pages_drawn_here(tmp_path):
+    """Forked workers draw what this process draws: no glyph corrupted by fonts shared
+    with the parent (it had drawn figures before forking), no page skipped."""
+    from experiments.analyze import analyze_paths
+
+    specs = batch_specs(load_protocol(write_protocol(tmp_path / "p.toml", COURSE)),
+                        ["P001", "P002", "P003"])
+    for s in specs:
+        run_trial(s, tmp_path / "s")
+    here = analyze_paths([tmp_path / "s"], report_dir=tmp_path / "here", workers=1)
+    forked = analyze_paths([tmp_path / "s"], report_dir=tmp_path / "forked", workers=2)
+    assert not here.failures and not forked.failures
+    pngs = sorted(p.relative_to(tmp_path / "here") for p in (tmp_path / "here").rglob("*.png"))
+    assert len(pngs) >= 4 * len(specs)
+    for rel in pngs:
+        a = np.asarray(Image.open(tmp_path / "here" / rel).convert("RGB"))
+        b = np.asarray(Image.open(tmp_path / "forked" / rel).convert("RGB"))
+        assert a.shape == b.shape and np.array_equal(a, b), rel

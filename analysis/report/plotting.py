@@ -12,7 +12,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS", "set_figure_output", "page_figure"]
+__all__ = ["pyplot", "save_figure", "FIGURE_FORMATS", "set_figure_output", "page_figure",
+           "forget_inherited_figures"]
 
 FIGURE_FORMATS = ("png", "svg", "pdf")
 """File types a figure path may end with."""
@@ -75,8 +76,25 @@ def page_figure(key: str, path, nrows: int = 1, ncols: int = 1, *, figsize, dpi=
     fig.subplots_adjust(**margins)
     fig._shiphandling_fixed_layout = True
     if path is not None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        # a canvas of its own: savefig then keeps one renderer, and with it matplotlib's
+        # text-metric and mathtext caches (a canvas made per save starts them empty)
+        FigureCanvasAgg(fig)
+        fig._shiphandling_fast_png = True
         _PAGE_FIGURES[shape] = (fig, axes, _children(fig))
     return fig, axes
+
+
+def forget_inherited_figures() -> None:
+    """In a forked process: drop the kept figures and matplotlib's mathtext cache, whose
+    FreeType fonts share file offsets with the parent's (two processes reading one font
+    through one descriptor corrupt each other's glyphs); matplotlib clears its own font
+    cache at fork."""
+    _PAGE_FIGURES.clear()
+    from matplotlib.mathtext import MathTextParser
+
+    MathTextParser._parse_cached.cache_clear()
 
 
 def _reset(fig, kept_axes: set, kept: set) -> None:
@@ -124,7 +142,11 @@ def save_figure(fig, path: Path | None, rect=None):
         path = path.with_suffix(f".{wanted}")
     dpi = os.environ.get(_DPI_ENV)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=float(dpi) if dpi else None)
+    fast = path.suffix == ".png" and getattr(fig, "_shiphandling_fast_png", False)
+    # report pages: the same pixels, zlib level 1 (a third of the encoding time; files
+    # about 1.5x larger)
+    fig.savefig(path, dpi=float(dpi) if dpi else None,
+                **({"pil_kwargs": {"compress_level": 1}} if fast else {}))
     return path
 
 

@@ -152,9 +152,8 @@ class CourseKind(TrialKind):
         return batch_key(spec)
 
     def run_together(self, sessions):
-        from .batch_run import log_columns, run_histories
-
         from ...trial_log import float_strings
+        from .batch_run import log_columns, run_histories
 
         h = run_histories([s.spec for s in sessions], [s.disturbance for s in sessions],
                           rngs=[helmsman_rng(s.spec) for s in sessions])
