@@ -266,7 +266,8 @@ def run_scores(specs: list, study_dir: Path, workers: int = 1, scheduler=None,
         raise exc
 
     _execute(score_spec_dicts, [s.to_dict() for s in specs],
-             lambda parts: plan(specs, group_size, parts), workers, scheduler, done, lost)
+             lambda parts: plan(specs, group_size, parts, step_budget=None), workers,
+             scheduler, done, lost)
     if bar:
         bar.close()
     path = study_dir / SCORES

@@ -22,7 +22,7 @@ the group are run, then the error is raised.
 from __future__ import annotations
 
 from . import kinds
-from .group_size import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
+from .group_size import GROUP_SIZE, LOG_STEP_BUDGET, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
 from .lifecycle import LockBusy, SpecChanged, TrialLifecycle, run_trial, virtual_operator
 
 __all__ = ["GROUP_SIZE", "MAX_GROUP_SIZE", "SCORE_GROUP_SIZE", "plan", "iter_specs", "run_specs", "run_group",
@@ -36,11 +36,13 @@ def _key(spec):
     return None if key is None else (k.name, key)
 
 
-def plan(specs: list, size: int = GROUP_SIZE, parts: int = 1) -> list[list[int]]:
+def plan(specs: list, size: int = GROUP_SIZE, parts: int = 1,
+         step_budget: int | None = LOG_STEP_BUDGET) -> list[list[int]]:
     """Indices of ``specs`` in runs: trials that share a batch key in groups of at most
-    ``size`` (in order of first appearance), split evenly and into a multiple of
-    ``parts`` groups where there are enough trials (so ``parts`` workers get equal
-    shares), and one-trial runs for the rest."""
+    ``size`` trials and ``step_budget`` trial-steps (None: no bound; in order of first
+    appearance), split evenly and into a multiple of ``parts`` groups where there are
+    enough trials (so ``parts`` workers get equal shares), and one-trial runs for the
+    rest."""
     keyed: dict = {}
     order: list = []
     for i, spec in enumerate(specs):
@@ -55,7 +57,10 @@ def plan(specs: list, size: int = GROUP_SIZE, parts: int = 1) -> list[list[int]]
     runs: list[list[int]] = []
     for members in order:
         m = len(members)
-        groups = -(-m // size)
+        cap = size
+        if step_budget is not None and m > 1:
+            cap = max(1, min(size, step_budget // max(1, specs[members[0]].n_steps)))
+        groups = -(-m // cap)
         if m >= parts > 1:
             groups = -(-max(groups, parts) // parts) * parts
         groups = min(groups, m)
@@ -183,7 +188,7 @@ def score_specs(specs: list, size: int = SCORE_GROUP_SIZE, tolerance_deg: float 
     (key, participant, block, trial, kind and the kind's catalogue fields) and the
     kind's scores (``TrialKind.score_together``). Every spec must be batchable."""
     rows: list = [None] * len(specs)
-    for run in plan(specs, size):
+    for run in plan(specs, size, step_budget=None):
         group = [specs[i] for i in run]
         kind = kinds.kind_of(group[0])
         if _key(group[0]) is None:

@@ -246,3 +246,21 @@ def test_workers_use_one_blas_thread():
     with one_blas_thread():
         pools = threadpool_info()
     assert pools and all(p["num_threads"] == 1 for p in pools)
+
+
+def test_groups_of_long_trials_are_bounded_in_memory(tmp_path):
+    """A logged group holds at most LOG_STEP_BUDGET trial-steps until it is written:
+    2-hour trials (144,000 steps) go 10 at a time, ten-minute ones 128; scores-only
+    groups keep no histories and are not bounded so."""
+    from experiments.group_size import GROUP_SIZE, LOG_STEP_BUDGET
+
+    long = load_protocol(write_protocol(tmp_path / "p.toml", TRIALS.split("[[block.trial]]")[0]
+                                        + "[[block.trial]]" + TRIALS.split("[[block.trial]]")[1],
+                                        extra=DEFAULTS.replace("60.0", "7200.0")))
+    specs = batch_specs(long, participant_ids(25))
+    runs = plan(specs)
+    assert sorted(i for r in runs for i in r) == list(range(25))
+    assert max(len(r) for r in runs) * specs[0].n_steps <= LOG_STEP_BUDGET
+    assert max(len(r) for r in runs) == 9 and len(runs) == 3
+    assert plan(specs, step_budget=None) == [list(range(25))]
+    assert LOG_STEP_BUDGET // 12_000 == GROUP_SIZE
