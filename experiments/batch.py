@@ -131,6 +131,17 @@ def run_spec_dicts(spec_dicts: list[dict], study_dir: str, rerun_changed: bool =
             return [failed(d, exc) for d in spec_dicts]
 
 
+def _study_folder(path) -> Path:
+    """The study folder, made absolute and created; ValueError naming it if it cannot be."""
+    path = Path(path).resolve()
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        what = "is a file" if path.is_file() else (exc.strerror or str(exc)).lower()
+        raise ValueError(f"--out {str(path)!r}: cannot be the study folder ({what})") from None
+    return path
+
+
 def _check_sizes(workers, group_size) -> None:
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise ValueError(f"--workers must be a whole number from 1 to 256, got {workers!r}")
@@ -192,8 +203,7 @@ def run_batch(specs: list, study_dir: Path, workers: int = 1,
     object), in runs of up to ``group_size`` trials stepped together (1: one by one).
     Returns the per-trial summaries in completion order."""
     _check_sizes(workers, group_size)
-    study_dir = Path(study_dir).resolve()
-    study_dir.mkdir(parents=True, exist_ok=True)
+    study_dir = _study_folder(study_dir)
     dicts = [s.to_dict() for s in specs]
     bar = Progress(len(dicts)) if progress else None
     results = []
@@ -251,8 +261,7 @@ def run_scores(specs: list, study_dir: Path, workers: int = 1, scheduler=None,
 
     check_scores_only(specs)
     _check_sizes(workers, group_size)
-    study_dir = Path(study_dir).resolve()
-    study_dir.mkdir(parents=True, exist_ok=True)
+    study_dir = _study_folder(study_dir)
     rows: list = [None] * len(specs)
     bar = Progress(len(specs)) if progress else None
 

@@ -264,3 +264,13 @@ def test_groups_of_long_trials_are_bounded_in_memory(tmp_path):
     assert max(len(r) for r in runs) == 9 and len(runs) == 3
     assert plan(specs, step_budget=None) == [list(range(25))]
     assert LOG_STEP_BUDGET // 12_000 == GROUP_SIZE
+
+
+def test_an_out_that_cannot_be_a_study_folder_is_named(tmp_path, study):
+    (tmp_path / "file").write_text("x")
+    for out, why in ((tmp_path / "file", "is a file"), (tmp_path / "file" / "s", "not a directory")):
+        for extra in ([], ["--scores-only"]):
+            r = run_cli("batch", "--protocol", Path(study.path), "--participants", "1", "--out",
+                        out, *extra)
+            assert r.returncode == 2 and "cannot be the study folder" in r.stderr, r.stderr
+            assert why in r.stderr and "Traceback" not in r.stderr
