@@ -135,27 +135,43 @@ def analyze_paths(paths, report_dir: Path | None = None,
             study_datapackage(study)
     if report_dir is None or not res.analyses:
         return res
-    pages = _draw_pages(res, done, options, Path(report_dir), workers, quiet)
+    report_dir = Path(report_dir)
+    expected = [_page_path(a, report_dir) for a in res.analyses]
+    pages, sections = _draw_pages(res, done, options, report_dir, workers, quiet, expected)
     kept = [(a, p) for a, p in zip(res.analyses, pages) if p is not None]
     res.trial_reports = [p for _, p in kept]
+    if sections is None or [p for _, p in kept] != expected:
+        sections = _sections(kept, report_dir)       # drawn again for the pages there are
+    res.report = write_study_page(sections, len(kept), report_dir)
+    return res
+
+
+def _page_path(a, report_dir: Path) -> Path:
+    """Where a trial's page is expected (every kind writes ``FOLDER/index.html``)."""
+    return report_dir / a.key.replace("/", "__") / "index.html"
+
+
+def _sections(kept: list, report_dir: Path) -> list[str]:
+    """Each kind's HTML section of the study page, from (analysis, page) pairs."""
     sections = []
     for kind in kinds.kinds():
         mine = [(a, p) for a, p in kept if a.kind == kind.name]
         if mine:
             sections.append(kind.report_section([a for a, _ in mine], [p for _, p in mine],
                                                 Path(report_dir)))
-    res.report = write_study_page(sections, len(kept), Path(report_dir))
-    return res
+    return sections
 
 
 def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
-                workers: int | None, quiet: bool = True) -> list[Path | None]:
-    """Every trial's report page (None where drawing failed, with a line in failures)."""
+                workers: int | None, quiet: bool, expected: list[Path]):
+    """Every trial's report page (None where drawing failed, with a line in failures),
+    and the study page's sections when a worker drew them alongside (None: not drawn;
+    they assume the pages at ``expected``)."""
     workers = workers or min(len(done), os.cpu_count() or 1)
     pages: list[Path | None] = []
     bar = Progress(len(done), "report pages", quiet=quiet)
     try:
-        return _draw(res, done, options, report_dir, workers, pages, bar)
+        return _draw(res, done, options, report_dir, workers, pages, bar, expected)
     finally:
         bar.close()
 
@@ -176,7 +192,12 @@ def _forked_page(i: int) -> str:
     return str(_write_page(analyses[i], report_dir))
 
 
-def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | None]:
+def _forked_sections(expected: list[str]) -> list[str]:
+    analyses, report_dir = _FORKED
+    return _sections(list(zip(analyses, map(Path, expected))), report_dir)
+
+
+def _draw(res, done, options, report_dir, workers, pages, bar, expected):
     """The pages, in ``workers`` processes when there are enough of them.
 
     Where the platform can fork, forked workers inherit the imports and the analyses
@@ -194,7 +215,7 @@ def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | No
     if workers <= 1 or len(done) <= 2:
         for f, a in zip(done, res.analyses):
             one(f, a)
-        return pages
+        return pages, None
     fork = "fork" in multiprocessing.get_all_start_methods()
     global _FORKED
     if fork:
@@ -203,8 +224,10 @@ def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | No
     else:
         ctx, init = multiprocessing.get_context("spawn"), init_worker
     pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init)
+    sections = None
     try:
-        if fork:
+        if fork:        # the study page's figures alongside the trial pages
+            study = pool.submit(_forked_sections, [str(p) for p in expected])
             futs = [pool.submit(_forked_page, i) for i in range(len(done))]
         else:
             futs = [pool.submit(_report_page, str(f), options, str(report_dir)) for f in done]
@@ -215,10 +238,15 @@ def _draw(res, done, options, report_dir, workers, pages, bar) -> list[Path | No
                 res.failures.append(_problem(f, exc))
                 pages.append(None)
             bar.advance(pages[-1] is not None)
+        if fork:
+            try:
+                sections = study.result()
+            except Exception:        # drawn again here, where its error is reported
+                sections = None
     except BaseException:
         stop_workers(pool)
         raise
     finally:
         _FORKED = ()
     pool.shutdown()
-    return pages
+    return pages, sections

@@ -101,3 +101,31 @@ def test_pages_drawn_by_forked_workers_equal_pages_drawn_here(tmp_path):
         a = np.asarray(Image.open(tmp_path / "here" / rel).convert("RGB"))
         b = np.asarray(Image.open(tmp_path / "forked" / rel).convert("RGB"))
         assert a.shape == b.shape and np.array_equal(a, b), rel
+
+
+def test_a_page_that_cannot_be_drawn_is_left_out_of_the_study_page(tmp_path, monkeypatch):
+    """The study page is drawn alongside the trial pages, assuming all of them; when one
+    fails it is drawn again without it (and the failure is reported, the rest kept)."""
+    from experiments.analyze import analyze_paths
+    from experiments.kinds.course.kind import CourseKind
+
+    specs = batch_specs(load_protocol(write_protocol(tmp_path / "p.toml", COURSE)),
+                        ["P001", "P002"])
+    for s in specs:
+        run_trial(s, tmp_path / "s")
+    real = CourseKind.report_page
+    broken = specs[1].key
+
+    def report_page(self, a, folder):
+        if a.key.endswith(broken):
+            raise RuntimeError("no room on the disk")
+        return real(self, a, folder)
+
+    monkeypatch.setattr(CourseKind, "report_page", report_page)
+    res = analyze_paths([tmp_path / "s"], report_dir=tmp_path / "r", workers=2)
+    assert len(res.failures) == 1 and "no room on the disk" in res.failures[0]
+    assert len(res.trial_reports) == len(specs) - 1
+    page = (tmp_path / "r" / "index.html").read_text()
+    assert f"{len(specs) - 1} trials" in page
+    assert broken.replace("/", "__") not in page
+    assert all(p.parent.name in page for p in res.trial_reports)
