@@ -26,7 +26,15 @@ from specs.identity import MAX_PARTICIPANTS
 
 from . import kinds
 from .checks import ProtocolError
-from .grouped import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE, plan, run_group, score_specs
+from .grouped import (
+    GROUP_SIZE,
+    MAX_GROUP_SIZE,
+    SCORE_GROUP_SIZE,
+    check_scores_only,
+    plan,
+    run_group,
+    score_specs,
+)
 from .progress import Progress
 from .protocol import Study
 from .workers import init_worker, stop_workers
@@ -238,16 +246,6 @@ def score_spec_dicts(spec_dicts: list[dict], tolerance_deg: float = 2.0) -> list
     specs = [kinds.spec_from_dict(d) for d in spec_dicts]
     with one_blas_thread():
         return score_specs(specs, size=len(specs), tolerance_deg=tolerance_deg)
-
-
-def check_scores_only(specs: list) -> None:
-    """ValueError naming the first trial that cannot run without a log."""
-    for s in specs:
-        if kinds.kind_of(s).batch_key(s) is None:
-            raise ValueError(f"trial {s.key}: --scores-only runs trials on the batched core "
-                             "without logs, and this trial's helmsman has no batched form "
-                             "(course keeping with a PD, McRuer, human-limited helmsman or an "
-                             "autopilot without weather adjust can)")
 
 
 def run_scores(specs: list, study_dir: Path, workers: int = 1, scheduler=None,

@@ -26,7 +26,7 @@ from .group_size import GROUP_SIZE, LOG_STEP_BUDGET, MAX_GROUP_SIZE, SCORE_GROUP
 from .lifecycle import LockBusy, SpecChanged, TrialLifecycle, run_trial, virtual_operator
 
 __all__ = ["GROUP_SIZE", "MAX_GROUP_SIZE", "SCORE_GROUP_SIZE", "plan", "iter_specs", "run_specs", "run_group",
-           "score_specs"]
+           "score_specs", "check_scores_only"]
 
 
 
@@ -182,19 +182,26 @@ def _run_claimed(claimed: list, results: list, raise_errors: bool) -> None:
         raise first_error
 
 
+def check_scores_only(specs: list) -> None:
+    """ValueError naming the first trial that cannot run without a log."""
+    for s in specs:
+        if _key(s) is None:
+            raise ValueError(f"trial {s.key}: --scores-only runs trials on the batched core "
+                             "without logs, and this trial's helmsman has no batched form "
+                             "(course keeping with a PD, McRuer, human-limited helmsman or an "
+                             "autopilot without weather adjust can)")
+
+
 def score_specs(specs: list, size: int = SCORE_GROUP_SIZE, tolerance_deg: float = 2.0
                 ) -> list[dict]:
     """Scores of ``specs`` without logs: one dict per spec (in order) with its identity
     (key, participant, block, trial, kind and the kind's catalogue fields) and the
     kind's scores (``TrialKind.score_together``). Every spec must be batchable."""
+    check_scores_only(specs)
     rows: list = [None] * len(specs)
     for run in plan(specs, size, step_budget=None):
         group = [specs[i] for i in run]
         kind = kinds.kind_of(group[0])
-        if _key(group[0]) is None:
-            raise ValueError(f"trial {group[0].key}: its helmsman cannot run without a log "
-                             "(--scores-only takes PD, McRuer, autopilot without weather "
-                             "adjust, and human-limited helmsmen)")
         for i, spec, scores in zip(run, group, kind.score_together(group, tolerance_deg)):
             rows[i] = {"key": spec.key, "participant": spec.participant, "block": spec.block,
                        "sequence": spec.sequence, "trial": spec.trial, "kind": spec.kind,

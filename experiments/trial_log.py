@@ -446,18 +446,6 @@ _SCAN_CHUNK = 1 << 22
 """Bytes read at a time when checking the lines of a samples file (4 MiB)."""
 
 
-@dataclass
-class _Lines:
-    """What a scan of a samples file found: its header, the number of complete lines
-    (ending in a newline), the field count of each, and whether a last line lacks its
-    newline."""
-
-    header: str
-    n_complete: int
-    fields: np.ndarray
-    truncated: bool
-
-
 def _ends(path: Path) -> tuple[str, bool, bool]:
     """The first line of a samples file, whether the file ends in a newline, and
     whether it holds any newline at all - from its first and last bytes only."""
@@ -472,17 +460,14 @@ def _ends(path: Path) -> tuple[str, bool, bool]:
     return first.decode("utf-8", errors="replace").rstrip("\r"), ends, has_newline
 
 
-def _scan_lines(path: Path) -> _Lines:
-    """Field counts of every complete line of ``path`` from its commas and newlines,
-    read in chunks (the file is never held whole: numpy over 4 MiB at a time)."""
+def _scan_lines(path: Path) -> np.ndarray:
+    """The field count of every complete line of ``path`` (one ending in a newline),
+    from its commas and newlines, read in chunks (the file is never held whole: numpy
+    over 4 MiB at a time)."""
     counts: list[np.ndarray] = []
     carry = 0                  # commas of the line that runs on past the chunk
-    first, last = b"", b"\n"
     with open(path, "rb") as fh:
         while chunk := fh.read(_SCAN_CHUNK):
-            if not first:
-                first = chunk.split(b"\n", 1)[0]
-            last = chunk[-1:]
             buf = np.frombuffer(chunk, np.uint8)
             newlines = np.flatnonzero(buf == 10)
             per_line = np.bincount(np.searchsorted(newlines, np.flatnonzero(buf == 44)),
@@ -490,9 +475,7 @@ def _scan_lines(path: Path) -> _Lines:
             per_line[0] += carry
             counts.append(per_line[:-1] + 1)
             carry = int(per_line[-1]) if newlines.size else int(per_line[0])
-    fields = np.concatenate(counts) if counts else np.zeros(0, np.int64)
-    header = first.decode("utf-8", errors="replace").rstrip("\r")
-    return _Lines(header, int(fields.size), fields, last != b"\n")
+    return np.concatenate(counts) if counts else np.zeros(0, np.int64)
 
 
 def _parse(path: Path, n_rows: int | None, columns: tuple):
@@ -526,16 +509,16 @@ def _check_fields(path: Path, columns: tuple, status: str, warnings: list) -> in
     """Every line's field count (:func:`_scan_lines`): TrialLogError naming the first
     wrong line, except a last line of an unfinished log, which is dropped with a
     warning. Returns the number of complete lines to read."""
-    scan = _scan_lines(path)
-    n_lines = scan.n_complete
-    bad = np.flatnonzero(scan.fields[1:] != len(columns)) + 2       # 1-based line numbers
+    fields = _scan_lines(path)
+    n_lines = fields.size
+    bad = np.flatnonzero(fields[1:] != len(columns)) + 2            # 1-based line numbers
     if bad.size:
         first = int(bad[0])
         if bad.size == 1 and first == n_lines and status != "complete":
             warnings.append(f"{path}: line {first} is incomplete; dropped")
             return n_lines - 1
         raise TrialLogError(f"{path}: line {first}: expected {len(columns)} fields, "
-                            f"got {int(scan.fields[first - 1])}")
+                            f"got {int(fields[first - 1])}")
     return n_lines
 
 

@@ -2,7 +2,8 @@
 one per trial, with the arithmetic of each one alone.
 
 :func:`batch_helm` takes the per-trial controllers a trial would run with (built by
-their parameters, not yet reset) and a generator per trial, and returns an object
+their parameters; only their coefficients are read, so whether they were reset does not
+matter) and a generator per trial, and returns an object
 with ``command(e, r_obs) -> delta*`` over trials (heading errors e = course - heading
 wrapped, indicated rates r_obs = r + i; rad, rad/s). Each family is a vectorised copy of
 its scalar law, taking the scalar controller's own coefficients (gains, delay steps,

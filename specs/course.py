@@ -14,6 +14,7 @@ day even if a preset file changed. Disturbance kinds:
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -141,21 +142,24 @@ class TrialSpec(TrialIdentity):
                 f"(run-in {self.run_in_s:.0f} s), course {courses}")
 
 
-def trial_disturbance(spec: TrialSpec, spectra: dict | None = None
-                      ) -> tuple[np.ndarray, MultisineDesign | None]:
+@lru_cache(maxsize=32)
+def _yaw_spectrum(ship: ShipParams, sea: SeaState):
+    """The yaw spectrum (4.19) of a (ship, sea), made once per process: many trials share
+    it (a study's participants, a group on the batched core). Its arrays are read-only, as
+    every trial gets the same object."""
+    spectrum = yaw_disturbance_spectrum(ship, sea)
+    for a in (spectrum.omega, spectrum.wind, spectrum.wave):
+        a.setflags(write=False)
+    return spectrum
+
+
+def trial_disturbance(spec: TrialSpec) -> tuple[np.ndarray, MultisineDesign | None]:
     """The yaw-rate disturbance i_k (rad/s) for every step of ``spec``, and the
-    multisine design when there is one. Deterministic in the spec. ``spectra`` (a dict
-    kept by the caller) reuses the yaw spectrum (4.19) of a (ship, sea) already met:
-    many trials of one ship and sea share it."""
+    multisine design when there is one. Deterministic in the spec."""
     n = spec.n_steps
     if spec.disturbance == "none" or spec.sea.calm:
         return np.zeros(n), None
-    key = (spec.ship, spec.sea)
-    spectrum = None if spectra is None else spectra.get(key)
-    if spectrum is None:
-        spectrum = yaw_disturbance_spectrum(spec.ship, spec.sea)
-        if spectra is not None:
-            spectra[key] = spectrum
+    spectrum = _yaw_spectrum(spec.ship, spec.sea)
     if spec.disturbance == "random":
         rng = np.random.default_rng(spec.seed)
         return random_phase_series(spectrum, spec.duration_s, spec.dt, rng), None

@@ -155,8 +155,10 @@ class CourseKind(TrialKind):
         from ...trial_log import float_strings
         from .batch_run import log_columns, run_histories
 
+        # the sessions' controllers (built and tuned when the trials were opened) give
+        # the batched helm its coefficients; it draws from fresh generators of the seeds
         h = run_histories([s.spec for s in sessions], [s.disturbance for s in sessions],
-                          rngs=[helmsman_rng(s.spec) for s in sessions])
+                          [s.helm for s in sessions], [helmsman_rng(s.spec) for s in sessions])
         t = float_strings(h.t)                      # the same times in every trial's log
         return [log_columns(h, j, getattr(s.helm, "raw", float("nan")), t)
                 for j, s in enumerate(sessions)]
@@ -166,8 +168,7 @@ class CourseKind(TrialKind):
 
         from .batch_run import run_scores
 
-        spectra: dict = {}
-        return run_scores(specs, [trial_disturbance(s, spectra)[0] for s in specs],
+        return run_scores(specs, [trial_disturbance(s)[0] for s in specs],
                           [helmsman_rng(s) for s in specs], tolerance_deg)
 
     def error_sample(self, obs) -> float:
