@@ -5,12 +5,26 @@ for studies of 20 and 50 ten-minute trials, each against ``analyze STUDY`` witho
 reports in the same run. Targets: analysis under 0.2 s; the 20-trial study with reports
 <= 5 s (issue 21).
 Baseline for the first figure: reading the same log from disk (what any analysis pays).
+
+For the 20-trial study it also measures matplotlib's floor: the CPU time of saving each
+of the report's figures a second time, unchanged, right after its first save (no artist
+made, no data, the same pixels). No drawing of these figures can cost less; with the
+start-up imports and the analysis it bounds what two cores can do, however the work is
+spread over them.
 """
+import io
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from analysis.helmsman.trial import analyze_trial
+from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
+from experiments import kinds
+from experiments.batch import batch_specs, one_blas_thread, participant_ids, run_batch
+from experiments.protocol import load_protocol
+from experiments.trial_log import read_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -21,12 +35,51 @@ def cli_seconds(*args) -> float:
                    stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
-from analysis.helmsman.trial import analyze_trial
-from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
-from experiments import kinds
-from experiments.batch import batch_specs, participant_ids, run_batch
-from experiments.protocol import load_protocol
-from experiments.trial_log import read_trial
+
+REPORT_IMPORTS = ("import main, experiments.analyze, analysis.helmsman.trial, "
+                  "analysis.helmsman.figures, matplotlib.backends.backend_agg")
+"""What ``analyze --report`` of a course study imports before it can analyse or draw."""
+
+
+def import_seconds() -> float:
+    """Start-up: a fresh interpreter importing :data:`REPORT_IMPORTS` (median of 3)."""
+    code = f"import time; t = time.perf_counter(); {REPORT_IMPORTS}; print(time.perf_counter() - t)"
+    runs = [float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True,
+                                 capture_output=True, text=True).stdout) for _ in range(3)]
+    return sorted(runs)[1]
+
+
+def drawing_floor(study: Path, report_dir: Path) -> tuple[float, float, float, int]:
+    """(analysis CPU s, drawing CPU s, floor CPU s, figures) of an in-process report of
+    ``study``: the floor is the CPU time of saving each figure again, unchanged, right
+    after its first save (module docstring)."""
+    from matplotlib.figure import Figure
+
+    from experiments.analyze import analyze_paths
+
+    analyze_paths([study], catalogue=False, workers=1)              # warm-up
+    c0 = time.process_time()
+    analyze_paths([study], catalogue=False, workers=1)
+    analysis = time.process_time() - c0
+    first_save = Figure.savefig
+    again = []
+
+    def save_twice(fig, fname, **kw):
+        out = first_save(fig, fname, **kw)
+        t0 = time.process_time()
+        first_save(fig, io.BytesIO(), format=Path(fname).suffix.lstrip("."), **kw)
+        again.append(time.process_time() - t0)
+        return out
+
+    Figure.savefig = save_twice
+    try:
+        c0 = time.process_time()
+        analyze_paths([study], report_dir=report_dir, catalogue=False, workers=1)
+        total = time.process_time() - c0 - sum(again)
+    finally:
+        Figure.savefig = first_save
+    return analysis, total - analysis, sum(again), len(again)
+
 
 
 def main():
@@ -61,6 +114,23 @@ def main():
             print(f"study of {n} ten-minute trials: analyze without reports {base:.1f} s "
                   f"(baseline); with reports ({pngs} figures) {t_rep:.1f} s, "
                   f"{t_rep / base:.1f}x{target}")
+            if n == 20:
+                floor_line(study, tmp / "floor")
+
+
+def floor_line(study: Path, report_dir: Path) -> None:
+    """What 5 s on two cores leaves for drawing, against what drawing costs and against
+    matplotlib's floor (module docstring)."""
+    with one_blas_thread():
+        analysis, drawing, floor, figures = drawing_floor(study, report_dir)
+    start = import_seconds()
+    budget = 2 * (5 - start) - analysis
+    print(f"  in one process: analysis {analysis:.1f} s CPU, drawing the {figures} figures "
+          f"{drawing:.1f} s CPU; saving each again unchanged (matplotlib's floor) "
+          f"{floor:.1f} s CPU ({1000 * floor / figures:.0f} ms a figure)")
+    print(f"  start-up {start:.1f} s: 5 s on two cores leaves at most 2 x (5 - {start:.1f}) - "
+          f"{analysis:.1f} = {budget:.1f} s CPU for drawing, against {drawing:.1f} s now and "
+          f"{floor:.1f} s for the same pixels saved again")
 
 
 if __name__ == "__main__":
