@@ -306,6 +306,8 @@ def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], "pd.Da
     problems = rebuild(study)["problems"] if reconcile else []
     with Catalogue(study) as cat:
         df = cat.frame()
+        if not reconcile:
+            df = _with_unindexed(cat, df, problems)
     present = [kinds.get(kinds.DEFAULT_KIND)] + [
         k for k in kinds.kinds()
         if k.name != kinds.DEFAULT_KIND and "kind" in df and (df["kind"] == k.name).any()]
@@ -315,3 +317,30 @@ def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], "pd.Da
             if c not in cols:
                 cols.insert(cols.index("problems" if c in k.score_columns else "status"), c)
     return problems, df, cols
+
+
+def _with_unindexed(cat: Catalogue, df: "pd.DataFrame", problems: list[str]) -> "pd.DataFrame":
+    """``df`` plus rows, read from their sidecars, for the trial folders the catalogue
+    does not hold yet: a run killed between opening a trial and indexing it, folders
+    copied in. The catalogue is not written (``--reconcile`` does that); a sidecar
+    that cannot be read adds a line to ``problems``."""
+    known = set(df["path"])
+    rows = []
+    for folder in trial_folders(cat.study_dir):
+        if str(folder.relative_to(cat.study_dir)) in known:
+            continue
+        try:
+            row = cat.row_for(folder)
+        except TrialLogError as exc:
+            problems.append(str(exc))
+            continue
+        if row["path"] not in known:
+            rows.append(row)
+    if not rows:
+        return df
+    import pandas as pd
+
+    df = pd.concat([df, pd.DataFrame(rows)], ignore_index=True)
+    return df.sort_values(["participant", "sequence", "attempt"], kind="stable",
+                          ignore_index=True)
+

@@ -4,7 +4,9 @@ Each local worker of ``batch`` (and of report drawing) runs :func:`init_worker` 
 
 - it asks Linux to send it SIGKILL when its parent dies (``prctl(PR_SET_PDEATHSIG)``),
   and a watchdog thread ends it when its parent process changes (every platform), so
-  a ``kill -9`` of ``batch`` leaves no orphan writing trials;
+  a ``kill -9`` of ``batch`` leaves no orphan writing trials; a parent that died while
+  the worker was still starting (before the request, so no signal comes) ends it at
+  once;
 - Ctrl-C (SIGINT, which the terminal sends to the whole process group) is ignored:
   the parent decides; SIGTERM ends the trial in progress as ``aborted`` (it raises
   SystemExit inside the trial loop, which the life cycle records).
@@ -16,6 +18,7 @@ SIGTERM the workers, wait for them.
 from __future__ import annotations
 
 import ctypes
+import multiprocessing
 import os
 import signal
 import sys
@@ -28,14 +31,24 @@ PARENT_POLL_S = 0.5
 _PR_SET_PDEATHSIG = 1
 
 
+def _parent_pid() -> int:
+    """The process that started this worker (recorded at its start, so a parent that
+    died while the worker was still importing is not mistaken for init or a
+    subreaper)."""
+    started_by = multiprocessing.parent_process()
+    return started_by.pid if started_by is not None and started_by.pid else os.getppid()
+
+
 def _die_with_parent() -> None:
+    parent = _parent_pid()
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)
             libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
         except (OSError, AttributeError):
             pass
-    parent = os.getppid()
+    if os.getppid() != parent:      # it died before the request: nobody will signal us
+        os._exit(137)
 
     def watch():
         while True:
@@ -51,7 +64,8 @@ def _terminate(signum, frame):
 
 
 def init_worker() -> None:
-    """Run first in every worker process (module docstring)."""
+    """Run first in every worker process (module docstring); for workers started by
+    spawn or fork, whose OS parent is the process that started them."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminate)

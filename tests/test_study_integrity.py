@@ -110,8 +110,8 @@ def test_kill_9_of_batch_leaves_no_worker_running(tmp_path):
     p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
                           "--participants", "4", "--workers", "2", "--out", str(study)],
                          cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
-    while len(list(study.rglob(PART))) < 2 and time.monotonic() < deadline:
+    deadline = time.monotonic() + 60          # two trials open (sidecars written)
+    while len(list(study.rglob(SIDECAR))) < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
     workers = psutil.Process(p.pid).children(recursive=True)
     assert len(workers) >= 2
@@ -121,6 +121,48 @@ def test_kill_9_of_batch_leaves_no_worker_running(tmp_path):
     assert not alive, [w.pid for w in alive]
     listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
     assert listed and {d["status"] for d in listed} <= {"incomplete", "complete"}
+
+
+ORPHAN_SCRIPT = """
+import multiprocessing, os, sys, time
+from concurrent.futures import ProcessPoolExecutor
+sys.path.insert(0, {root!r})
+from experiments.workers import init_worker
+
+def slow_start(started):
+    with open(started, "w") as fh:
+        fh.write(str(os.getpid()))
+    time.sleep(1.5)                # still importing when the parent is killed
+    init_worker()
+
+if __name__ == "__main__":
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context(sys.argv[2]),
+                               initializer=slow_start, initargs=(sys.argv[1],))
+    pool.submit(time.sleep, 60)
+    time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize("start", ["spawn", "fork"])
+def test_a_worker_whose_parent_died_while_it_started_ends(tmp_path, start):
+    """A kill -9 of batch while a worker was still starting left that worker waiting for
+    work forever (found with grouped runs: one worker opened two trials before the
+    other had started): the death signal is asked for after the parent is gone, and the
+    watchdog took init for the parent."""
+    psutil = pytest.importorskip("psutil")
+    script, started = tmp_path / "orphan.py", tmp_path / "started"
+    script.write_text(ORPHAN_SCRIPT.format(root=str(ROOT)))
+    p = subprocess.Popen([sys.executable, str(script), str(started), start], cwd=tmp_path)
+    deadline = time.monotonic() + 30
+    while not (started.exists() and started.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    worker = psutil.Process(int(started.read_text()))
+    p.send_signal(signal.SIGKILL)
+    p.wait(10)
+    gone, alive = psutil.wait_procs([worker], timeout=1.5 + 5)
+    for w in alive:
+        w.kill()
+    assert not alive, "the worker outlived its parent"
 
 
 # --------------------------------------------------------------- kills, resume
@@ -211,6 +253,38 @@ def test_aborted_and_killed_trials_appear_in_the_list(tmp_path):
         run_trial(spec, study, helm=Boom())
     listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
     assert [(d["trial"], d["status"], d["n_samples"]) for d in listed] == [(spec.trial, "aborted", 50)]
+
+
+def test_a_trial_killed_before_it_was_indexed_is_listed(tmp_path):
+    """A kill between opening a trial (sidecar ``running``, partial log) and indexing it
+    used to leave it out of ``trials list`` (found by a kill -9 of a grouped batch):
+    it is listed as incomplete from its sidecar, a live writer's as running, without
+    writing the catalogue; a damaged sidecar there is named."""
+    from experiments.lifecycle import TrialLifecycle, virtual_operator
+
+    first, second = load_protocol(protocol(tmp_path)).trials_for("P001")
+    study = tmp_path / "s"
+    assert run_trial(first, study)["status"] == "complete"
+    life = TrialLifecycle(study)
+    claim = life.claim(second)
+    session = life.open(claim, virtual_operator(second), index=False)
+    try:
+        listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
+        assert [(d["trial"], d["status"]) for d in listed] == [
+            (first.trial, "complete"), (second.trial, "running")]     # its writer is alive
+    finally:
+        session.writer._fh.close()
+        claim.release()                                 # the kernel's part in a kill -9
+    r = run_cli("trials", "list", study, "--json")
+    assert r.returncode == 0, r.stderr
+    assert [(d["trial"], d["status"]) for d in json.loads(r.stdout)] == [
+        (first.trial, "complete"), (second.trial, "incomplete")]
+    with Catalogue(study) as cat:
+        assert list(cat.frame().trial) == [first.trial]               # nothing written
+    (claim.folder / SIDECAR).write_text("{not json")
+    r = run_cli("trials", "list", study)
+    assert r.returncode == 1 and str(claim.folder / SIDECAR) in r.stderr
+    assert first.trial in r.stdout
 
 
 # ---------------------------------------------------------------- identity
