@@ -8,7 +8,8 @@ human-limited helmsman) and that share the key (dt and length) are run
 A group goes through the life cycle of experiments.lifecycle trial by trial: each is
 claimed (locked; skipped when complete; moved aside when unfinished), opened (sidecar
 ``running``, CSV header, indexed), then the group is stepped together and each log is
-written in one formatted block and finalised (complete, indexed, unlocked). The CSV
+written in one formatted block and finalised (complete, indexed, unlocked; Ctrl-C and
+SIGTERM wait until the group's logs are written: experiments.held_signals). The CSV
 bytes are those the trial writes alone (tests/test_batched_trials.py). The crash-safety
 rule holds: until its log is finalised a trial's sidecar says ``running`` under its
 lock, so a killed group leaves every unfinished trial recognisably incomplete, and
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 from . import kinds
 from .group_size import GROUP_SIZE, LOG_STEP_BUDGET, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
+from .held_signals import held_signals
 from .lifecycle import LockBusy, SpecChanged, TrialLifecycle, run_trial, virtual_operator
 
 __all__ = ["GROUP_SIZE", "MAX_GROUP_SIZE", "SCORE_GROUP_SIZE", "plan", "iter_specs", "run_specs", "run_group",
@@ -166,18 +168,19 @@ def _run_claimed(claimed: list, results: list, raise_errors: bool) -> None:
             life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
         raise
     first_error = None
-    for (j, life, claim, session), block in zip(opened, blocks):
-        try:
-            session.writer.write_block(block)
-            session.k = session.spec.n_steps
-            meta = life.finish(claim, session, "complete")
-        except Exception as exc:            # this trial's log could not be written
-            first_error = first_error or exc
-            results[j] = _failed(session.spec, exc)
-            continue
-        results[j] = {**_base(life, session.spec), "status": "complete", "skipped": False,
-                      "moved_aside": claim.moved_aside, "n_samples": meta["n_samples"],
-                      "warnings": life.warnings}
+    with held_signals():        # every computed trial written, then Ctrl-C acts
+        for (j, life, claim, session), block in zip(opened, blocks):
+            try:
+                session.writer.write_block(block)
+                session.k = session.spec.n_steps
+                meta = life.finish(claim, session, "complete")
+            except Exception as exc:            # this trial's log could not be written
+                first_error = first_error or exc
+                results[j] = _failed(session.spec, exc)
+                continue
+            results[j] = {**_base(life, session.spec), "status": "complete",
+                          "skipped": False, "moved_aside": claim.moved_aside,
+                          "n_samples": meta["n_samples"], "warnings": life.warnings}
     if first_error is not None and raise_errors:
         raise first_error
 

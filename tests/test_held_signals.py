@@ -1,0 +1,82 @@
+"""Ctrl-C and SIGTERM while a group's logs are written (experiments.held_signals):
+interrupted there, trials whose samples were all computed were left unfinished."""
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from helpers import ROOT, run_cli, write_protocol
+
+from experiments.held_signals import held_signals
+from experiments.trial_log import SAMPLES
+
+
+def test_a_ctrl_c_in_the_block_comes_after_it(capfd):
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with held_signals():
+            signal.raise_signal(signal.SIGINT)
+            reached.append("the rest of the block")
+    assert reached == ["the rest of the block"]
+    assert "writing the logs already computed" in capfd.readouterr().err
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_second_ctrl_c_stops_at_once():
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with held_signals():
+            signal.raise_signal(signal.SIGINT)
+            reached.append(1)
+            signal.raise_signal(signal.SIGINT)
+            reached.append(2)
+    assert reached == [1]
+
+
+def test_sigterm_reaches_its_own_handler_after_the_block():
+    def terminate(signum, frame):
+        raise SystemExit(128 + signum)
+
+    before = signal.signal(signal.SIGTERM, terminate)
+    try:
+        reached = []
+        with pytest.raises(SystemExit) as exc:
+            with held_signals():
+                signal.raise_signal(signal.SIGTERM)
+                reached.append("written")
+        assert reached == ["written"] and exc.value.code == 128 + signal.SIGTERM
+        assert signal.getsignal(signal.SIGTERM) is terminate
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def test_nothing_is_held_without_a_signal():
+    with held_signals():
+        pass
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+TRIAL = '[[block.trial]]\nname = "a"\nship = "A10-10"\nsea = "heavy"\nduration_s = 600.0\nrun_in_s = 60.0\n'
+
+
+def test_ctrl_c_while_a_group_is_written_keeps_the_whole_group(tmp_path):
+    """A real batch of two groups of 40, interrupted as the first group's logs are
+    written: all 40 are complete (before: those not yet written were left incomplete),
+    the second group never starts, exit 130."""
+    proto = write_protocol(tmp_path / "p.toml", TRIAL)
+    study = tmp_path / "s"
+    p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
+                          "--participants", "80", "--group-size", "40", "--out", str(study),
+                          "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list(study.glob(f"*/*/{SAMPLES}")) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(60)
+    assert p.returncode == 130 and "Traceback" not in err, err
+    listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
+    assert [d["status"] for d in listed] == ["complete"] * 40
+    assert "writing the logs already computed" in err
