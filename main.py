@@ -2,8 +2,8 @@
 
 Thin layer: parses arguments, calls ``experiments`` / ``analysis``, prints.
 Exit codes: 0 ok, 1 a check failed (or a trial was skipped), 2 bad input,
-130 interrupted (Ctrl-C; a trial in progress is kept as aborted). User errors never
-print a traceback.
+130 interrupted (Ctrl-C; a trial in progress is kept as aborted, see interrupted_line).
+User errors never print a traceback.
 """
 
 from __future__ import annotations
@@ -54,6 +54,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def interrupted_line(args) -> str:
+    """The one line Ctrl-C prints: what the stopped command leaves behind."""
+    if getattr(args, "scores_only", False):
+        return "interrupted: stopped; no scores written (an earlier scores.csv is unchanged)"
+    if getattr(args, "runs_trials", False):
+        return "interrupted: stopped; a trial in progress was kept as aborted (resume reruns it)"
+    return "interrupted: stopped"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -63,8 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"check failed: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("interrupted: stopped; a trial in progress was kept as aborted (resume reruns it)",
-              file=sys.stderr)
+        print(interrupted_line(args), file=sys.stderr)
         return 130
     except (ValueError, OSError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc

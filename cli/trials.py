@@ -401,7 +401,7 @@ def register(sub) -> None:
     _resume_options(r)
     r.add_argument("--json", action="store_true",
                    help="headless: print the trials and their analyses as one JSON document")
-    r.set_defaults(func=cmd_run)
+    r.set_defaults(func=cmd_run, runs_trials=True)
 
     m = sub.add_parser("simulate", help="run trials headless with a virtual helmsman",
                        description="Run a protocol's trials (or one --ship/--sea trial) with a "
@@ -421,7 +421,7 @@ def register(sub) -> None:
     _resume_options(m)
     _grouping_options(m)
     m.add_argument("--json", action="store_true", help="print JSON")
-    m.set_defaults(func=cmd_simulate)
+    m.set_defaults(func=cmd_simulate, runs_trials=True)
 
     rp = sub.add_parser("replay", help="re-run a recorded log through the model",
                         description="Feed a trial log's recorded helm commands and disturbance "
@@ -441,7 +441,7 @@ def register(sub) -> None:
     _nmea_options(rp, "with --nmea: send the recorded rows at this many times real time "
                   "(default 0: as fast as possible; 1 = as recorded)")
     rp.add_argument("--json", action="store_true", help="print JSON")
-    rp.set_defaults(func=cmd_replay)
+    rp.set_defaults(func=cmd_replay, runs_trials=True)
 
     b = sub.add_parser("batch", help="many virtual trials in parallel",
                        description="Run a protocol for N virtual participants (P001...) in "
@@ -463,7 +463,7 @@ def register(sub) -> None:
     b.add_argument("--json", action="store_true", help="print JSON")
     b.add_argument("--quiet", action="store_true",
                    help="no progress bar (it is drawn only on a terminal anyway)")
-    b.set_defaults(func=cmd_batch)
+    b.set_defaults(func=cmd_batch, runs_trials=True)
 
     tr = sub.add_parser("trial", help="the pygame helm station for volunteers",
                         description="Run a protocol at the station: participant id, instructions, "
@@ -488,7 +488,7 @@ def register(sub) -> None:
                     help="put the station on this monitor (SDL display index, default 0), "
                     "windowed or with --fullscreen")
     _nmea_options(tr, None)
-    tr.set_defaults(func=cmd_trial)
+    tr.set_defaults(func=cmd_trial, runs_trials=True)
     t = sub.add_parser("trials", help="the trial catalogue of a study folder",
                        description="Query a study folder's trial catalogue.")
     tsub = t.add_subparsers(dest="trials_command", metavar="SUBCOMMAND", required=True)

@@ -80,3 +80,40 @@ def test_ctrl_c_while_a_group_is_written_keeps_the_whole_group(tmp_path):
     listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
     assert [d["status"] for d in listed] == ["complete"] * 40
     assert "writing the logs already computed" in err
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["simulate", "--ship", "A10-10", "--sea", "heavy", "--out", "s"],
+     "a trial in progress was kept as aborted"),
+    (["batch", "--protocol", "p.toml", "--participants", "2", "--out", "s"],
+     "a trial in progress was kept as aborted"),
+    (["batch", "--protocol", "p.toml", "--participants", "2", "--out", "s", "--scores-only"],
+     "no scores written (an earlier scores.csv is unchanged)"),
+    (["analyze", "s"], None), (["trials", "list", "s"], None)])
+def test_the_interrupt_line_says_what_the_command_leaves(argv, line):
+    """Every command used to say a trial in progress was kept as aborted, also those
+    that run none (analyze, scores only)."""
+    from main import build_parser, interrupted_line
+
+    said = interrupted_line(build_parser().parse_args(argv))
+    assert said.startswith("interrupted: stopped")
+    assert (line in said) if line else said == "interrupted: stopped"
+
+
+def test_ctrl_c_of_a_scores_only_batch_keeps_the_earlier_table(tmp_path):
+    proto = write_protocol(tmp_path / "p.toml", TRIAL)
+    out = tmp_path / "s"
+    assert run_cli("batch", "--protocol", proto, "--participants", "3", "--out", out,
+                   "--scores-only", "--quiet").returncode == 0
+    before = (out / "scores.csv").read_bytes()
+    p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
+                          "--participants", "5000", "--out", str(out), "--scores-only",
+                          "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(2.5)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(60)
+    assert p.returncode == 130, err
+    assert err.strip() == "interrupted: stopped; no scores written (an earlier scores.csv is unchanged)"
+    assert (out / "scores.csv").read_bytes() == before
+    assert not list(out.glob("scores.previous-*"))
