@@ -587,7 +587,8 @@ def read_trial(folder: Path) -> TrialLog:
     for c in numeric:
         if frame[c].dtype.kind != "f":
             coerced = pd.to_numeric(frame[c], errors="coerce")
-            bad = (coerced.isna() & ~frame[c].astype(str).isin(["nan", "NaN"])).to_numpy()
+            missing = frame[c].isna() | frame[c].isin(["nan", "NaN"])    # NaN as written
+            bad = (coerced.isna() & ~missing).to_numpy()
             if bad.any():
                 row = int(bad.nonzero()[0][0])
                 raise TrialLogError(f"{path}: line {row + 2}: column {c!r} has non-numeric "

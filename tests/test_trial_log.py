@@ -74,6 +74,30 @@ def test_corrupt_value_names_file_and_line(tmp_path):
         read_trial(tmp_path / "t")
 
 
+@pytest.mark.parametrize("column", ["device_raw", "wall_s"])
+def test_a_bad_value_in_a_column_of_nans_is_named_at_its_line(tmp_path, column):
+    """A virtual trial logs nan for device_raw and wall_s; a foreign value there (line
+    30 of 40) was reported at line 2 as the value nan (pandas 3 keeps NaN through
+    ``astype(str)``)."""
+    write_log(tmp_path / "t", n=40)
+    p = tmp_path / "t" / SAMPLES
+    lines = p.read_text().split("\n")
+    at = COLUMNS.index(column)
+    for k in range(1, 41):
+        fields = lines[k].split(",")
+        fields[at] = "nan"
+        lines[k] = ",".join(fields)
+    p.write_text("\n".join(lines))
+    assert len(read_trial(tmp_path / "t").frame) == 40          # nan is a value
+    fields = lines[29].split(",")
+    fields[at] = "n/a"
+    lines[29] = ",".join(fields)
+    p.write_text("\n".join(lines))
+    with pytest.raises(TrialLogError, match=rf"line 30: column '{column}' has non-numeric "
+                       r"value 'n/a'"):
+        read_trial(tmp_path / "t")
+
+
 def test_missing_field_in_middle_row(tmp_path):
     write_log(tmp_path / "t", n=20)
     p = tmp_path / "t" / SAMPLES
