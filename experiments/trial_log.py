@@ -457,7 +457,10 @@ def _ends(path: Path) -> tuple[str, bool, bool]:
         ends = fh.read(1) == b"\n"
     first = head.split(b"\n", 1)[0]
     has_newline = b"\n" in head or ends
-    return first.decode("utf-8", errors="replace").rstrip("\r"), ends, has_newline
+    # a UTF-8 byte-order mark (a file saved again by a spreadsheet) is not part of the
+    # header; pandas skips it too
+    return (first.decode("utf-8", errors="replace").removeprefix("\ufeff").rstrip("\r"),
+            ends, has_newline)
 
 
 def _scan_lines(path: Path) -> np.ndarray:

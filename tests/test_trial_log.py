@@ -98,6 +98,17 @@ def test_a_bad_value_in_a_column_of_nans_is_named_at_its_line(tmp_path, column):
         read_trial(tmp_path / "t")
 
 
+def test_a_byte_order_mark_is_not_part_of_the_header(tmp_path):
+    """A log saved again by a spreadsheet starts with a UTF-8 byte-order mark; it was
+    refused as a header that does not match the sidecar."""
+    write_log(tmp_path / "t", n=20)
+    before = read_trial(tmp_path / "t").frame
+    p = tmp_path / "t" / SAMPLES
+    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
+    after = read_trial(tmp_path / "t")
+    assert after.frame.equals(before) and not after.problems
+
+
 def test_missing_field_in_middle_row(tmp_path):
     write_log(tmp_path / "t", n=20)
     p = tmp_path / "t" / SAMPLES
