@@ -17,6 +17,7 @@ from . import kinds
 from .attempts import is_attempt
 from .catalogue import CATALOGUE_FILE, Catalogue, CatalogueError, trial_folders
 from .export import study_datapackage
+from .locks import holder
 from .notes import read_notes
 from .progress import Progress
 from .trial_log import SIDECAR, TrialLogError, read_trial
@@ -71,6 +72,9 @@ def _problem(folder: Path, exc: BaseException) -> str:
 def _analyze_folder(folder: Path, options: AnalysisOptions):
     """(analysis, log, study folder) of one trial folder, of any kind."""
     log = read_trial(folder)
+    if log.status == "running":
+        raise TrialLogError(f"still being written by {holder(folder)}; analyse it when it "
+                            "has ended")
     study = _study_of(folder)
     key = str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
     try:

@@ -182,15 +182,16 @@ class Catalogue:
             **questionnaire_fields(meta),
         }
 
-    def record(self, trial_dir: Path, meta: dict | None = None, new_attempt: bool = False,
+    def record(self, trial_dir: Path, meta: dict | None = None, clear_scores: bool = False,
                problems: list[str] | None = None) -> dict:
-        """Insert or update the row of one trial folder from its sidecar. A
-        ``new_attempt`` clears the scores an earlier attempt left in the row."""
+        """Insert or update the row of one trial folder from its sidecar;
+        ``clear_scores`` drops the row's scores (a new attempt starts, or the log just
+        ended: scores stored before were of another attempt or of a partial log)."""
         row = self.row_for(trial_dir, meta, problems)
         cols = ", ".join(_FIELDS)
         marks = ", ".join("?" for _ in _FIELDS)
         update = ", ".join(f"{c} = excluded.{c}" for c in _FIELDS[1:])
-        if new_attempt:
+        if clear_scores:
             update += ", scores_json = NULL, " + ", ".join(f"{c} = NULL"
                                                            for c in kinds.score_columns())
         self._guard(self._write,

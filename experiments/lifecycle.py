@@ -123,10 +123,10 @@ class TrialLifecycle:
         return trial_folder(self.study_dir, spec)
 
     # --------------------------------------------------------------- index
-    def _index(self, folder: Path, meta: dict | None = None, new_attempt: bool = False) -> None:
+    def _index(self, folder: Path, meta: dict | None = None, clear_scores: bool = False) -> None:
         try:
             with Catalogue(self.study_dir) as cat:
-                cat.record(folder, meta, new_attempt=new_attempt)
+                cat.record(folder, meta, clear_scores=clear_scores)
         except (CatalogueError, OSError) as exc:
             self.warnings.append(f"{folder}: not indexed: {exc}")
 
@@ -269,14 +269,15 @@ class TrialLifecycle:
 
     def index_running(self, session) -> None:
         """Index a just-opened trial as ``running`` (a new attempt: old scores cleared)."""
-        self._index(session.folder, session.meta, new_attempt=True)
+        self._index(session.folder, session.meta, clear_scores=True)
 
     # ----------------------------------------------------------- 4. finish
     def finish(self, claim: Claim, session, status: str, **extra) -> dict:
         """Step 4: finalise the log, index it, release the lock; returns the sidecar."""
         try:
             meta = session.finish(status, **extra)
-            self._index(session.folder, meta)
+            # scores stored while it ran (an analysis racing a resume) were of a partial log
+            self._index(session.folder, meta, clear_scores=True)
             return meta
         finally:
             claim.release()

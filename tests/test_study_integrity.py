@@ -287,6 +287,35 @@ def test_a_trial_killed_before_it_was_indexed_is_listed(tmp_path):
     assert first.trial in r.stdout
 
 
+def test_analyze_skips_a_trial_being_written(tmp_path):
+    """analyze during a run analysed a trial still being written (its first rows, or
+    none) and stored those scores in the catalogue; they outlived the trial's end."""
+    from experiments.lifecycle import TrialLifecycle, virtual_operator
+
+    first, second = load_protocol(protocol(tmp_path)).trials_for("P001")
+    study = tmp_path / "s"
+    assert run_trial(first, study)["status"] == "complete"
+    life = TrialLifecycle(study)
+    claim = life.claim(second)
+    session = life.open(claim, virtual_operator(second))
+    try:
+        r = run_cli("analyze", study, "--json")
+        assert r.returncode == 1
+        assert [a["trial"] for a in json.loads(r.stdout)] == [first.trial]
+        assert f"skipped: {claim.folder}: still being written by PID {os.getpid()}" in r.stderr
+        with Catalogue(study) as cat:
+            scores = cat.frame().set_index("trial")["rms_heading_deg"]
+        assert scores[first.trial] > 0 and scores.isna()[second.trial]
+        with Catalogue(study) as cat:          # as an analysis racing a resume would
+            cat.set_scores(str(claim.folder.relative_to(study)), {"rms_heading_deg": 9.9})
+    finally:
+        life.finish(claim, session, "aborted", error="test")
+    with Catalogue(study) as cat:
+        scores = cat.frame().set_index("trial")["rms_heading_deg"]
+    assert scores.isna()[second.trial], "scores of a partial log outlived the trial's end"
+    assert scores[first.trial] > 0
+
+
 # ---------------------------------------------------------------- identity
 def test_resume_refuses_a_changed_spec_and_reruns_it_when_asked(tmp_path):
     study = tmp_path / "s"
