@@ -344,4 +344,3 @@ def _with_unindexed(cat: Catalogue, df: "pd.DataFrame", problems: list[str]) -> 
     df = pd.concat([df, pd.DataFrame(rows)], ignore_index=True)
     return df.sort_values(["participant", "sequence", "attempt"], kind="stable",
                           ignore_index=True)
-
