@@ -17,3 +17,13 @@ def write_protocol(path: Path, trials: str, extra: str = "") -> Path:
     path.write_text(f'[study]\nname = "t"\norder_seed = 1\n{extra}\n'
                     f'[[block]]\nname = "main"\n{trials}\n')
     return path
+
+
+def ctrl_c_as_in_a_terminal() -> None:
+    """``preexec_fn`` for a child sent Ctrl-C: SIGINT back to its default, as for a
+    terminal's foreground job (a suite started in the background, ``make test &``,
+    passes SIGINT on ignored, and Python then never raises KeyboardInterrupt)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+

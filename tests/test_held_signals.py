@@ -7,10 +7,19 @@ import sys
 import time
 
 import pytest
-from helpers import ROOT, run_cli, write_protocol
+from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, write_protocol
 
 from experiments.held_signals import held_signals
 from experiments.trial_log import SAMPLES
+
+
+@pytest.fixture(autouse=True)
+def ctrl_c_raises():
+    """Ctrl-C raising KeyboardInterrupt here, as in a terminal, even when the suite was
+    started in the background (SIGINT inherited ignored)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
 
 
 def test_a_ctrl_c_in_the_block_comes_after_it(capfd):
@@ -70,7 +79,8 @@ def test_ctrl_c_while_a_group_is_written_keeps_the_whole_group(tmp_path):
     p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
                           "--participants", "80", "--group-size", "40", "--out", str(study),
                           "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=ctrl_c_as_in_a_terminal)
     deadline = time.monotonic() + 120
     while not list(study.glob(f"*/*/{SAMPLES}")) and time.monotonic() < deadline:
         time.sleep(0.002)
@@ -109,7 +119,8 @@ def test_ctrl_c_of_a_scores_only_batch_keeps_the_earlier_table(tmp_path):
     p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
                           "--participants", "5000", "--out", str(out), "--scores-only",
                           "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=ctrl_c_as_in_a_terminal)
     time.sleep(2.5)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(60)

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import ROOT, run_cli, write_protocol
+from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, write_protocol
 
 from experiments.catalogue import CATALOGUE_FILE, Catalogue
 from experiments.lifecycle import run_trial
@@ -174,15 +174,17 @@ def test_kill_9_loop_then_resume_matches_an_uninterrupted_run(tmp_path):
     assert run_cli("simulate", "--protocol", proto, "--participant", "P1", "--out", ref).returncode == 0
     rng = random.Random(5)
     cmd = [sys.executable, "main.py", "simulate", "--protocol", str(proto), "--participant", "P1",
-           "--out", str(study)]
+           "--out", str(study), "--group-size", "2"]      # groups of two: kills land in all phases
     kills = 0
-    while kills < 12:
-        p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(12):     # a fixed number of runs: once the study is complete a run is
+        p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,   # quick and seldom killed
+                             stderr=subprocess.DEVNULL)
         time.sleep(rng.uniform(0.3, 1.6))
         if p.poll() is None:
             p.send_signal(signal.SIGKILL)
             kills += 1
         p.wait(30)
+    assert kills >= 3 and list(study.glob("P1/*.incomplete-*"))   # killed mid-trial
     final = run_cli("simulate", "--protocol", proto, "--participant", "P1", "--out", study)
     assert final.returncode == 0, final.stderr
     for f in current_trials(ref):
@@ -542,7 +544,8 @@ def test_ctrl_c_ends_with_one_line_and_keeps_the_trial_as_aborted(tmp_path):
     study = tmp_path / "s"
     p = subprocess.Popen([sys.executable, "main.py", "simulate", "--ship", "A10-10", "--sea",
                           "heavy", "--duration", "20000", "--out", str(study)], cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=ctrl_c_as_in_a_terminal)
     deadline = time.monotonic() + 60
     while not list(study.rglob(PART)) and time.monotonic() < deadline:
         time.sleep(0.05)
