@@ -87,8 +87,13 @@ def _analyze_folder(folder: Path, options: AnalysisOptions):
     return a, log, study
 
 
+def _page_folder(a, report_dir: Path) -> Path:
+    """The folder of a trial's report page."""
+    return Path(report_dir) / a.key.replace("/", "__")
+
+
 def _write_page(a, report_dir: Path) -> Path:
-    return kinds.get(a.kind).report_page(a, Path(report_dir) / a.key.replace("/", "__"))
+    return kinds.get(a.kind).report_page(a, _page_folder(a, report_dir))
 
 
 def _report_page(folder: str, options: AnalysisOptions, report_dir: str) -> str:
@@ -152,7 +157,7 @@ def analyze_paths(paths, report_dir: Path | None = None,
 
 def _page_path(a, report_dir: Path) -> Path:
     """Where a trial's page is expected (every kind writes ``FOLDER/index.html``)."""
-    return report_dir / a.key.replace("/", "__") / "index.html"
+    return _page_folder(a, report_dir) / "index.html"
 
 
 def _sections(kept: list, report_dir: Path) -> list[str]:

@@ -124,19 +124,21 @@ def run_spec_dicts(spec_dicts: list[dict], study_dir: str, rerun_changed: bool =
                    wait_s: float = 0.0) -> list[dict]:
     """Worker entry point (picklable): run one run of trials (experiments.grouped),
     never raise; a trial that could not run is reported ``failed``."""
-    def failed(d, exc):
-        return {"key": d.get("participant", "?") + "/" + d.get("trial", "?"),
-                "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-
     try:
         specs = [kinds.spec_from_dict(d) for d in spec_dicts]
     except Exception as exc:
-        return [failed(d, exc) for d in spec_dicts]
+        return [_failed(d, f"{type(exc).__name__}: {exc}") for d in spec_dicts]
     with one_blas_thread():
         try:
             return run_group(specs, Path(study_dir), rerun_changed, wait_s, stop_on_change=False)
         except Exception as exc:  # reported per trial; the batch goes on
-            return [failed(d, exc) for d in spec_dicts]
+            return [_failed(d, f"{type(exc).__name__}: {exc}") for d in spec_dicts]
+
+
+def _failed(spec_dict: dict, error: str) -> dict:
+    """The summary of a trial that could not run, from its spec dict."""
+    return {"key": f"{spec_dict.get('participant', '?')}/{spec_dict.get('trial', '?')}",
+            "status": "failed", "error": error}
 
 
 def _study_folder(path) -> Path:
@@ -224,9 +226,8 @@ def run_batch(specs: list, study_dir: Path, workers: int = 1,
 
     def lost(run, exc):
         why = str(exc).splitlines()[0] if str(exc) else ""
-        done(run, [{"key": f"{dicts[i].get('participant', '?')}/{dicts[i].get('trial', '?')}",
-                    "status": "failed",
-                    "error": f"on the Dask cluster: {type(exc).__name__}: {why}"} for i in run])
+        done(run, [_failed(dicts[i], f"on the Dask cluster: {type(exc).__name__}: {why}")
+                   for i in run])
 
     fn = partial(run_spec_dicts, study_dir=str(study_dir), rerun_changed=rerun_changed,
                  wait_s=wait_s)

@@ -525,6 +525,10 @@ def _check_fields(path: Path, columns: tuple, status: str, warnings: list) -> in
     return n_lines
 
 
+def _truncated(path: Path, line: int) -> str:
+    return f"{path}: line {line} is truncated (no end of line); dropped"
+
+
 def read_trial(folder: Path) -> TrialLog:
     """Read a trial folder into a DataFrame (exact floats) plus its sidecar.
 
@@ -537,7 +541,7 @@ def read_trial(folder: Path) -> TrialLog:
 
     The lines are checked by counting their commas in chunks (numpy), and pandas parses
     the file itself, so a read takes about the time and memory of ``pandas.read_csv``
-    on the same file (``python -m benchmarks analysis``).
+    on the same file (``python -m benchmarks read``).
     """
     folder = Path(folder)
     meta = read_sidecar(folder)
@@ -571,15 +575,13 @@ def read_trial(folder: Path) -> TrialLog:
     # names the first wrong line or drops an unfinished log's cut last line.
     frame = _parse(path, None, columns)
     if frame is not None and not ends_in_newline:
-        warnings.append(f"{path}: line {len(frame) + 1} is truncated (no end of line); "
-                        "dropped")
+        warnings.append(_truncated(path, len(frame) + 1))
         frame = frame.iloc[:-1] if len(frame) else frame
     if frame is None or _has_short_rows(frame, columns):
         scan_warnings: list[str] = []
         n_lines = _check_fields(path, columns, status, scan_warnings)
         if not ends_in_newline:
-            scan_warnings.insert(0, f"{path}: line {n_lines + 1} is truncated (no end of "
-                                 "line); dropped")
+            scan_warnings.insert(0, _truncated(path, n_lines + 1))
         warnings = scan_warnings
         frame = _parse(path, n_lines - 1, columns)
         if frame is None:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.batch_helmsmen import batch_helm, batchable
+from sim.batch_helmsmen import batch_helm
 from sim.core import BatchSimulation
 from sim.human_operators import wrap_errors
 
@@ -47,11 +47,10 @@ def batch_key(spec):
 
 
 def _helm(specs, operators, rngs):
-    ops = [spec.operator.build(spec.ship, spec.dt) if op is None else op
-           for spec, op in zip(specs, operators)]
-    if not all(batchable(op) for op in ops):
-        raise ValueError("these trials' helmsmen have no batched form")
-    return batch_helm(ops, rngs)
+    """The batched helm of the trials' controllers (built from the specs where None);
+    sim.batch_helmsmen.batch_helm refuses one without a batched form."""
+    return batch_helm([spec.operator.build(spec.ship, spec.dt) if op is None else op
+                       for spec, op in zip(specs, operators)], rngs)
 
 
 def _steps(specs, disturbances, operators, rngs):
