@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["attempt_of", "current_name", "next_attempt_folder", "is_attempt"]
+__all__ = ["attempt_of", "current_name", "next_attempt_folder", "is_attempt", "attempts_of"]
 
 _SUFFIX = re.compile(r"^(?P<name>.+)\.(?P<why>incomplete|superseded)-(?P<n>\d+)$")
 
@@ -30,9 +30,15 @@ def current_name(folder: Path) -> str:
     return m.group("name") if m else Path(folder).name
 
 
+def attempts_of(folder: Path) -> list[Path]:
+    """The earlier attempts of the trial at ``folder`` moved aside beside it."""
+    folder = Path(folder)
+    return [p for p in folder.parent.glob(f"{folder.name}.*-*")
+            if is_attempt(p) and current_name(p) == folder.name]
+
+
 def next_attempt_folder(folder: Path, why: str) -> Path:
     """Where ``folder`` goes when moved aside (``why``: incomplete | superseded)."""
     folder = Path(folder)
-    taken = [attempt_of(p) for p in folder.parent.glob(f"{folder.name}.*-*")
-             if current_name(p) == folder.name]
+    taken = [attempt_of(p) for p in attempts_of(folder)]
     return folder.with_name(f"{folder.name}.{why}-{max(taken, default=0) + 1}")

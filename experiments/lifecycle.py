@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import kinds
-from .attempts import next_attempt_folder
+from .attempts import attempts_of, next_attempt_folder
 from .catalogue import Catalogue, CatalogueError
 from .locks import LockBusy, TrialLock
 from .nmea import attach, pace
@@ -187,6 +187,7 @@ class TrialLifecycle:
         folder = self.folder(spec)
         lock = TrialLock(folder, self.wait_s).acquire()
         try:
+            self._index_attempts(folder)
             return self._decide(spec, folder, lock)
         except BaseException:
             lock.release()
@@ -232,6 +233,17 @@ class TrialLifecycle:
                 f"(fingerprint {old_fp[:12]}) than the one given now ({fp[:12]}): {what}. "
                 "Use --rerun-changed to keep the old log as a superseded attempt and run the "
                 "new spec, or another --out")
+
+    def _index_attempts(self, folder: Path) -> None:
+        """Index the trial's earlier attempts whose rows are missing or stale: a kill
+        between moving one aside and indexing it left it out (attempts are made only
+        under the trial's lock, which the caller holds)."""
+        for attempt in attempts_of(folder):
+            try:
+                meta = read_sidecar(attempt)
+            except TrialLogError:
+                continue                     # no readable sidecar: not a trial folder
+            self._index_if_stale(attempt, meta)
 
     def _move_aside(self, folder: Path, meta: dict | None, why: str) -> str:
         """Rename an earlier attempt beside the trial (experiments.attempts) and index it;

@@ -199,6 +199,37 @@ def test_kill_9_loop_then_resume_matches_an_uninterrupted_run(tmp_path):
     assert before.sort_index().equals(after.sort_index())
 
 
+def test_an_attempt_moved_aside_by_a_killed_run_is_indexed_by_the_next(tmp_path, monkeypatch):
+    """A kill between moving an unfinished attempt aside and indexing it left that
+    attempt out of the catalogue for good (found by the kill -9 loop above): the next
+    run that claims the trial indexes it."""
+    from experiments.lifecycle import TrialLifecycle, virtual_operator
+
+    spec = load_protocol(protocol(tmp_path)).trials_for("P001")[0]
+    study = tmp_path / "s"
+    life = TrialLifecycle(study)
+    claim = life.claim(spec)
+    session = life.open(claim, virtual_operator(spec))
+    session.writer._fh.close()
+    claim.release()                                         # killed while it ran
+    index = TrialLifecycle._index
+
+    def killed_after_the_rename(self, folder, *a, **kw):
+        if ".incomplete-" in Path(folder).name:
+            raise KeyboardInterrupt
+        return index(self, folder, *a, **kw)
+
+    monkeypatch.setattr(TrialLifecycle, "_index", killed_after_the_rename)
+    with pytest.raises(KeyboardInterrupt):
+        run_trial(spec, study)
+    monkeypatch.setattr(TrialLifecycle, "_index", index)
+    (attempt,) = study.glob("P001/*.incomplete-1")
+    with Catalogue(study) as cat:
+        assert str(attempt.relative_to(study)) not in set(cat.frame().key)
+    assert run_trial(spec, study)["status"] == "complete"
+    assert_study_is_consistent(study)
+
+
 def test_reindex_after_a_resume_keeps_the_real_trial(tmp_path):
     """--reconcile used to let the .incomplete-N copy (same key) overwrite the real row."""
     spec = load_protocol(protocol(tmp_path)).trials_for("P001")[0]
