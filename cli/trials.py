@@ -178,9 +178,10 @@ def cmd_replay(args) -> int:
         if res.problems:
             raise CheckFailed("the log contradicts its sidecar: " + "; ".join(res.problems))
         if not res.reproduced():
-            raise CheckFailed(res.mismatch())
+            raise CheckFailed(res.mismatch() + "\n" + res.exactness_line())
         if not args.json:
             print(res.check_passed())
+            print(res.exactness_line())
     return 0
 
 
@@ -227,8 +228,15 @@ def cmd_trials_list(args) -> int:
     for p in problems:
         print(f"skipped: {p}", file=sys.stderr)
     if args.json:
+        from pathlib import Path
+
+        from experiments.provenance import environment_of
+
         shown = df[cols + ["key"]]
-        _print_json(shown.astype(object).where(shown.notna(), None).to_dict(orient="records"))
+        rows = shown.astype(object).where(shown.notna(), None).to_dict(orient="records")
+        for row, rel in zip(rows, df["path"]):
+            row["environment"] = environment_of(Path(args.study) / rel)
+        _print_json(rows)
         return 0
     if df.empty:
         print("no trials catalogued")

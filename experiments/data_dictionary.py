@@ -94,6 +94,15 @@ _STUDY = {
                    "(Ioki & Kajiwara (25)), allocator units times s",
     "slew_limit_s": "DP: time at the slew limit, mean over the thrusters",
     "azimuth_reversals": "DP: times an azimuth reversed after turning at least 5 deg, summed over the thrusters",
+    # what made the log (experiments.provenance; empty for logs before sidecar format 3)
+    "env_python": "Python version that wrote the log", "env_numpy": "numpy version",
+    "env_scipy": "scipy version", "env_pandas": "pandas version", "env_pygame": "pygame version",
+    "env_control": "python-control version", "env_matplotlib": "matplotlib version",
+    "env_platform": "operating system, release and machine", "env_cpu": "CPU model",
+    "env_blas": "BLAS/OpenMP libraries loaded (threadpoolctl: API, version, CPU kernel, threads)",
+    "env_openblas_coretype": "OPENBLAS_CORETYPE when set (it picks the CPU kernel)",
+    "env_git_commit": "git commit of the code, when run from a checkout",
+    "env_git_dirty": "True when that checkout had uncommitted changes",
 }
 _SQL_TYPES = {"TEXT": "string", "INTEGER": "integer", "REAL": "number"}
 _THR = re.compile(r"thr(\d+)_(.+)")

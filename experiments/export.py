@@ -25,8 +25,9 @@ import numpy as np
 import pandas as pd
 
 from .catalogue import Catalogue
+from .provenance import ENV_COLUMNS, environment, environment_of, flat_environment
 from .data_dictionary import sample_types, study_types, table_schema
-from .trial_log import SAMPLES, read_trial
+from .trial_log import SAMPLES, read_trial, software_version
 
 __all__ = ["FORMATS", "study_table", "export_study", "study_datapackage"]
 
@@ -35,10 +36,15 @@ _DROP = ("scores_json",)
 
 
 def study_table(study_dir: Path) -> pd.DataFrame:
-    """The tidy one-row-per-trial table of a study (its catalogue)."""
+    """The tidy one-row-per-trial table of a study (its catalogue), with the environment
+    each trial's sidecar records as ``env_*`` columns (experiments.provenance)."""
     with Catalogue(study_dir) as cat:
         frame = cat.frame()
-    return frame.drop(columns=[c for c in _DROP if c in frame]).reset_index(drop=True)
+    frame = frame.drop(columns=[c for c in _DROP if c in frame]).reset_index(drop=True)
+    env = pd.DataFrame([flat_environment(environment_of(Path(study_dir) / p))
+                        for p in frame["path"]], index=frame.index,
+                       columns=[f"env_{c}" for c in ENV_COLUMNS], dtype=object)
+    return pd.concat([frame, env.astype("string")], axis=1)
 
 
 def _write(frame: pd.DataFrame, stem: Path, formats) -> list[Path]:
@@ -111,6 +117,8 @@ def export_study(study_dir: Path, out_dir: Path, formats=("csv",), samples=()) -
         written += _write(log.frame, stem, formats)
         resources.append(_sample_resource(f"samples/{stem.name}.csv", list(log.frame.columns)))
     package = _package(study_dir.name, resources)
+    package["environment"] = environment()
+    package["software_version"] = software_version()
     (out_dir / "datapackage.json").write_text(json.dumps(package, indent=2) + "\n")
     study_datapackage(study_dir)
     return {"out": str(out_dir), "trials": len(table), "samples": len(keys),

@@ -17,8 +17,10 @@ Row k of the CSV is the state at t_k = k dt and the inputs held over [t_k, t_k+1
 wall-clock seconds since the trial started (NaN for headless runs, which keeps their
 logs bit-identical).
 
-Sidecar format 2 (this version) writes dt once, in ``spec``; format 1 also had a
-top-level ``dt`` and its course-keeping ``spec.operator`` was the protocol table.
+Sidecar format 3 (this version) adds ``environment`` (what made the log:
+experiments.provenance). Format 2 writes dt once, in ``spec``; format 1 also had a
+top-level ``dt`` and its course-keeping ``spec.operator`` was the protocol table. All
+three read.
 
 Status in the sidecar: ``running`` while writing, then ``complete`` or
 ``aborted``. A reader that finds ``running`` but no live writer reports
@@ -42,6 +44,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .locks import is_locked, lock_path
+from .provenance import environment
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -62,7 +65,7 @@ __all__ = [
 SIDECAR = "trial.json"
 SAMPLES = "samples.csv"
 PART = SAMPLES + ".part"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 def _exact_floats() -> dict:
     """pandas >= 3 parses repr() floats exactly by default (and deprecates the option);
     older pandas needs the round-trip parser for bit-exact reads. (pandas is imported
@@ -180,7 +183,8 @@ class TrialLogWriter:
         The trial folder; created. An existing ``samples.csv`` there is refused.
     metadata : dict
         Sidecar content (spec, ship, seeds, participant, ...); ``status``,
-        ``start_utc``, ``pid``, ``host`` and ``format_version`` are added.
+        ``start_utc``, ``pid``, ``host``, ``format_version`` and ``environment``
+        (experiments.provenance: versions, platform, CPU, BLAS, git commit) are added.
     sync_interval_s : float
         Longest wall-clock time between fsyncs of the samples file.
     clock : callable
@@ -229,7 +233,7 @@ class TrialLogWriter:
                 raise TrialLogError(f"{self.folder}: a finished log is already there")
             self.meta.update(status="running", start_utc=utc_now(), pid=os.getpid(),
                              host=socket.gethostname(), format_version=FORMAT_VERSION,
-                             columns=list(self.columns))
+                             columns=list(self.columns), environment=environment())
             # the header first: a folder with a sidecar always has its samples file,
             # whenever the writer is killed
             self._fh = open(self.folder / PART, "w", encoding="utf-8", newline="\n")

@@ -27,3 +27,33 @@ def ctrl_c_as_in_a_terminal() -> None:
 
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
+
+
+def wait_until(predicate, timeout_s: float, what: str, poll_s: float = 0.05):
+    """Poll ``predicate`` until it is true (returning its value) or fail naming ``what``
+    after ``timeout_s``. Deadlines are generous: a suite on a busy machine runs several
+    times slower than on an idle one, and a wait must never assume an idle machine."""
+    import time
+
+    import pytest
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f"waited {timeout_s:g} s for {what}")
+        time.sleep(poll_s)
+
+
+def wait_for_cpu(pid: int, cpu_s: float, timeout_s: float = 300.0) -> None:
+    """Wait until process ``pid`` has used ``cpu_s`` seconds of CPU: a point in its run
+    that does not move when the machine is busy, unlike a wall-clock sleep."""
+    import psutil
+
+    def used():
+        t = psutil.Process(pid).cpu_times()
+        return t.user + t.system >= cpu_s
+
+    wait_until(used, timeout_s, f"process {pid} to use {cpu_s:g} s of CPU")

@@ -58,7 +58,9 @@ def test_export_round_trips_and_validates(study, tmp_path):
     with Catalogue(study) as cat:
         truth = cat.frame().drop(columns=["scores_json"])
     parquet = pd.read_parquet(out / "trials.parquet")
-    pd.testing.assert_frame_equal(parquet, truth)
+    env = [c for c in parquet.columns if c.startswith("env_")]
+    pd.testing.assert_frame_equal(parquet.drop(columns=env), truth)
+    assert (parquet["env_numpy"] == np.__version__).all()      # what made each log
     csv = pd.read_csv(out / "trials.csv")
     for c in truth.columns:
         if pd.api.types.is_numeric_dtype(truth[c]):
@@ -81,7 +83,7 @@ def test_export_round_trips_and_validates(study, tmp_path):
         report = frictionless.validate(str(pkg))
         assert report.valid, report.flatten(["rowNumber", "fieldName", "type", "note"])[:5]
     fields = json.loads((out / "datapackage.json").read_text())["resources"][0]["schema"]["fields"]
-    assert {f["name"] for f in fields} == set(truth.columns)
+    assert {f["name"] for f in fields} == set(truth.columns) | set(env)
 
 
 @pytest.mark.parametrize("args, message", [

@@ -7,7 +7,7 @@ import sys
 import time
 
 import pytest
-from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, write_protocol
+from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_for_cpu, wait_until, write_protocol
 
 from experiments.held_signals import held_signals
 from experiments.trial_log import SAMPLES
@@ -81,9 +81,8 @@ def test_ctrl_c_while_a_group_is_written_keeps_the_whole_group(tmp_path):
                           "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True,
                          preexec_fn=ctrl_c_as_in_a_terminal)
-    deadline = time.monotonic() + 120
-    while not list(study.glob(f"*/*/{SAMPLES}")) and time.monotonic() < deadline:
-        time.sleep(0.002)
+    wait_until(lambda: list(study.glob(f"*/*/{SAMPLES}")), 600,
+               "the first log of the group to be written", poll_s=0.002)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(60)
     assert p.returncode == 130 and "Traceback" not in err, err
@@ -121,9 +120,9 @@ def test_ctrl_c_of_a_scores_only_batch_keeps_the_earlier_table(tmp_path):
                           "--quiet"], cwd=ROOT, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True,
                          preexec_fn=ctrl_c_as_in_a_terminal)
-    time.sleep(2.5)
+    wait_for_cpu(p.pid, 2.5)          # past start-up, scoring (not a wall-clock guess)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(60)
+    _, err = p.communicate(120)
     assert p.returncode == 130, err
     assert err.strip() == "interrupted: stopped; no scores written (an earlier scores.csv is unchanged)"
     assert (out / "scores.csv").read_bytes() == before

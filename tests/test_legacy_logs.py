@@ -1,6 +1,8 @@
 """Logs written before the trial-kind refactor (tests/fixtures/legacy_v1, sidecar format
-1, written by commit 91b97d7) still replay exactly, rebuild their disturbance from the
-sidecar bit for bit, read into typed specs and analyse."""
+1, written by commit 91b97d7 on another machine) still replay within the replay
+tolerance (bit-exact only where the CPU kernel and library versions match those that
+wrote them; they record none), rebuild their disturbance from the sidecar bit for bit,
+read into typed specs and analyse."""
 import json
 import shutil
 
@@ -31,12 +33,25 @@ def test_the_fixtures_are_format_1():
 
 
 @pytest.mark.parametrize("trial", [t.relative_to(FIXTURES) for t in TRIALS], ids=str)
-def test_legacy_logs_replay_exactly(study, trial):
+def test_legacy_logs_replay_within_tolerance_and_say_which(study, trial):
+    """Exactness across machines is not promised (issue 29: the DP fixture replays with
+    2.06e-13 on an EPYC with OPENBLAS_CORETYPE=Haswell): the check passes within the
+    tolerance, and says whether it was exact and that the log records no environment."""
     r = run_cli("replay", study / trial, "--check", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert max(d.get(k, 0.0) for k in ("max_abs_diff_deg", "max_position_diff_m",
-                                       "max_heading_diff_deg", "max_azimuth_diff_deg")) == 0.0
+    diff = max(d.get(k, 0.0) for k in ("max_abs_diff_deg", "max_position_diff_m",
+                                       "max_heading_diff_deg", "max_azimuth_diff_deg"))
+    e = d["exactness"]
+    assert diff <= e["tolerance"] == 1e-9
+    assert e["max_difference"] == diff
+    assert e["verdict"] == ("exact" if diff == 0.0 else "within_tolerance")
+    assert e["environment_differences"] == [
+        "the log records no environment (written before sidecar format 3)"]
+    text = run_cli("replay", study / trial, "--check")
+    assert text.returncode == 0 and "check passed" in text.stdout
+    assert ("replay exact: bit for bit" in text.stdout if diff == 0.0 else
+            "the log records no environment" in text.stdout)
 
 
 def test_a_legacy_sidecar_rebuilds_the_disturbance_it_logged():

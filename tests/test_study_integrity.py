@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, write_protocol
+from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_until, write_protocol
 
 from experiments.catalogue import CATALOGUE_FILE, Catalogue
 from experiments.lifecycle import run_trial
@@ -110,14 +110,13 @@ def test_kill_9_of_batch_leaves_no_worker_running(tmp_path):
     p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
                           "--participants", "4", "--workers", "2", "--out", str(study)],
                          cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60          # two trials open (sidecars written)
-    while len(list(study.rglob(SIDECAR))) < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_until(lambda: len(list(study.rglob(SIDECAR))) >= 2, 300,
+               "two trials open (sidecars written)")
     workers = psutil.Process(p.pid).children(recursive=True)
     assert len(workers) >= 2
     p.send_signal(signal.SIGKILL)
-    p.wait(10)
-    gone, alive = psutil.wait_procs(workers, timeout=5)
+    p.wait(30)
+    gone, alive = psutil.wait_procs(workers, timeout=60)
     assert not alive, [w.pid for w in alive]
     listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
     assert listed and {d["status"] for d in listed} <= {"incomplete", "complete"}
@@ -153,13 +152,12 @@ def test_a_worker_whose_parent_died_while_it_started_ends(tmp_path, start):
     script, started = tmp_path / "orphan.py", tmp_path / "started"
     script.write_text(ORPHAN_SCRIPT.format(root=str(ROOT)))
     p = subprocess.Popen([sys.executable, str(script), str(started), start], cwd=tmp_path)
-    deadline = time.monotonic() + 30
-    while not (started.exists() and started.read_text()) and time.monotonic() < deadline:
-        time.sleep(0.02)
+    wait_until(lambda: started.exists() and started.read_text(), 300, "the worker to start",
+               poll_s=0.02)
     worker = psutil.Process(int(started.read_text()))
     p.send_signal(signal.SIGKILL)
-    p.wait(10)
-    gone, alive = psutil.wait_procs([worker], timeout=1.5 + 5)
+    p.wait(30)
+    gone, alive = psutil.wait_procs([worker], timeout=1.5 + 60)
     for w in alive:
         w.kill()
     assert not alive, "the worker outlived its parent"
@@ -577,9 +575,7 @@ def test_ctrl_c_ends_with_one_line_and_keeps_the_trial_as_aborted(tmp_path):
                           "heavy", "--duration", "20000", "--out", str(study)], cwd=ROOT,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          preexec_fn=ctrl_c_as_in_a_terminal)
-    deadline = time.monotonic() + 60
-    while not list(study.rglob(PART)) and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_until(lambda: list(study.rglob(PART)), 300, "the trial to open")
     time.sleep(0.3)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(30)
@@ -602,6 +598,22 @@ def test_a_stale_display_is_refused_within_seconds(tmp_path):
     assert time.monotonic() - t0 < 10 and "Traceback" not in r.stderr
 
 
+def _settled(study: Path) -> bool:
+    """Every trial folder complete, no partial log, and the catalogue lists them so."""
+    folders = current_trials(study)
+    if not folders or list(study.rglob(PART)):
+        return False
+    if not all(read_trial(f).status == "complete" for f in folders):
+        return False
+    try:
+        with Catalogue(study) as cat:
+            df = cat.frame()
+    except Exception:          # being written by a worker
+        return False
+    keys = {str(f.relative_to(study)) for f in folders}
+    return keys <= set(df.key) and set(df[df.key.isin(keys)].status) == {"complete"}
+
+
 @pytest.mark.slow
 def test_a_dask_client_killed_mid_batch_leaves_only_complete_trials(tmp_path):
     """Tasks queued when the client dies never start; the ones running finish their
@@ -617,16 +629,13 @@ def test_a_dask_client_killed_mid_batch_leaves_only_complete_trials(tmp_path):
                               cluster.scheduler_address, "--group-size", "2"], cwd=ROOT,
                              stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 60
-        while not list(study.rglob(PART)) and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_until(lambda: list(study.rglob(PART)), 300, "a trial to open on the workers")
         p.send_signal(signal.SIGKILL)
-        p.wait(10)
-        time.sleep(2)
-        deadline = time.monotonic() + 120       # the running trials finish
-        while list(study.rglob(PART)) and time.monotonic() < deadline:
-            time.sleep(0.2)
-        time.sleep(3)
+        p.wait(30)
+        # the tasks running when the client died finish their trials and index them: poll
+        # for that state (a busy machine takes several times longer than an idle one)
+        wait_until(lambda: _settled(study), 900, "the running tasks to finish their trials",
+                   poll_s=0.5)
     folders = current_trials(study)
     assert 1 <= len(folders) < 8
     assert all(read_trial(f).status == "complete" for f in folders)

@@ -97,6 +97,12 @@ class FreeRunReplay:
     log: Path
     max_abs_diff_deg: float
     checkable = None
+    tolerance = 1e-9
+    tolerance_unit = "deg"
+
+    @property
+    def max_difference(self):
+        return self.max_abs_diff_deg
 
     def reproduced(self):
         return self.max_abs_diff_deg <= 1e-9

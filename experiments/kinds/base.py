@@ -130,7 +130,9 @@ class TrialKind:
     # ------------------------------------------------------ replay, analysis
     def replay(self, log, spec, out_dir: Path | None = None, **options):
         """Re-run a log's recorded inputs; a result with ``to_dict()``, ``lines()``,
-        ``checkable``, ``reproduced()``, ``mismatch()``, ``check_passed()``."""
+        ``checkable``, ``reproduced()``, ``mismatch()``, ``check_passed()``, and
+        ``max_difference`` with the ``tolerance`` (and its ``tolerance_unit``) that
+        ``reproduced()`` applies to it."""
         raise NotImplementedError
 
     def analyze(self, log, spec, key: str, options):

@@ -50,6 +50,14 @@ class ReplayResult:
         return (None if self.ship == self.recorded_ship
                 else "--check compares with the recorded ship; drop --ship")
 
+    tolerance = REPLAY_TOLERANCE_DEG
+    tolerance_unit = "deg"
+
+    @property
+    def max_difference(self) -> float:
+        """The largest difference ``--check`` judges (deg)."""
+        return self.max_abs_diff_deg
+
     def reproduced(self) -> bool:
         return self.max_abs_diff_deg <= REPLAY_TOLERANCE_DEG
 

@@ -62,9 +62,17 @@ class DPReplayResult:
                 "rms_position_offset_m": self.rms_position_offset_m,
                 "warnings": list(self.warnings)}
 
-    def reproduced(self, tol: float = DP_REPLAY_TOLERANCE) -> bool:
+    tolerance = DP_REPLAY_TOLERANCE
+    tolerance_unit = "m or deg"
+
+    @property
+    def max_difference(self) -> float:
+        """The largest difference ``--check`` judges (m for positions, deg for angles)."""
         return max(self.max_position_diff_m, self.max_heading_diff_deg,
-                   self.max_azimuth_diff_deg) <= tol
+                   self.max_azimuth_diff_deg)
+
+    def reproduced(self, tol: float = DP_REPLAY_TOLERANCE) -> bool:
+        return self.max_difference <= tol
 
     def mismatch(self) -> str:
         return (f"replayed DP trial differs from the log (position "
