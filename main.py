@@ -2,7 +2,8 @@
 
 Thin layer: parses arguments, calls ``experiments`` / ``analysis``, prints.
 Exit codes: 0 ok, 1 a check failed (or a trial was skipped), 2 bad input,
-130 interrupted (Ctrl-C; a trial in progress is kept as aborted, see interrupted_line).
+130 interrupted (Ctrl-C; a trial in progress is kept as aborted, see interrupted_line),
+143 and 129 for SIGTERM and SIGHUP, which end a command the same way.
 User errors never print a traceback.
 """
 
@@ -11,7 +12,21 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cli import (
+if __name__ == "__main__" and __package__ in (None, ""):
+    # `python main.py` from a checkout: make sure the checkout is the package
+    # `shiphandling` (an editable install already maps it; a bare checkout is mapped here)
+    import importlib.util as _util
+    from pathlib import Path as _Path
+
+    if _util.find_spec("shiphandling") is None:
+        _root = _Path(__file__).resolve().parent
+        _spec = _util.spec_from_file_location("shiphandling", _root / "__init__.py",
+                                              submodule_search_locations=[str(_root)])
+        _package = _util.module_from_spec(_spec)
+        sys.modules["shiphandling"] = _package
+        _spec.loader.exec_module(_package)
+
+from shiphandling.cli import (
     allocation,
     analysis_cmds,
     autopilot,
@@ -22,10 +37,10 @@ from cli import (
     study,
     trials,
 )
-from cli.common import CheckFailed
+from shiphandling.cli.common import CheckFailed
+from shiphandling.experiments.held_signals import Terminated, terminate_as_interrupt
 
 __all__ = ["main", "build_parser"]
-
 
 
 def version() -> str:
@@ -67,10 +82,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with terminate_as_interrupt():
+            return args.func(args)
     except CheckFailed as exc:
         print(f"check failed: {exc}", file=sys.stderr)
         return 1
+    except Terminated as exc:          # SIGTERM, SIGHUP: ended as Ctrl-C ends it
+        line = interrupted_line(args).replace("interrupted", f"terminated ({exc.name})", 1)
+        print(line, file=sys.stderr)
+        return 128 + exc.signum
     except KeyboardInterrupt:
         print(interrupted_line(args), file=sys.stderr)
         return 130

@@ -16,9 +16,9 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from sim.core import derivatives, model_params
-from sim.frequency import plant_response
-from sim.ship import ShipParams
+from shiphandling.sim.core import derivatives, model_params
+from shiphandling.sim.frequency import plant_response
+from shiphandling.sim.ship import ShipParams
 
 from .helmsman.describing_function import DescribingFunction
 from .ship_response import gear_tf, plant_tf, ship_tf

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.core import DEFAULT_DT
-from sim.disturbance import DisturbanceSpectrum, random_phase_series, yaw_disturbance_spectrum
-from sim.sea import SeaState
-from sim.ship import ShipParams
-from sim.units import DEG
+from shiphandling.sim.core import DEFAULT_DT
+from shiphandling.sim.disturbance import DisturbanceSpectrum, random_phase_series, yaw_disturbance_spectrum
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
 
 from .helmsman.cross_spectra import psd
 from .report.plotting import pyplot, save_figure

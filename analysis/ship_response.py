@@ -19,9 +19,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.frequency import HELMSMAN_BAND, PhaseCompensation, phase_compensation, plant_phase
-from sim.ship import ShipParams, loop_width
-from sim.units import DEG
+from shiphandling.sim.frequency import HELMSMAN_BAND, PhaseCompensation, phase_compensation, plant_phase
+from shiphandling.sim.ship import ShipParams, loop_width
+from shiphandling.sim.units import DEG
 
 if TYPE_CHECKING:                 # python-control is imported where a transfer function is made
     import control

@@ -23,8 +23,8 @@ import timeit
 
 import numpy as np
 
-from shipdata.dp import load_layout
-from sim.dp.allocation import ExplicitAllocator, QPAllocator
+from shiphandling.shipdata.dp import load_layout
+from shiphandling.sim.dp.allocation import ExplicitAllocator, QPAllocator
 
 N_SCALAR, N_BATCH, REPEAT = 3000, 100_000, 7
 

@@ -19,12 +19,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from analysis.helmsman.trial import analyze_trial
+from shiphandling.analysis.helmsman.trial import analyze_trial
 from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
-from experiments import kinds
-from experiments.batch import batch_specs, one_blas_thread, participant_ids, run_batch
-from experiments.protocol import load_protocol
-from experiments.trial_log import read_trial
+from shiphandling.experiments import kinds
+from shiphandling.experiments.batch import batch_specs, one_blas_thread, participant_ids, run_batch
+from shiphandling.experiments.protocol import load_protocol
+from shiphandling.experiments.trial_log import read_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,8 +36,9 @@ def cli_seconds(*args) -> float:
     return time.perf_counter() - t0
 
 
-REPORT_IMPORTS = ("import main, experiments.analyze, analysis.helmsman.trial, "
-                  "analysis.helmsman.figures, matplotlib.backends.backend_agg")
+REPORT_IMPORTS = ("import shiphandling.main, shiphandling.experiments.analyze, "
+                  "shiphandling.analysis.helmsman.trial, shiphandling.analysis.helmsman.figures, "
+                  "matplotlib.backends.backend_agg")
 """What ``analyze --report`` of a course study imports before it can analyse or draw."""
 
 
@@ -55,7 +56,7 @@ def drawing_floor(study: Path, report_dir: Path) -> tuple[float, float, float, i
     after its first save (module docstring)."""
     from matplotlib.figure import Figure
 
-    from experiments.analyze import analyze_paths
+    from shiphandling.experiments.analyze import analyze_paths
 
     analyze_paths([study], catalogue=False, workers=1)              # warm-up
     c0 = time.process_time()

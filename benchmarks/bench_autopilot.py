@@ -8,10 +8,10 @@ import time
 import control
 import numpy as np
 
-from analysis.autopilot.power_loss import frequency_grid, power_loss, weights_for_ship
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from sim.disturbance import yaw_disturbance_spectrum
+from shiphandling.analysis.autopilot.power_loss import frequency_grid, power_loss, weights_for_ship
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.disturbance import yaw_disturbance_spectrum
 
 
 def control_point(Kp, TD, ship, grid, w):

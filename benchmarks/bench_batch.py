@@ -17,15 +17,15 @@ import time
 from pathlib import Path
 
 from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
-from experiments.batch import (
+from shiphandling.experiments.batch import (
     SINGLE_THREAD_ENV,
     batch_specs,
     participant_ids,
     run_batch,
     run_scores,
 )
-from experiments.lifecycle import run_trial
-from experiments.protocol import load_protocol
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.protocol import load_protocol
 
 
 def timed(fn):

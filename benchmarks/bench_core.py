@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from shipdata.ships import load_ship
-from sim.core import BatchSimulation, Simulation, model_params
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.core import BatchSimulation, Simulation, model_params
 
 DT, N_STEPS = 0.05, 12_000
 KP, TD = 2.0, 20.0

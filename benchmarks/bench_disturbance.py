@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from sim.disturbance import random_phase_series, yaw_disturbance_spectrum
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.disturbance import random_phase_series, yaw_disturbance_spectrum
 
 DURATION, DT = 1200.0, 0.05
 

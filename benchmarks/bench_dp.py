@@ -20,10 +20,10 @@ import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 
 from benchmarks.common import DP_PROTOCOL  # noqa: E402
-from experiments.lifecycle import run_trial  # noqa: E402
-from experiments.protocol import load_protocol  # noqa: E402
-from ui.clock import FrameClock  # noqa: E402
-from ui.station import INPUT_GUARD_S, State, Station  # noqa: E402
+from shiphandling.experiments.lifecycle import run_trial  # noqa: E402
+from shiphandling.experiments.protocol import load_protocol  # noqa: E402
+from shiphandling.ui.clock import FrameClock  # noqa: E402
+from shiphandling.ui.station import INPUT_GUARD_S, State, Station  # noqa: E402
 
 FRAMES = 3000
 
@@ -102,7 +102,7 @@ def headless(allocator: str, n: int = 3, duration: float = 300.0) -> float:
 
 def allocation_us(allocator: str, taus: np.ndarray) -> float:
     """Microseconds per allocate() of the trial's allocator on recorded commands."""
-    from specs.dp import allocator_for
+    from shiphandling.specs.dp import allocator_for
 
     with tempfile.TemporaryDirectory() as tmp:
         spec = study(tmp, allocator, 60.0).trials_for("B1")[0]

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.lifecycle import run_trial
-from experiments.limits.runner import cell_spec
-from experiments.limits.study import LimitsSpec, build_cells, run_limits, sample_indices
-from shipdata.seas import load_sea
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.limits.runner import cell_spec
+from shiphandling.experiments.limits.study import LimitsSpec, build_cells, run_limits, sample_indices
+from shiphandling.shipdata.seas import load_sea
 
 
 def main():

@@ -7,9 +7,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from experiments.adhoc import single_trial_spec
-from experiments.lifecycle import run_trial
-from experiments.nmea import settings_from
+from shiphandling.experiments.adhoc import single_trial_spec
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.nmea import settings_from
 
 
 def _time(nmea, tmp: Path, label: str) -> float:

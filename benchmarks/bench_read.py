@@ -19,7 +19,7 @@ REPEAT = 5
 _PROBE = r"""
 import gc, json, os, resource, sys, time
 import pandas as pd
-from experiments.trial_log import read_trial
+from shiphandling.experiments.trial_log import read_trial
 which, folder = sys.argv[1], sys.argv[2]
 
 def read():
@@ -51,9 +51,9 @@ def probe(which: str, folder: Path) -> dict:
 
 
 def main():
-    from experiments.batch import batch_specs
-    from experiments.lifecycle import run_trial
-    from experiments.protocol import load_protocol
+    from shiphandling.experiments.batch import batch_specs
+    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.protocol import load_protocol
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

@@ -6,10 +6,10 @@ import time
 import numpy as np
 from scipy.optimize import brentq
 
-from analysis.autopilot.weather_adjust_loss import df_deadband, oscillation_grid
-from shipdata.ships import load_ship
-from sim.frequency import plant_phase, plant_response
-from sim.units import DEG
+from shiphandling.analysis.autopilot.weather_adjust_loss import df_deadband, oscillation_grid
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.frequency import plant_phase, plant_response
+from shiphandling.sim.units import DEG
 
 
 def point(Kp, TD, ship):

@@ -21,9 +21,9 @@ import numpy as np
 import pygame
 
 from benchmarks.common import DP_PROTOCOL, ONE_TRIAL_PROTOCOL
-from experiments.protocol import load_protocol
-from ui.clock import FrameClock
-from ui.station import INPUT_GUARD_S, State, Station
+from shiphandling.experiments.protocol import load_protocol
+from shiphandling.ui.clock import FrameClock
+from shiphandling.ui.station import INPUT_GUARD_S, State, Station
 
 
 def _script(keys):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sim.dp.allocation import ALLOCATORS
+from shiphandling.sim.dp.allocation import ALLOCATORS
 
 from .common import _print_json, number
 
@@ -10,8 +10,8 @@ from .common import _print_json, number
 def _layout(args):
     import math
 
-    from shipdata.dp import load_layout
-    from sim.dp.thrusters import LayoutError
+    from shiphandling.shipdata.dp import load_layout
+    from shiphandling.sim.dp.thrusters import LayoutError
 
     layout = load_layout(args.layout)
     if getattr(args, "theta_max", None) is not None:
@@ -59,7 +59,7 @@ def _taus(args):
 
 
 def cmd_allocation_solve(args) -> int:
-    from sim.dp.allocation import make_allocator
+    from shiphandling.sim.dp.allocation import make_allocator
 
     layout = _layout(args)
     alloc = make_allocator(args.method, layout)
@@ -74,14 +74,14 @@ def cmd_allocation_solve(args) -> int:
 
 
 def cmd_allocation_compare(args) -> int:
-    from analysis.allocation.study import compare_allocators
-    from shipdata.dp import load_layout
+    from shiphandling.analysis.allocation.study import compare_allocators
+    from shiphandling.shipdata.dp import load_layout
 
     rows = compare_allocators(load_layout(args.layout), args.slew_rate)
     if args.plot:
         from pathlib import Path
 
-        from analysis.allocation.plots import plot_commands
+        from shiphandling.analysis.allocation.plots import plot_commands
 
         for r in rows:
             plot_commands(r["run"], Path(args.plot) / f"{r['method'].replace(' ', '_')}.png",
@@ -100,18 +100,18 @@ def cmd_allocation_compare(args) -> int:
 
 
 def cmd_allocation_regions(args) -> int:
-    from analysis.allocation.study import count_regions_by_sampling
-    from sim.dp.allocation import ExplicitAllocator
+    from shiphandling.analysis.allocation.study import count_regions_by_sampling
+    from shiphandling.sim.dp.allocation import ExplicitAllocator
 
     layout = _layout(args)
     alloc = ExplicitAllocator.build(layout)
     sampled = count_regions_by_sampling(layout, args.samples)
     if args.save:
-        from shipdata.dp import save_regions
+        from shiphandling.shipdata.dp import save_regions
 
         save_regions(alloc, args.save)
     if args.plot:
-        from analysis.allocation.plots import plot_regions
+        from shiphandling.analysis.allocation.plots import plot_regions
 
         plot_regions(alloc, args.plot, f"{layout.name}, theta_max {args.theta_max:g} deg")
     agree = sampled == set(alloc.active)

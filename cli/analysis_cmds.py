@@ -12,9 +12,9 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
     """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
     study summary. Exit 1 when a trial was skipped or its rows contradict its sidecar,
     2 when the catalogue could not be written."""
-    from analysis.helmsman.trial import AnalysisOptions
-    from experiments import kinds
-    from experiments.analyze import analyze_paths
+    from shiphandling.analysis.helmsman.trial import AnalysisOptions
+    from shiphandling.experiments import kinds
+    from shiphandling.experiments.analyze import analyze_paths
 
     res = analyze_paths(paths, report_dir=report, options=options or AnalysisOptions(),
                         quiet=quiet or as_json)
@@ -46,8 +46,8 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
 
 
 def cmd_analyze(args) -> int:
-    from analysis.helmsman.trial import AnalysisOptions
-    from analysis.report.plotting import set_figure_output
+    from shiphandling.analysis.helmsman.trial import AnalysisOptions
+    from shiphandling.analysis.report.plotting import set_figure_output
 
     set_figure_output(args.figure_format, args.dpi)
     options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
@@ -56,8 +56,8 @@ def cmd_analyze(args) -> int:
 
 
 def cmd_chart(args) -> int:
-    from analysis.helmsman.chart import difficulty_grid, plot_chart
-    from shipdata.ships import all_presets, load_ship
+    from shiphandling.analysis.helmsman.chart import difficulty_grid, plot_chart
+    from shiphandling.shipdata.ships import all_presets, load_ship
 
     grid = difficulty_grid(args.T2, args.T3, args.TE)
     ships = [s for s in all_presets() if s.name[0] in "AD"]
@@ -90,7 +90,7 @@ def register(sub) -> None:
                      "Fourier coefficients at a multisine's lines")
     est.add_argument("--segment-s", type=number(above=0, maximum=1e6, unit="s"), default=None,
                      metavar="S", help="Welch segment length, s (default: chosen from the "
-                     "trial length and the ship; see the README)")
+                     "trial length and the ship; see docs/analysis.md)")
     est.add_argument("--overlap", type=number(minimum=0, maximum=0.95), default=0.75,
                      help="Welch segment overlap, 0-0.95 (default 0.75)")
     est.add_argument("--prewhiten", action="store_true",

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import math
 
-from sim.weather_adjust import WEATHER_ADJUST_KINDS
+from shiphandling.sim.weather_adjust import WEATHER_ADJUST_KINDS
 
 from .common import _floats, _print_json, number
 
 
 def _condition(args):
-    from analysis.autopilot.studies import AutopilotCondition
-    from shipdata.seas import load_sea
-    from shipdata.ships import load_ship
+    from shiphandling.analysis.autopilot.studies import AutopilotCondition
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.shipdata.ships import load_ship
 
     return AutopilotCondition.build(load_ship(args.ship), load_sea(args.sea), args.hull,
                                     args.schedule, args.n_omega, wind=not args.no_wind)
@@ -21,14 +21,14 @@ def _condition(args):
 def cmd_autopilot_powerloss(args) -> int:
     import numpy as np
 
-    from analysis.autopilot.studies import no_wind_curves, power_loss_rows
+    from shiphandling.analysis.autopilot.studies import no_wind_curves, power_loss_rows
 
     cond = _condition(args)
     kps = _floats(args.kp, "--kp", maximum=100)
     tds = _floats(args.td, "--td", maximum=1000) if args.td else list(np.linspace(0, 80, 161))
     rows, curves = power_loss_rows(cond, kps, tds)
     if args.plot:
-        from analysis.autopilot.plots import plot_power_loss_curves
+        from shiphandling.analysis.autopilot.plots import plot_power_loss_curves
 
         w = cond.weights
         plot_power_loss_curves(curves, args.plot, f"{cond.title} (l = {w.l1:g}, {w.l2:g}, "
@@ -51,8 +51,8 @@ def cmd_autopilot_powerloss(args) -> int:
 
 
 def cmd_autopilot_map(args) -> int:
-    from analysis.autopilot.plots import plot_power_loss_map
-    from analysis.autopilot.studies import power_loss_map
+    from shiphandling.analysis.autopilot.plots import plot_power_loss_map
+    from shiphandling.analysis.autopilot.studies import power_loss_map
 
     cond = _condition(args)
     m = power_loss_map(cond, args.kp_max, args.td_max, args.n, args.weather_adjust, args.width)
@@ -71,7 +71,7 @@ def cmd_autopilot_map(args) -> int:
 def cmd_autopilot_oscillation(args) -> int:
     import math
 
-    from analysis.autopilot.studies import oscillation_rows
+    from shiphandling.analysis.autopilot.studies import oscillation_rows
 
     if not (math.isfinite(args.width) and args.width > 0):
         raise ValueError(f"--width must be > 0 deg, got {args.width!r}")
@@ -92,7 +92,7 @@ def cmd_autopilot_oscillation(args) -> int:
 
 
 def cmd_autopilot_pid(args) -> int:
-    from analysis.autopilot.pid import phase_lead
+    from shiphandling.analysis.autopilot.pid import phase_lead
 
     rows = [phase_lead(k).to_dict() for k in _floats(args.kcr, "--kcr")]
     if args.json:
@@ -125,14 +125,14 @@ def _f_values(text: str):
 def cmd_autopilot_sensitivity(args) -> int:
     from pathlib import Path
 
-    from analysis.autopilot.sensitivity import (
+    from shiphandling.analysis.autopilot.sensitivity import (
         SEED_J_PERCENT,
         SEED_MARGIN_DEG,
         calibration_table,
         sensitivity_rows,
     )
-    from shipdata.seas import load_sea
-    from shipdata.ships import load_ship
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.shipdata.ships import load_ship
 
     ships = [load_ship(s.strip()) for s in args.ships.split(",") if s.strip()]
     seas = [load_sea(s.strip()) for s in args.sea.split(",") if s.strip()]

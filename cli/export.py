@@ -8,7 +8,7 @@ __all__ = ["register"]
 
 
 def cmd_export(args) -> int:
-    from experiments.export import export_study
+    from shiphandling.experiments.export import export_study
 
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     samples = tuple(s.strip() for s in args.samples.split(",") if s.strip()) if args.samples else ()

@@ -10,7 +10,7 @@ _DEFAULT_ANGLE = {"zigzag": 10.0, "turning": 35.0, "spiral": 20.0, "pullout": 20
 
 
 def _run(kind: str, ship, args):
-    from sim import maneuvers
+    from shiphandling.sim import maneuvers
 
     angle = args.angle if args.angle is not None else _DEFAULT_ANGLE.get(kind)
     if kind == "zigzag":
@@ -49,11 +49,11 @@ def _print_table(rows) -> None:
 
 
 def cmd_maneuver(args) -> int:
-    from analysis.report.jsonsafe import json_safe
-    from shipdata.ships import all_presets, load_ship
+    from shiphandling.analysis.report.jsonsafe import json_safe
+    from shiphandling.shipdata.ships import all_presets, load_ship
 
     if args.kind == "all":
-        from analysis.maneuvering.table import maneuver_rows
+        from shiphandling.analysis.maneuvering.table import maneuver_rows
 
         rows = maneuver_rows(all_presets() if not args.ship else [load_ship(args.ship)])
         if args.json:
@@ -70,7 +70,7 @@ def cmd_maneuver(args) -> int:
     else:
         print(_line(result))
     if args.plot:
-        from analysis.maneuvering.figures import plot_maneuver
+        from shiphandling.analysis.maneuvering.figures import plot_maneuver
 
         print(f"plot: {plot_maneuver(result, args.plot)}")
     return 0

@@ -14,8 +14,8 @@ def cmd_monitor(args) -> int:
     if not study.is_dir():
         raise ValueError(f"no study folder {args.study!r}")
     if args.note is not None:
-        from experiments.follow import StudyFollower
-        from experiments.notes import add_note
+        from shiphandling.experiments.follow import StudyFollower
+        from shiphandling.experiments.notes import add_note
 
         follower = StudyFollower(study)
         cur = follower.poll()
@@ -28,13 +28,13 @@ def cmd_monitor(args) -> int:
 
     size = _size(args.size)
     if args.png or not _display_available():
-        from ui.monitor import render_png
+        from shiphandling.ui.monitor import render_png
 
         if not args.png:
             raise ValueError("no display: give --png FILE to render the monitor's view headless")
         print(f"monitor view: {render_png(study, args.png, size)}")
         return 0
-    from ui.monitor import run_monitor
+    from shiphandling.ui.monitor import run_monitor
 
     run_monitor(study, size, args.display, args.fullscreen)
     return 0

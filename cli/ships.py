@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from specs.identity import MAX_DT, MAX_DURATION_S, MAX_STEPS, MIN_DT
+from shiphandling.specs.identity import MAX_DT, MAX_DURATION_S, MAX_STEPS, MIN_DT
 
 from .common import _print_json, number
 
 
 def cmd_ships(args) -> int:
-    from analysis.ship_response import ship_summary
-    from shipdata.ships import all_presets, load_ship
+    from shiphandling.analysis.ship_response import ship_summary
+    from shiphandling.shipdata.ships import all_presets, load_ship
 
     ships = [load_ship(s) for s in args.ship] if args.ship else all_presets()
     rows = [ship_summary(s, band=args.band) for s in ships]
@@ -28,14 +28,14 @@ def cmd_ships(args) -> int:
 
 
 def cmd_disturbance(args) -> int:
-    from analysis.disturbance_summary import plot_disturbance, summarize_disturbance
-    from shipdata.seas import load_sea
-    from shipdata.ships import load_ship
+    from shiphandling.analysis.disturbance_summary import plot_disturbance, summarize_disturbance
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.shipdata.ships import load_ship
 
     ship, sea = load_ship(args.ship), load_sea(args.sea)
     if not args.duration > 0:
         raise ValueError(f"--duration must be > 0 s, got {args.duration!r}")
-    from sim.core import DEFAULT_DT
+    from shiphandling.sim.core import DEFAULT_DT
 
     dt = DEFAULT_DT if args.dt is None else args.dt
     if args.duration / dt > MAX_STEPS:

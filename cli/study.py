@@ -12,7 +12,7 @@ MAX_CELLS = 200_000
 
 
 def _styles(text: str) -> tuple[str, ...]:
-    from sim.human_operators import STYLES
+    from shiphandling.sim.human_operators import STYLES
 
     styles = tuple(s.strip() for s in text.split(",") if s.strip())
     bad = [s for s in styles if s not in STYLES]
@@ -31,10 +31,10 @@ def _positive_list(text: str, name: str) -> tuple[float, ...]:
 def cmd_limits(args) -> int:
     from pathlib import Path
 
-    from experiments.limits.runner import LossCriterion
-    from experiments.limits.study import LimitsSpec, run_limits
-    from shipdata.seas import load_sea
-    from shipdata.ships import load_ship
+    from shiphandling.experiments.limits.runner import LossCriterion
+    from shiphandling.experiments.limits.study import LimitsSpec, run_limits
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.shipdata.ships import load_ship
 
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise ValueError(f"--out {args.out} is a file; give a folder")

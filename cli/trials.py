@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import sys
 
-from sim.dp.allocation import ALLOCATORS
-from specs.identity import MAX_DURATION_S, MAX_PARTICIPANTS
-from specs.operators import OPERATOR_KINDS
+from shiphandling.sim.dp.allocation import ALLOCATORS
+from shiphandling.specs.identity import MAX_DURATION_S, MAX_PARTICIPANTS
+from shiphandling.specs.operators import OPERATOR_KINDS
 
 from .analysis_cmds import analyze_and_print
 from .common import CheckFailed, _print_json, number
@@ -34,7 +34,7 @@ def _nmea_options(p, speed_help: str | None) -> None:
 
 def _nmea_settings(args, fallback=None):
     """NMEA settings from the command line, else ``fallback`` (a protocol's [nmea])."""
-    from experiments.nmea import DEFAULT_ORIGIN, settings_from
+    from shiphandling.experiments.nmea import DEFAULT_ORIGIN, settings_from
 
     if not args.nmea:
         return fallback
@@ -64,9 +64,9 @@ def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
     (experiments.grouped), else one after another; a trial another process is writing is
     reported busy and the others go on (exit 1 at the end). With ``collect`` the results
     are appended there and nothing is printed."""
-    from experiments.batch import one_blas_thread
-    from experiments.grouped import GROUP_SIZE, iter_specs
-    from experiments.lifecycle import run_trial
+    from shiphandling.experiments.batch import one_blas_thread
+    from shiphandling.experiments.grouped import GROUP_SIZE, iter_specs
+    from shiphandling.experiments.lifecycle import run_trial
 
     if nmea is not None or speed > 0:      # rows go out as they are made: one by one
         done = ((i, run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea,
@@ -103,8 +103,8 @@ def _warn(lines) -> None:
 
 
 def cmd_simulate(args) -> int:
-    from experiments.batch import batch_specs
-    from experiments.protocol import load_protocol
+    from shiphandling.experiments.batch import batch_specs
+    from shiphandling.experiments.protocol import load_protocol
 
     if args.protocol and (args.ship or args.sea):
         raise ValueError("give either --protocol or --ship/--sea, not both")
@@ -112,7 +112,7 @@ def cmd_simulate(args) -> int:
         specs = batch_specs(load_protocol(args.protocol), [args.participant],
                             _operator_table(args), seed=args.seed)
     else:
-        from experiments.adhoc import single_trial_spec
+        from shiphandling.experiments.adhoc import single_trial_spec
 
         if not args.ship or not args.sea:
             raise ValueError("give --protocol FILE, or both --ship NAME and --sea NAME")
@@ -130,8 +130,8 @@ def cmd_simulate(args) -> int:
 
 def scores_and_print(specs, args) -> int:
     """``--scores-only``: the trials' scores without logs, into OUT/scores.csv."""
-    from experiments.batch import run_scores
-    from experiments.grouped import SCORE_GROUP_SIZE
+    from shiphandling.experiments.batch import run_scores
+    from shiphandling.experiments.grouped import SCORE_GROUP_SIZE
 
     rows, path, previous = run_scores(
         specs, args.out, workers=getattr(args, "workers", 1), scheduler=getattr(args, "scheduler", None),
@@ -151,12 +151,12 @@ def scores_and_print(specs, args) -> int:
 
 
 def cmd_replay(args) -> int:
-    from experiments.replay import replay_log
+    from shiphandling.experiments.replay import replay_log
 
     nmea = _nmea_settings(args)
     if nmea is not None:
-        from experiments.nmea import stream_log
-        from experiments.trial_log import read_trial
+        from shiphandling.experiments.nmea import stream_log
+        from shiphandling.experiments.trial_log import read_trial
 
         report = stream_log(read_trial(args.logdir), nmea, args.speed)
         _print_nmea({"nmea": report})
@@ -188,15 +188,15 @@ def cmd_replay(args) -> int:
 def _ship(ref):
     if ref is None:
         return None
-    from shipdata.ships import load_ship
+    from shiphandling.shipdata.ships import load_ship
 
     return load_ship(ref)
 
 
 def cmd_batch(args) -> int:
-    from experiments.batch import batch_specs, participant_ids, run_batch
-    from experiments.grouped import GROUP_SIZE
-    from experiments.protocol import load_protocol
+    from shiphandling.experiments.batch import batch_specs, participant_ids, run_batch
+    from shiphandling.experiments.grouped import GROUP_SIZE
+    from shiphandling.experiments.protocol import load_protocol
 
     study = load_protocol(args.protocol)
     specs = batch_specs(study, participant_ids(args.participants), _operator_table(args),
@@ -222,7 +222,7 @@ def cmd_batch(args) -> int:
 
 
 def cmd_trials_list(args) -> int:
-    from experiments.catalogue import listing
+    from shiphandling.experiments.catalogue import listing
 
     problems, df, cols = listing(args.study, reconcile=args.reconcile)
     for p in problems:
@@ -230,7 +230,7 @@ def cmd_trials_list(args) -> int:
     if args.json:
         from pathlib import Path
 
-        from experiments.provenance import environment_of
+        from shiphandling.experiments.provenance import environment_of
 
         shown = df[cols + ["key"]]
         rows = shown.astype(object).where(shown.notna(), None).to_dict(orient="records")
@@ -247,7 +247,7 @@ def cmd_trials_list(args) -> int:
 
 def cmd_trials_reindex(args) -> int:
     """Rebuild a study's catalogue from its logs (moving a damaged file aside)."""
-    from experiments.catalogue import rebuild
+    from shiphandling.experiments.catalogue import rebuild
 
     r = rebuild(args.study)
     if args.json:
@@ -265,7 +265,7 @@ def cmd_trials_reindex(args) -> int:
 
 
 def _grouping_options(p) -> None:
-    from experiments.group_size import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
+    from shiphandling.experiments.group_size import GROUP_SIZE, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
 
     p.add_argument("--group-size", type=number(int, minimum=1, maximum=MAX_GROUP_SIZE),
                    default=None, metavar="N",
@@ -320,14 +320,14 @@ def run_station(protocol, participant, out, size="1280x800", fullscreen=False, d
     """Open the pygame station on a protocol (the `trial` command and `run` with a display)."""
     from pathlib import Path
 
-    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+    from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, load_protocol
 
     axes = _axes(dp_axes) if dp_axes else None
     study = load_protocol(protocol or DEFAULT_PROTOCOL())
     if not _display_available():
         raise ValueError("no display: the helm station needs a screen (use `main.py run "
                          "--headless` or `simulate` for virtual trials)")
-    from ui.station import run_session
+    from shiphandling.ui.station import run_session
 
     results = run_session(study, Path(out or f"runs/{study.name}"), participant=participant,
                           size=_size(size), fullscreen=fullscreen, device=device,
@@ -344,12 +344,12 @@ def cmd_trial(args) -> int:
     if args.screenshots:
         import os
 
-        from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+        from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, load_protocol
 
         study = load_protocol(args.protocol or DEFAULT_PROTOCOL())
         if not _display_available():
             os.environ["SDL_VIDEODRIVER"] = "dummy"
-        from ui.screenshots import render_screens
+        from shiphandling.ui.screenshots import render_screens
 
         paths = render_screens(study, args.screenshots)
         print(f"{len(paths)} screenshots in {args.screenshots}")
@@ -361,8 +361,8 @@ def cmd_trial(args) -> int:
 
 def cmd_run(args) -> int:
     """The main job: the default protocol, at the station or headless."""
-    from experiments.batch import batch_specs
-    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+    from shiphandling.experiments.batch import batch_specs
+    from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, load_protocol
 
     if _display_available() and not args.headless:
         print("display found: opening the helm station with the default protocol "
@@ -374,8 +374,8 @@ def cmd_run(args) -> int:
     from pathlib import Path
 
     if args.json:
-        from analysis.helmsman.trial import AnalysisOptions
-        from experiments.analyze import analyze_paths
+        from shiphandling.analysis.helmsman.trial import AnalysisOptions
+        from shiphandling.experiments.analyze import analyze_paths
 
         trials: list = []
         rc = simulate_and_print(specs, args.out, True, args.rerun_changed, args.wait,

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import math
 
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from specs.course import TrialSpec
-from specs.operators import operator_from_table
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.specs.course import TrialSpec
+from shiphandling.specs.operators import operator_from_table
 
 __all__ = ["single_trial_spec"]
 

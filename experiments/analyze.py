@@ -10,8 +10,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from analysis.helmsman.trial import AnalysisOptions
-from analysis.report.study_page import write_study_page
+from shiphandling.analysis.helmsman.trial import AnalysisOptions
+from shiphandling.analysis.report.study_page import write_study_page
 
 from . import kinds
 from .attempts import is_attempt
@@ -190,7 +190,7 @@ _FORKED: tuple = ()
 
 
 def _forked_worker() -> None:
-    from analysis.report.plotting import forget_inherited_figures
+    from shiphandling.analysis.report.plotting import forget_inherited_figures
 
     init_worker()
     forget_inherited_figures()

@@ -22,7 +22,7 @@ from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
-from specs.identity import MAX_PARTICIPANTS
+from shiphandling.specs.identity import MAX_PARTICIPANTS
 
 from . import kinds
 from .checks import ProtocolError
@@ -37,7 +37,7 @@ from .grouped import (
 )
 from .progress import Progress
 from .protocol import Study
-from .workers import init_worker, stop_workers
+from .workers import init_worker, stop_workers, worker_task
 
 __all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dicts", "SINGLE_THREAD_ENV",
            "MAX_PARTICIPANTS", "check_operators", "one_blas_thread", "run_scores",
@@ -196,7 +196,8 @@ def _execute(fn, dicts: list[dict], runs_for, workers: int, scheduler, done, los
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=init_worker)
         try:
             with _env(SINGLE_THREAD_ENV):    # workers are spawned by submit: inside
-                futs = {pool.submit(fn, payload(run)): run for run in runs_for(workers)}
+                futs = {pool.submit(worker_task, fn, payload(run)): run
+                        for run in runs_for(workers)}
             for f in as_completed(futs):
                 done(futs[f], f.result())
         except BaseException:

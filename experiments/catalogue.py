@@ -147,7 +147,14 @@ class Catalogue:
             self._db.execute(sql, params)
             self._db.execute("COMMIT")
         except BaseException:
-            self._db.execute("ROLLBACK")
+            # a Ctrl-C or SIGTERM may land before BEGIN took or after COMMIT: a ROLLBACK
+            # then fails, and its error must not replace the interrupt (it was swallowed
+            # as a catalogue warning, and the trial went on)
+            if self._db.in_transaction:
+                try:
+                    self._db.execute("ROLLBACK")
+                except sqlite3.Error:
+                    pass
             raise
 
     def _guard(self, fn, *args):

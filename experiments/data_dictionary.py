@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["UNIT_SUFFIXES", "unit_of", "describe", "field", "table_schema", "MISSING_VALUES"]
+__all__ = ["UNIT_SUFFIXES", "unit_of", "describe", "field", "table_schema", "MISSING_VALUES",
+           "dictionary_markdown"]
 
 UNIT_SUFFIXES = (("_radps", "rad/s"), ("_degps", "deg/s"), ("_degpm", "deg/min"),
-                 ("_deg", "deg"), ("_rad", "rad"), ("_mps", "m/s"), ("_Nm", "N m"), ("_N", "N"),
+                 ("_deg", "deg"), ("_rad_s", "rad/s"), ("_rad", "rad"), ("_mps", "m/s"), ("_Nm", "N m"), ("_N", "N"),
                  ("_m", "m"), ("_s", "s"), ("_utc", "ISO 8601 UTC"), ("_percent", "%"))
 MISSING_VALUES = ["", "nan", "NaN"]
 """How a missing number is written (Python's repr of NaN is ``nan``)."""
@@ -158,3 +159,29 @@ def study_types(frame_dtypes: dict[str, str]) -> dict[str, str]:
         out[c] = _SQL_TYPES.get(t, "integer" if t.startswith("int") else
                                 "number" if t.startswith("float") else "string")
     return out
+
+
+def _md_rows(names) -> list[str]:
+    return [f"| `{n}` | {unit_of(n) or '-'} | {describe(n).replace('|', chr(92) + '|')} |"
+            for n in names]
+
+
+def dictionary_markdown() -> str:
+    """The data dictionary as a Markdown page (the docs build writes it as
+    ``reference/data-dictionary.md``): every log column and every study-table column,
+    with the unit its name carries and its description."""
+    head = ["| column | unit | description |", "| --- | --- | --- |"]
+    thr = [f"thr1_{k}" for k in _THRUSTER]
+    return "\n".join([
+        "# Data dictionary", "",
+        "Generated from `experiments/data_dictionary.py` when the documentation is built. "
+        "Units come from the column name's suffix: "
+        + ", ".join(f"`{s}` {u}" for s, u in UNIT_SUFFIXES) + ". "
+        "A missing number is written as an empty field or `nan`.", "",
+        "## Trial logs (`samples.csv`)", "",
+        "Course-keeping and DP logs share `t_s`, `event` and `wall_s`; each kind's columns are "
+        "listed in its sidecar's `columns`.", "", *head, *_md_rows(_SAMPLES), "",
+        "DP logs have one group of columns per thruster, `thr<i>_...` (shown for thruster 1):",
+        "", *head, *_md_rows(thr), "",
+        "## Study table (`trials.csv`, the catalogue, the export)", "",
+        *head, *_md_rows(_STUDY), ""])

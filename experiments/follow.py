@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.helmsman.trial import AnalysisOptions
+from shiphandling.analysis.helmsman.trial import AnalysisOptions
 
 from . import kinds
 from .catalogue import trial_folders

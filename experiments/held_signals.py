@@ -21,14 +21,50 @@ import signal
 import threading
 from contextlib import contextmanager
 
-__all__ = ["held_signals"]
+__all__ = ["held_signals", "Terminated", "terminate_as_interrupt"]
 
-_HELD = (signal.SIGINT, signal.SIGTERM)
+_ENDING = (signal.SIGTERM, signal.SIGHUP)
+"""Signals that end a command like Ctrl-C does (SIGHUP: what a dropped ssh session sends)."""
+_HELD = (signal.SIGINT, *_ENDING)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the process is, so that it ends exactly as Ctrl-C
+    does (a trial in progress is finalised ``aborted``, workers are stopped); the command
+    line then exits with 128 + the signal number (143, 129)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+@contextmanager
+def terminate_as_interrupt():
+    """In the block, SIGTERM and SIGHUP raise :class:`Terminated` (main thread only;
+    the handlers before are restored after)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = {s: signal.getsignal(s) for s in _ENDING}
+    for s in _ENDING:
+        signal.signal(s, _raise_terminated)
+    try:
+        yield
+    finally:
+        _restore(before)
 
 
 @contextmanager
 def held_signals():
-    """Hold SIGINT and SIGTERM in the block (saying so on stderr at the first Ctrl-C);
+    """Hold SIGINT, SIGTERM and SIGHUP in the block (saying so on stderr at the first Ctrl-C);
     deliver the first one caught at its end."""
     if threading.current_thread() is not threading.main_thread():
         yield

@@ -69,7 +69,7 @@ def virtual_operator(spec):
 
 def spec_fingerprint(spec, version: str | None = None) -> str:
     """The fingerprint of a typed spec (specs.identity.fingerprint)."""
-    from specs.identity import fingerprint
+    from shiphandling.specs.identity import fingerprint
 
     return fingerprint(spec.to_dict(), software_version() if version is None else version)
 
@@ -276,7 +276,12 @@ class TrialLifecycle:
             session.writer.background = background
         session.open()
         if index:
-            self.index_running(session)
+            try:
+                self.index_running(session)
+            except BaseException as exc:     # interrupted between opening and indexing
+                session.finish("aborted", error=f"{type(exc).__name__}: {exc}")
+                self._index(session.folder, session.writer.meta if session.writer else None)
+                raise
         return session
 
     def index_running(self, session) -> None:

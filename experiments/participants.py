@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from specs.identity import folder_part
+from shiphandling.specs.identity import folder_part
 
 from .trial_log import utc_now, write_json_atomic
 

@@ -51,9 +51,9 @@ from pathlib import Path
 
 import numpy as np
 
-from shipdata.toml_files import read_toml
-from sim.core import DEFAULT_DT
-from specs.identity import MAX_DT, MIN_DT, SpecError, check_participant
+from shiphandling.shipdata.toml_files import read_toml
+from shiphandling.sim.core import DEFAULT_DT
+from shiphandling.specs.identity import MAX_DT, MIN_DT, SpecError, check_participant
 
 from . import kinds
 from .checks import ProtocolError, boolean, check_timing, number, require_name, unknown_keys
@@ -65,7 +65,7 @@ __all__ = ["ProtocolError", "Study", "load_protocol", "DEFAULT_PROTOCOL", "parti
 
 def DEFAULT_PROTOCOL() -> Path:  # noqa: N802 - a path, resolved lazily
     """The shipped default protocol (what ``make run`` uses)."""
-    return Path(str(resources.files("experiments") / "data" / "default_protocol.toml"))
+    return Path(str(resources.files("shiphandling.experiments") / "data" / "default_protocol.toml"))
 
 
 STUDY_KEYS = {"name", "description", "instructions", "dt", "order_seed"}

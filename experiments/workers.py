@@ -25,7 +25,7 @@ import sys
 import threading
 import time
 
-__all__ = ["init_worker", "stop_workers", "PARENT_POLL_S"]
+__all__ = ["init_worker", "stop_workers", "worker_task", "PARENT_POLL_S"]
 
 PARENT_POLL_S = 0.5
 _PR_SET_PDEATHSIG = 1
@@ -59,8 +59,29 @@ def _die_with_parent() -> None:
     threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
 
 
+_stopping = False
+"""Set by the first SIGTERM: the worker finishes what it was doing (its trial ends
+``aborted``) and then takes no more work."""
+
+
 def _terminate(signum, frame):
+    global _stopping
+    _stopping = True
     raise SystemExit(128 + signum)
+
+
+def worker_task(fn, *args):
+    """Run ``fn(*args)`` in a worker, unless a SIGTERM has come: the pool catches the
+    SystemExit of an aborted task and would hand the worker its next queued task (a
+    trial opened after the stop, then killed and left incomplete). A stopping worker
+    exits instead, before starting anything and after the task it was in."""
+    if _stopping:
+        os._exit(128 + signal.SIGTERM)
+    try:
+        return fn(*args)
+    finally:
+        if _stopping:
+            os._exit(128 + signal.SIGTERM)
 
 
 def init_worker() -> None:
@@ -68,6 +89,7 @@ def init_worker() -> None:
     spawn or fork, whose OS parent is the process that started them."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)    # the parent handles it and stops us
     signal.signal(signal.SIGTERM, _terminate)
 
 

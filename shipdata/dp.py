@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.dp.allocation import ExplicitAllocator, make_allocator
-from sim.dp.thrusters import LayoutError, ThrusterLayout, thruster_from_table
-from sim.dp.vessel import Environment, VesselError, VesselParams
+from shiphandling.sim.dp.allocation import ExplicitAllocator, make_allocator
+from shiphandling.sim.dp.thrusters import LayoutError, ThrusterLayout, thruster_from_table
+from shiphandling.sim.dp.vessel import Environment, VesselError, VesselParams
 
 from .toml_files import FILES, read_toml, resolve, tables_of
 

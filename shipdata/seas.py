@@ -14,9 +14,9 @@ import csv
 from functools import lru_cache
 from pathlib import Path
 
-from sim.sea import SeaState, SeaStateError
-from sim.sea_spectra import SpectrumError, TabulatedRAO
-from sim.units import DEG
+from shiphandling.sim.sea import SeaState, SeaStateError
+from shiphandling.sim.sea_spectra import SpectrumError, TabulatedRAO
+from shiphandling.sim.units import DEG
 
 from .toml_files import FILES, resolve, tables_of
 

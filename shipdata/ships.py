@@ -16,8 +16,8 @@ import math
 from functools import lru_cache
 from pathlib import Path
 
-from sim.ship import ShipParamError, ShipParams, alpha_from_loop_width
-from sim.units import DEG
+from shiphandling.sim.ship import ShipParamError, ShipParams, alpha_from_loop_width
+from shiphandling.sim.units import DEG
 
 from .toml_files import FILES, read_toml, resolve, tables_of
 

@@ -18,18 +18,18 @@ from functools import lru_cache
 
 import numpy as np
 
-from sim.core import DEFAULT_DT
-from sim.disturbance import (
+from shiphandling.sim.core import DEFAULT_DT
+from shiphandling.sim.disturbance import (
     MultisineDesign,
     design_multisine,
     multisine_series,
     random_phase_series,
     yaw_disturbance_spectrum,
 )
-from sim.operator_params import McRuerParams, OperatorParams
-from sim.sea import SeaState
-from sim.ship import ShipParams
-from sim.units import DEG
+from shiphandling.sim.operator_params import McRuerParams, OperatorParams
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
 
 from .identity import SpecError, TrialIdentity
 from .operators import operator_from_dict

@@ -15,12 +15,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from sim.core import DEFAULT_DT
-from sim.dp.allocation import check_allocator, make_allocator
-from sim.dp.controller import DPControllerParams
-from sim.dp.thrusters import ThrusterLayout
-from sim.dp.vessel import Environment, VesselParams, current_series, wind_gust_series
-from sim.units import DEG
+from shiphandling.sim.core import DEFAULT_DT
+from shiphandling.sim.dp.allocation import check_allocator, make_allocator
+from shiphandling.sim.dp.controller import DPControllerParams
+from shiphandling.sim.dp.thrusters import ThrusterLayout
+from shiphandling.sim.dp.vessel import Environment, VesselParams, current_series, wind_gust_series
+from shiphandling.sim.units import DEG
 
 from .identity import TrialIdentity
 from .operators import dp_operator_from_table

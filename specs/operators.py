@@ -22,10 +22,10 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-from sim.controllers import ControllerError
-from sim.dp.controller import DPControllerParams
-from sim.operator_params import OPERATOR_PARAMS, OperatorParams
-from sim.units import DEG
+from shiphandling.sim.controllers import ControllerError
+from shiphandling.sim.dp.controller import DPControllerParams
+from shiphandling.sim.operator_params import OPERATOR_PARAMS, OperatorParams
+from shiphandling.sim.units import DEG
 
 __all__ = ["operator_from_table", "operator_from_dict", "dp_operator_from_table",
            "OperatorError", "OPERATOR_KINDS", "VIRTUAL_KEYS", "VIRTUAL_DP_KEYS"]

@@ -1,13 +1,13 @@
 """Synthetic closed-loop trials with a known virtual helmsman, for analysis tests."""
 import numpy as np
 
-from experiments.lifecycle import run_trial, virtual_operator
-from experiments.trial_log import read_trial
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from sim.units import DEG
-from specs.course import TrialSpec
-from specs.operators import operator_from_table
+from shiphandling.experiments.lifecycle import run_trial, virtual_operator
+from shiphandling.experiments.trial_log import read_trial
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.units import DEG
+from shiphandling.specs.course import TrialSpec
+from shiphandling.specs.operators import operator_from_table
 
 
 def synthetic_trial(tmp, ship="A10-10", sea="heavy", seed=0, remnant_deg=0.0, duration=600.0,

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from scipy.signal import cont2discrete, tf2ss
 
-from sim.units import DEG
+from shiphandling.sim.units import DEG
 
 
 class LinearHelmsman:
@@ -102,7 +102,7 @@ class NonlinearHelmsman(LinearHelmsman):
 def operator_for(name: str, ship, remnant_deg: float = 0.0) -> LinearHelmsman:
     """``mcruer``, ``pid`` or ``nonlinear`` with the gains the project's McRuer operator
     would tune for ``ship`` (crossover at omega_theta_c, 30 deg margin)."""
-    from sim.operator_params import McRuerParams
+    from shiphandling.sim.operator_params import McRuerParams
 
     m = McRuerParams().build(ship)
     kw = {"remnant_rms": remnant_deg * DEG}
@@ -122,13 +122,13 @@ def simulate(args) -> dict:
     duration_s, seed, remnant_deg, sea)."""
     import tempfile
 
-    from analysis.helmsman.trial import analyze_trial
-    from experiments.lifecycle import run_trial
-    from experiments.trial_log import read_trial
-    from shipdata.seas import load_sea
-    from shipdata.ships import load_ship
-    from specs.course import TrialSpec
-    from specs.operators import operator_from_table
+    from shiphandling.analysis.helmsman.trial import analyze_trial
+    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.trial_log import read_trial
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.shipdata.ships import load_ship
+    from shiphandling.specs.course import TrialSpec
+    from shiphandling.specs.operators import operator_from_table
 
     name, ship_name, duration, seed, remnant_deg, sea = args
     ship = load_ship(ship_name)

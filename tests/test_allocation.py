@@ -7,22 +7,22 @@ import numpy as np
 import pytest
 from helpers import run_cli
 
-from analysis.allocation.study import (
+from shiphandling.analysis.allocation.study import (
     command_series,
     count_regions_by_sampling,
     follow_rate_limited,
     run_method,
 )
-from shipdata.dp import allocator_with_cache, load_layout, load_regions, save_regions
-from sim.dp.allocation import (
+from shiphandling.shipdata.dp import allocator_with_cache, load_layout, load_regions, save_regions
+from shiphandling.sim.dp.allocation import (
     AllocationError,
     ConventionalAllocator,
     ExplicitAllocator,
     QPAllocator,
     make_allocator,
 )
-from sim.dp.thrusters import LayoutError, Thruster, ThrusterLayout
-from sim.units import DEG
+from shiphandling.sim.dp.thrusters import LayoutError, Thruster, ThrusterLayout
+from shiphandling.sim.units import DEG
 
 
 def layouts():

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from helpers import run_cli
 
-from analysis.autopilot.check_time_domain import simulate_mean_squares
-from analysis.autopilot.pid import bech_pid, derivative_phase, phase_lead
-from analysis.autopilot.power_loss import (
+from shiphandling.analysis.autopilot.check_time_domain import simulate_mean_squares
+from shiphandling.analysis.autopilot.pid import bech_pid, derivative_phase, phase_lead
+from shiphandling.analysis.autopilot.power_loss import (
     Weights,
     WeightsError,
     closed_loop,
@@ -19,17 +19,17 @@ from analysis.autopilot.power_loss import (
     power_loss,
     weights_for_ship,
 )
-from analysis.autopilot.stability import (
+from shiphandling.analysis.autopilot.stability import (
     closed_loop_poles,
     hurwitz_margin,
     hurwitz_stable,
     margin_map,
     td_boundary,
 )
-from analysis.ship_response import plant_tf
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from sim.disturbance import yaw_disturbance_spectrum
+from shiphandling.analysis.ship_response import plant_tf
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.disturbance import yaw_disturbance_spectrum
 
 TABLE_4_3 = {1: (0, 0), 2: (19.5, 18.4), 3: (30.0, 26.6), 4: (36.9, 31.0), 5: (41.8, 33.7),
              6: (45.6, 35.5), 7: (48.6, 36.9), 8: (51.1, 37.9)}

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from helpers import run_cli
 
-from analysis.autopilot.sensitivity import SEED_MARGIN_DEG, sensitivity_rows
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
+from shiphandling.analysis.autopilot.sensitivity import SEED_MARGIN_DEG, sensitivity_rows
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
 
 E_SHIPS = ("E5-10", "E10-10", "E25-10", "E50-10")
 

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from helpers import run_cli, write_protocol
 
-from experiments import kinds
-from experiments.batch import batch_specs, one_blas_thread, participant_ids, run_batch
-from experiments.grouped import plan, run_specs, score_specs
-from experiments.lifecycle import SpecChanged, run_trial
-from experiments.locks import TrialLock
-from experiments.protocol import load_protocol
-from experiments.trial_log import (
+from shiphandling.experiments import kinds
+from shiphandling.experiments.batch import batch_specs, one_blas_thread, participant_ids, run_batch
+from shiphandling.experiments.grouped import plan, run_specs, score_specs
+from shiphandling.experiments.lifecycle import SpecChanged, run_trial
+from shiphandling.experiments.locks import TrialLock
+from shiphandling.experiments.protocol import load_protocol
+from shiphandling.experiments.trial_log import (
     SAMPLES,
     SIDECAR,
     _fmt,
@@ -69,10 +69,16 @@ def _same_logs(a: Path, b: Path, specs) -> None:
         fa, fb = a / s.key, b / s.key
         assert (fa / SAMPLES).read_bytes() == (fb / SAMPLES).read_bytes(), s.key
         ma, mb = (json.loads((f / SIDECAR).read_text()) for f in (fa, fb))
+        envs = []
         for m in (ma, mb):
             for k in _VOLATILE:
                 m.pop(k)
+            env = m.pop("environment")    # a worker runs BLAS on one thread: say so, but
+            for lib in env["blas"]:       # the libraries and versions are the same
+                lib.pop("num_threads")
+            envs.append(env)
         assert ma == mb, s.key
+        assert envs[0] == envs[1], s.key
 
 
 @pytest.mark.parametrize("name", list(HELMSMEN))
@@ -252,7 +258,7 @@ def test_groups_of_long_trials_are_bounded_in_memory(tmp_path):
     """A logged group holds at most LOG_STEP_BUDGET trial-steps until it is written:
     2-hour trials (144,000 steps) go 10 at a time, ten-minute ones 128; scores-only
     groups keep no histories and are not bounded so."""
-    from experiments.group_size import GROUP_SIZE, LOG_STEP_BUDGET
+    from shiphandling.experiments.group_size import GROUP_SIZE, LOG_STEP_BUDGET
 
     long = load_protocol(write_protocol(tmp_path / "p.toml", TRIALS.split("[[block.trial]]")[0]
                                         + "[[block.trial]]" + TRIALS.split("[[block.trial]]")[1],

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from shipdata.ships import all_presets, load_ship
-from sim.bounded_search import minimize_bounded
-from sim.frequency import phase_compensation, plant_phase
+from shiphandling.shipdata.ships import all_presets, load_ship
+from shiphandling.sim.bounded_search import minimize_bounded
+from shiphandling.sim.frequency import phase_compensation, plant_phase
 
 
 def _scipy(f, lo, hi, xatol):

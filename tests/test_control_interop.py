@@ -8,21 +8,21 @@ import control
 import numpy as np
 import pytest
 
-from analysis.control_interop import (
+from shiphandling.analysis.control_interop import (
     describing_function_frd,
     measured_loop_frd,
     nonlinear_ship,
     plant_tf,
     ship_tf,
 )
-from analysis.helmsman.trial import analyze_trial
-from experiments.adhoc import single_trial_spec
-from experiments.lifecycle import run_trial
-from experiments.trial_log import read_trial
-from shipdata.ships import load_ship
-from sim.core import Simulation
-from sim.frequency import plant_response
-from sim.units import DEG
+from shiphandling.analysis.helmsman.trial import analyze_trial
+from shiphandling.experiments.adhoc import single_trial_spec
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_log import read_trial
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.core import Simulation
+from shiphandling.sim.frequency import plant_response
+from shiphandling.sim.units import DEG
 
 
 def test_transfer_functions_are_named_and_equal_the_frequency_response():

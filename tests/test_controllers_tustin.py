@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete, tf2ss
 
-from sim.controllers import McRuerHelmsman, tustin_lead_lag
+from shiphandling.sim.controllers import McRuerHelmsman, tustin_lead_lag
 
 
 def _scipy(Kp, TL, TI, TN, dt):

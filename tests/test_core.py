@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.ship_response import plant_tf
-from shipdata.ships import load_ship
-from sim.core import BatchSimulation, Simulation
-from sim.units import DEG
+from shiphandling.analysis.ship_response import plant_tf
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.core import BatchSimulation, Simulation
+from shiphandling.sim.units import DEG
 
 
 def linear(ship):
@@ -109,7 +109,7 @@ def test_bad_dt_is_refused():
 def _reference_rk4(x, u, d, p, dt):
     """The textbook RK4 of sim.core.derivatives on tuples (the form the core had before
     it was written out): the steppers must give these bits."""
-    from sim.core import derivatives
+    from shiphandling.sim.core import derivatives
 
     k1 = derivatives(x, u, d, p)
     k2 = derivatives(tuple(a + 0.5 * dt * b for a, b in zip(x, k1)), u, d, p)
@@ -129,7 +129,7 @@ def test_both_steppers_give_the_reference_bits(dt):
     """Simulation.step (floats written out) and BatchSimulation.step (numpy in place, one
     ship and mixed ships) equal the textbook RK4 of the state equations to the bit,
     including signed zeros, through rudder-limit and rate-limit saturation."""
-    from sim.core import model_params
+    from shiphandling.sim.core import model_params
 
     ships = [load_ship(n) for n in ["E10-10", "D5-5", "A40-4", "S10-0"]]
     rng = np.random.default_rng(21)

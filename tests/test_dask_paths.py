@@ -8,9 +8,9 @@ import os
 import pytest
 from helpers import write_protocol
 
-from experiments.batch import batch_specs, participant_ids, run_batch
-from experiments.catalogue import trial_folders
-from experiments.protocol import load_protocol
+from shiphandling.experiments.batch import batch_specs, participant_ids, run_batch
+from shiphandling.experiments.catalogue import trial_folders
+from shiphandling.experiments.protocol import load_protocol
 
 
 @pytest.mark.slow

@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 from analysis_helpers import analysed, errors, synthetic_trial
 
-from analysis.helmsman.describing_function import (
+from shiphandling.analysis.helmsman.describing_function import (
     IdentificationError,
     estimate_describing_function,
     multisine_describing_function,
 )
-from analysis.helmsman.loop import crossover, loop_measures
-from analysis.ship_response import plant_tf
-from sim.disturbance import MultisineDesign
-from sim.frequency import plant_phase, plant_response
+from shiphandling.analysis.helmsman.loop import crossover, loop_measures
+from shiphandling.analysis.ship_response import plant_tf
+from shiphandling.sim.disturbance import MultisineDesign
+from shiphandling.sim.frequency import plant_phase, plant_response
 
 
 def test_fourier_method_on_a_multisine_trial_is_within_1db_10deg(tmp_path):
@@ -90,10 +90,10 @@ def test_confidence_band_covers_truth_90_percent_over_50_seeds(tmp_path):
 
 
 def test_replayed_log_gives_identical_results(tmp_path):
-    from analysis.helmsman.trial import analyze_trial
-    from experiments import kinds
-    from experiments.replay import replay_log
-    from experiments.trial_log import read_trial
+    from shiphandling.analysis.helmsman.trial import analyze_trial
+    from shiphandling.experiments import kinds
+    from shiphandling.experiments.replay import replay_log
+    from shiphandling.experiments.trial_log import read_trial
 
     log, _, spec = synthetic_trial(tmp_path / "a", remnant_deg=0.5)
     replay_log(log.folder, out_dir=tmp_path / "b")

@@ -2,18 +2,18 @@
 import numpy as np
 import pytest
 
-from analysis.helmsman.cross_spectra import compare_band_powers, psd
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from sim.disturbance import (
+from shiphandling.analysis.helmsman.cross_spectra import compare_band_powers, psd
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.disturbance import (
     design_multisine,
     multisine_series,
     random_phase_series,
     yaw_disturbance_spectrum,
 )
-from sim.sea import SeaStateError
-from sim.sea_spectra import SpectrumError, TabulatedRAO, default_yaw_rao
-from sim.units import DEG
+from shiphandling.sim.sea import SeaStateError
+from shiphandling.sim.sea_spectra import SpectrumError, TabulatedRAO, default_yaw_rao
+from shiphandling.sim.units import DEG
 
 CASES = [("E10-10", "standard"), ("E10-10", "standard-120"), ("A40-10", "heavy"),
          ("E50-25", "wind-only"), ("D5-10", "heavy")]

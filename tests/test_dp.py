@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from shipdata.dp import load_dp_layout, load_layout, load_weather
-from sim.dp.allocation import make_allocator
-from sim.dp.plant import run_dp
+from shiphandling.shipdata.dp import load_dp_layout, load_layout, load_weather
+from shiphandling.sim.dp.allocation import make_allocator
+from shiphandling.sim.dp.plant import run_dp
 
 LAYOUT = load_dp_layout("dp60")
 ENVS = {"calm": load_weather("calm"), "moderate": load_weather("moderate")}
@@ -56,7 +56,7 @@ def test_dp_run_is_deterministic():
 
 def test_current_variation_is_a_stationary_first_order_process():
     """Gauss-Markov current: the mean and rms as configured, autocorrelation exp(-lag/T)."""
-    from sim.dp.vessel import Environment, current_series
+    from shiphandling.sim.dp.vessel import Environment, current_series
 
     env = Environment(current_mps=0.3, current_variation_mps=0.05, current_time_s=30.0)
     rng = np.random.default_rng(3)

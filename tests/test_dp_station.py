@@ -11,11 +11,11 @@ import pygame  # noqa: E402
 import pytest  # noqa: E402
 from helpers import run_cli, write_protocol  # noqa: E402
 
-from experiments.protocol import load_protocol  # noqa: E402
-from experiments.trial_log import read_trial  # noqa: E402
-from ui.clock import FrameClock  # noqa: E402
-from ui.input.dp import DPHumanInput  # noqa: E402
-from ui.station import Station  # noqa: E402
+from shiphandling.experiments.protocol import load_protocol  # noqa: E402
+from shiphandling.experiments.trial_log import read_trial  # noqa: E402
+from shiphandling.ui.clock import FrameClock  # noqa: E402
+from shiphandling.ui.input.dp import DPHumanInput  # noqa: E402
+from shiphandling.ui.station import Station  # noqa: E402
 
 TRIAL = ('[[block.trial]]\nname = "hold"\nkind = "dp"\nallocator = "explicit"\nsector_deg = 60.0\n'
          'weather = "moderate"\nduration_s = 20.0\nrun_in_s = 2.0\ndevice = "joystick"\n'
@@ -124,7 +124,7 @@ def test_keyboard_levers_ramp_hold_and_zero():
 
 
 def test_dp_screenshots_render_every_screen(tmp_path):
-    from ui.screenshots import render_screens
+    from shiphandling.ui.screenshots import render_screens
 
     study = load_protocol(write_protocol(tmp_path / "p.toml", TRIAL))
     paths = render_screens(study, tmp_path / "shots", sizes=((1024, 768),))

@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 from helpers import run_cli, write_protocol
 
-from analysis.dp.trial import allocator_table, analyze_dp_trial, count_reversals
-from experiments import kinds
-from experiments.batch import batch_specs, participant_ids, run_batch
-from experiments.catalogue import Catalogue
-from experiments.kinds.dp.session import dp_columns
-from experiments.lifecycle import run_trial
-from experiments.protocol import ProtocolError, load_protocol
-from experiments.trial_log import SAMPLES, read_trial
-from shipdata.dp import LAYOUT_FILES, load_dp_layout, load_vessel, load_weather
-from sim.dp.allocation import make_allocator
-from sim.dp.plant import run_dp
+from shiphandling.analysis.dp.trial import allocator_table, analyze_dp_trial, count_reversals
+from shiphandling.experiments import kinds
+from shiphandling.experiments.batch import batch_specs, participant_ids, run_batch
+from shiphandling.experiments.catalogue import Catalogue
+from shiphandling.experiments.kinds.dp.session import dp_columns
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.protocol import ProtocolError, load_protocol
+from shiphandling.experiments.trial_log import SAMPLES, read_trial
+from shiphandling.shipdata.dp import LAYOUT_FILES, load_dp_layout, load_vessel, load_weather
+from shiphandling.sim.dp.allocation import make_allocator
+from shiphandling.sim.dp.plant import run_dp
 
 DP = ('[[block.trial]]\nname = "{n}"\nkind = "dp"\nallocator = "{a}"\n{extra}'
       'weather = "{w}"\nduration_s = {d}\nrun_in_s = 20.0\nstart_offset = [2.0, -1.0, 2.0]\n')
@@ -204,8 +204,8 @@ def test_vary_seed_keeps_trials_that_share_a_seed_paired(tmp_path):
 
 def test_a_running_dp_log_is_readable_before_it_is_finished(tmp_path):
     """Crash safety as for course keeping: the samples synced so far read back."""
-    from experiments.kinds.dp.session import DPSession
-    from experiments.lifecycle import virtual_operator
+    from shiphandling.experiments.kinds.dp.session import DPSession
+    from shiphandling.experiments.lifecycle import virtual_operator
 
     spec = load_protocol(dp_protocol(tmp_path)).trials_for("P001")[0]
     session = DPSession(spec, tmp_path / "t", virtual_operator(spec)).open()

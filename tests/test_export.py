@@ -13,11 +13,11 @@ import pytest
 from helpers import run_cli, write_protocol
 from scipy.io import loadmat
 
-from experiments.catalogue import Catalogue
-from experiments.data_dictionary import describe, table_schema, unit_of
-from experiments.kinds.course.session import COLUMNS
-from experiments.kinds.dp.session import dp_columns
-from experiments.trial_log import read_trial
+from shiphandling.experiments.catalogue import Catalogue
+from shiphandling.experiments.data_dictionary import describe, table_schema, unit_of
+from shiphandling.experiments.kinds.course.session import COLUMNS
+from shiphandling.experiments.kinds.dp.session import dp_columns
+from shiphandling.experiments.trial_log import read_trial
 
 MIXED = ('[[block.trial]]\nname = "course"\nship = "A10-4"\nsea = "heavy"\nduration_s = 30.0\n'
          'run_in_s = 5.0\n\n[[block.trial]]\nname = "dp"\nkind = "dp"\nallocator = "explicit"\n'

@@ -7,10 +7,11 @@ import sys
 import time
 
 import pytest
-from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_for_cpu, wait_until, write_protocol
+from helpers import (ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_for_cpu, wait_until,
+                     write_protocol)
 
-from experiments.held_signals import held_signals
-from experiments.trial_log import SAMPLES
+from shiphandling.experiments.held_signals import held_signals
+from shiphandling.experiments.trial_log import SAMPLES, read_trial
 
 
 @pytest.fixture(autouse=True)
@@ -102,7 +103,7 @@ def test_ctrl_c_while_a_group_is_written_keeps_the_whole_group(tmp_path):
 def test_the_interrupt_line_says_what_the_command_leaves(argv, line):
     """Every command used to say a trial in progress was kept as aborted, also those
     that run none (analyze, scores only)."""
-    from main import build_parser, interrupted_line
+    from shiphandling.main import build_parser, interrupted_line
 
     said = interrupted_line(build_parser().parse_args(argv))
     assert said.startswith("interrupted: stopped")
@@ -127,3 +128,52 @@ def test_ctrl_c_of_a_scores_only_batch_keeps_the_earlier_table(tmp_path):
     assert err.strip() == "interrupted: stopped; no scores written (an earlier scores.csv is unchanged)"
     assert (out / "scores.csv").read_bytes() == before
     assert not list(out.glob("scores.previous-*"))
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)],
+                         ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_and_sighup_end_a_trial_as_ctrl_c_does(tmp_path, signum, code):
+    """Issue 31 item 6: the process died (rc -15 / -1) with no message and the trial
+    stayed incomplete; now it is aborted, one line says so, exit 128 + the signal."""
+    study = tmp_path / "s"
+    p = subprocess.Popen([sys.executable, "main.py", "simulate", "--ship", "A10-10", "--sea",
+                          "heavy", "--duration", "20000", "--out", str(study)], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    def stepping():
+        part = list(study.rglob(f"{SAMPLES}.part"))
+        return part and part[0].stat().st_size > 20000
+    wait_until(stepping, 300, "the trial to log its first samples")
+    p.send_signal(signum)
+    out, err = p.communicate(120)
+    assert p.returncode == code, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    name = signal.Signals(signum).name
+    assert err.startswith(f"terminated ({name}): stopped; a trial in progress was kept as aborted")
+    (log,) = [read_trial(f.parent) for f in study.rglob("trial.json")]
+    assert log.status == "aborted" and len(log.frame) > 0 and not log.problems
+    listed = json.loads(run_cli("trials", "list", study, "--json").stdout)
+    assert [d["status"] for d in listed] == ["aborted"]
+
+
+def test_sigterm_of_a_batch_with_workers_stops_them_and_aborts_their_trials(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    proto = write_protocol(tmp_path / "p.toml", TRIAL.replace("600.0", "20000.0"))
+    study = tmp_path / "s"
+    p = subprocess.Popen([sys.executable, "main.py", "batch", "--protocol", str(proto),
+                          "--participants", "4", "--workers", "2", "--group-size", "1",
+                          "--out", str(study), "--quiet"], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_until(lambda: len(list(study.rglob(f"{SAMPLES}.part"))) >= 2, 300,
+               "two trials to open on the workers")
+    workers = psutil.Process(p.pid).children(recursive=True)
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(120)
+    assert p.returncode == 143, err
+    assert "Traceback" not in err and "terminated (SIGTERM)" in err
+    gone, alive = psutil.wait_procs(workers, timeout=60)
+    assert not alive
+    logs = {str(f.parent.relative_to(study)): read_trial(f.parent)
+            for f in study.rglob("trial.json")}
+    statuses = {k: (v.status, v.meta.get("error"), len(v.frame)) for k, v in logs.items()}
+    assert statuses and {s for s, _, _ in statuses.values()} <= {"aborted", "complete"}, statuses
+    assert "aborted" in {s for s, _, _ in statuses.values()}

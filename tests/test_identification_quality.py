@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from synthetic_operators import simulate
 
-from sim.frequency import plant_response
+from shiphandling.sim.frequency import plant_response
 
 pytestmark = pytest.mark.slow
 
@@ -51,7 +51,7 @@ def _errors(r, resolved_only=True):
 
 def _true_loop(r):
     """(omega_c, phase margin deg, lead deg) of the true G_H x ship on a fine grid."""
-    from analysis.helmsman.loop import crossover
+    from shiphandling.analysis.helmsman.loop import crossover
 
     w = np.logspace(-2.5, 0.5, 20000)
     G = r["truth"](w)
@@ -139,7 +139,7 @@ def test_nonlinear_operator_flagged_in_every_seed_and_linear_ones_never(trials):
 def test_slow_ship_refused_with_the_trial_length_needed_which_then_identifies_it(trials):
     """L/V = 40 s: a 10-minute trial cannot resolve a crossover near 0.05 rad/s; the
     analysis says so and names a length; a trial of that length identifies the loop."""
-    from analysis.helmsman.resolution import needed_trial_s
+    from shiphandling.analysis.helmsman.resolution import needed_trial_s
 
     for r in trials["slow-ship"]:
         a = r["analysis"]
@@ -159,7 +159,7 @@ def test_mcruer_fit_recovers_the_operator(trials):
     """20-minute trials, no remnant: Kp, TL, TI within 5 % and the effective delay
     tau + TN within 0.05 s of the truth (Kp, TL tuned; TI 1 s, tau 0.3 s, TN 0.2 s),
     each inside 3 standard errors of the mean over the seeds."""
-    from sim.operator_params import McRuerParams
+    from shiphandling.sim.operator_params import McRuerParams
 
     true = McRuerParams().build(trials["mcruer-20"][0]["ship"])
     fits = [r["analysis"].fit for r in trials["mcruer-20"]]

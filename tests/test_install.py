@@ -33,7 +33,7 @@ HEAVY = ("scipy.signal", "scipy.optimize", "scipy.stats", "control", "matplotlib
 
 
 def _modules_after(argv: list[str], tmp: Path | None = None) -> tuple[int, list[str]]:
-    code = ("import sys, io, contextlib\nfrom main import main\n"
+    code = ("import sys, io, contextlib\nfrom shiphandling.main import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             f"    rc = main({argv!r})\n"
             f"print(rc, sorted(m for m in {HEAVY!r} if m in sys.modules))\n")

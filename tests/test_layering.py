@@ -1,4 +1,4 @@
-"""The import rules of the README's "Layout": data flows protocol -> typed spec ->
+"""The import rules of docs/development.md's "Layout": data flows protocol -> typed spec ->
 simulation -> log -> analysis, and each package imports only what is below it.
 
 - ``sim``: physics only (numpy, scipy; quadprog for the allocation QP reference): no
@@ -31,15 +31,41 @@ FORBIDDEN = {
 }
 
 
+def _root(module: str) -> str:
+    """The package a module name belongs to: ``shiphandling.sim.core`` -> ``sim``."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "shiphandling" and len(parts) > 1 else parts[0]
+
+
 def imported_roots(path: Path) -> set[str]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
     roots = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            roots |= {a.name.split(".")[0] for a in node.names}
+            roots |= {_root(a.name) for a in node.names}
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            roots.add(node.module.split(".")[0])
+            roots.add(_root(node.module))
+            if node.module == "shiphandling":
+                roots |= {a.name for a in node.names}
     return roots
+
+
+def test_the_project_is_imported_by_its_one_installed_name():
+    """Issue 29 item 4: installed, the project claims only ``shiphandling``; a bare
+    ``import analysis`` would load a researcher's own analysis.py (or a second copy)."""
+    bare = {}
+    for f in sorted(ROOT.rglob("*.py")):
+        if ".venv" in f.parts or f.name == "__init__.py" and f.parent == ROOT:
+            continue
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0
+                     and node.module else [])
+            hits = [n for n in names if n.split(".")[0] in ABOVE_SIM | {"sim"}]
+            if hits:
+                bare[str(f.relative_to(ROOT))] = hits
+    assert not bare
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from helpers import ROOT, run_cli
 
-from experiments import kinds
-from experiments.trial_log import read_trial
-from specs.course import trial_disturbance
+from shiphandling.experiments import kinds
+from shiphandling.experiments.trial_log import read_trial
+from shiphandling.specs.course import trial_disturbance
 
 FIXTURES = ROOT / "tests" / "fixtures" / "legacy_v1"
 TRIALS = sorted(p.parent for p in FIXTURES.rglob("trial.json"))

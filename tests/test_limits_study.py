@@ -12,17 +12,17 @@ import numpy as np
 import pytest
 from helpers import run_cli
 
-from experiments.lifecycle import run_trial
-from experiments.limits.grid import chart_ship
-from experiments.limits.runner import Cell, LossCriterion, cell_spec, run_cells
-from experiments.trial_log import read_trial
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
-from sim.frequency import phase_compensation, plant_response
-from sim.human_operators import HumanTraits, adapt
-from sim.population import draw_traits, population, with_style
-from sim.units import DEG
-from specs.operators import OperatorError, operator_from_table
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.limits.grid import chart_ship
+from shiphandling.experiments.limits.runner import Cell, LossCriterion, cell_spec, run_cells
+from shiphandling.experiments.trial_log import read_trial
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.frequency import phase_compensation, plant_response
+from shiphandling.sim.human_operators import HumanTraits, adapt
+from shiphandling.sim.population import draw_traits, population, with_style
+from shiphandling.sim.units import DEG
+from shiphandling.specs.operators import OperatorError, operator_from_table
 
 DT = 0.05
 
@@ -127,7 +127,7 @@ def test_loss_criterion_is_the_running_rms():
 def test_identified_crossover_lies_near_the_least_lag_frequency():
     """Simulated trials of the median person, identified by (2.6) from their
     histories, cross over within 15 % of omega_theta_c on several ships."""
-    from experiments.limits.study import identify
+    from shiphandling.experiments.limits.study import identify
 
     sea = load_sea("heavy-120")
     median = population(1, seed=1)[0]
@@ -186,7 +186,7 @@ def test_dask_and_local_runs_give_the_same_grid(tmp_path):
     """The same study on a Dask cluster and in local processes: identical tables."""
     from dask.distributed import Client, LocalCluster
 
-    from experiments.limits.study import LimitsSpec, run_limits
+    from shiphandling.experiments.limits.study import LimitsSpec, run_limits
 
     spec = LimitsSpec(seas=(load_sea("standard"),), L_over_V=(10.0,), widths_deg=(6.0, 20.0),
                       participants=2, duration_s=120.0, run_in_s=10.0)

@@ -10,10 +10,10 @@ from helpers import run_cli
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from analysis.maneuvering.imo import first_overshoot_limit, imo_criteria, second_overshoot_limit
-from shipdata.ships import load_ship
-from sim import maneuvers
-from sim.ship import ShipParams, loop_width
+from shiphandling.analysis.maneuvering.imo import first_overshoot_limit, imo_criteria, second_overshoot_limit
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim import maneuvers
+from shiphandling.sim.ship import ShipParams, loop_width
 
 TABLE_4_1 = {"E10-5": 5.0, "E10-10": 10.0, "E10-15": 15.0, "E10-20": 20.0, "E10-25": 25.0}
 """Loop widths (deg, full width) of the E series, seed Table 4.1."""

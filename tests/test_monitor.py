@@ -15,10 +15,10 @@ import pygame
 import pytest
 from helpers import ROOT, run_cli
 
-from experiments.follow import StudyFollower
-from experiments.notes import add_note, notes_path, read_notes
-from experiments.trial_log import SAMPLES, SIDECAR
-from ui.monitor import Monitor, render_png
+from shiphandling.experiments.follow import StudyFollower
+from shiphandling.experiments.notes import add_note, notes_path, read_notes
+from shiphandling.experiments.trial_log import SAMPLES, SIDECAR
+from shiphandling.ui.monitor import Monitor, render_png
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
@@ -119,8 +119,8 @@ def test_add_note_outside_a_trial_is_refused(tmp_path):
 
 
 def test_station_on_a_display_that_does_not_exist_is_refused_by_name(tmp_path):
-    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
-    from ui.station import DisplayError, Station
+    from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+    from shiphandling.ui.station import DisplayError, Station
 
     with pytest.raises(DisplayError, match="--display 5: this machine has 1 display"):
         Station(load_protocol(DEFAULT_PROTOCOL()), tmp_path, participant="x", display=5)
@@ -146,7 +146,7 @@ def test_text_after_pygame_quit_and_reinit_does_not_crash():
     """pygame.quit() frees every Font; the text cache must not reuse them (the suite
     segfaulted in a station test after a test had called pygame.quit())."""
     code = ("import os; os.environ['SDL_VIDEODRIVER'] = 'dummy'\n"
-            "from ui.drawing.instruments import text\nimport pygame\n"
+            "from shiphandling.ui.drawing.instruments import text\nimport pygame\n"
             "for word in ('first', 'second'):\n"
             "    pygame.display.init(); pygame.font.init()\n"
             "    s = pygame.display.set_mode((200, 100)); text(s, word, (50, 50), 20)\n"

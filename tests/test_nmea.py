@@ -15,14 +15,14 @@ import pynmea2
 import pytest
 from helpers import run_cli, write_protocol
 
-from experiments.adhoc import single_trial_spec
-from experiments.lifecycle import run_trial
-from experiments.nmea import sentences as s
-from experiments.nmea import settings_from
-from experiments.nmea.geo import plan_to_latlon, radii
-from experiments.nmea.output import parse_target
-from experiments.protocol import ProtocolError, load_protocol
-from experiments.trial_log import read_trial
+from shiphandling.experiments.adhoc import single_trial_spec
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.nmea import sentences as s
+from shiphandling.experiments.nmea import settings_from
+from shiphandling.experiments.nmea.geo import plan_to_latlon, radii
+from shiphandling.experiments.nmea.output import parse_target
+from shiphandling.experiments.protocol import ProtocolError, load_protocol
+from shiphandling.experiments.trial_log import read_trial
 
 EPOCH = datetime(2026, 12, 14, 10, 0, 0, tzinfo=timezone.utc)
 

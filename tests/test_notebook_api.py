@@ -15,8 +15,9 @@ from nbclient import NotebookClient
 
 def test_figures_come_back_as_figures_and_leave_the_backend_alone():
     code = ("import matplotlib\nmatplotlib.use('svg')\n"
-            "from analysis.helmsman.chart import difficulty_grid, plot_chart\n"
-            "import analysis.helmsman.figures, analysis.dp.figures, analysis.autopilot.plots\n"
+            "from shiphandling.analysis.helmsman.chart import difficulty_grid, plot_chart\n"
+            "import shiphandling.analysis.helmsman.figures, shiphandling.analysis.dp.figures, "
+            "shiphandling.analysis.autopilot.plots\n"
             "fig = plot_chart(difficulty_grid(L_over_V=[5, 10, 20], widths=[5, 10, 20]))\n"
             "print(type(fig).__module__, type(fig).__name__, matplotlib.get_backend())\n")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,

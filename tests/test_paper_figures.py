@@ -8,16 +8,16 @@ import numpy as np
 import pandas as pd
 from helpers import run_cli
 
-from analysis.autopilot.plots import plot_power_loss_map
-from analysis.autopilot.studies import AutopilotCondition, power_loss_map
-from analysis.dp.figures import plot_allocator_comparison
-from analysis.helmsman.figures import plot_learning_curves, plot_spectra
-from analysis.helmsman.trial import analyze_trial
-from experiments.adhoc import single_trial_spec
-from experiments.lifecycle import run_trial
-from experiments.trial_log import read_trial
-from shipdata.seas import load_sea
-from shipdata.ships import load_ship
+from shiphandling.analysis.autopilot.plots import plot_power_loss_map
+from shiphandling.analysis.autopilot.studies import AutopilotCondition, power_loss_map
+from shiphandling.analysis.dp.figures import plot_allocator_comparison
+from shiphandling.analysis.helmsman.figures import plot_learning_curves, plot_spectra
+from shiphandling.analysis.helmsman.trial import analyze_trial
+from shiphandling.experiments.adhoc import single_trial_spec
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_log import read_trial
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
 
 
 def test_report_in_svg_at_a_chosen_dpi(tmp_path):
@@ -74,9 +74,9 @@ def test_spectra_show_six_decades_below_the_peak(tmp_path):
 def test_regions_have_distinct_colours_and_a_legend():
     import math
 
-    from analysis.allocation.plots import plot_regions
-    from shipdata.dp import LAYOUT_FILES, load_layout
-    from sim.dp.allocation import ExplicitAllocator
+    from shiphandling.analysis.allocation.plots import plot_regions
+    from shiphandling.shipdata.dp import LAYOUT_FILES, load_layout
+    from shiphandling.sim.dp.allocation import ExplicitAllocator
 
     layout = load_layout(LAYOUT_FILES["table1"]).with_theta_max(math.radians(60))
     alloc = ExplicitAllocator.build(layout)
@@ -88,7 +88,7 @@ def test_regions_have_distinct_colours_and_a_legend():
 
 
 def test_a_wide_study_table_scrolls_inside_the_page():
-    from analysis.report.html import page, table
+    from shiphandling.analysis.report.html import page, table
 
     html = page("t", table([f"column {k}" for k in range(30)], [list(range(30))]))
     assert "<div class='wide'><table>" in html and ".wide{overflow-x:auto" in html

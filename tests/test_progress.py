@@ -10,7 +10,7 @@ import sys
 
 from helpers import ROOT
 
-from experiments.progress import Progress, progress_wanted
+from shiphandling.experiments.progress import Progress, progress_wanted
 
 
 class _Tty(io.StringIO):

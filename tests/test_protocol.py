@@ -4,7 +4,7 @@ from collections import Counter
 import pytest
 from helpers import run_cli, write_protocol
 
-from experiments.protocol import DEFAULT_PROTOCOL, ProtocolError, load_protocol, williams_row
+from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, ProtocolError, load_protocol, williams_row
 
 TRIAL = '[[block.trial]]\nname = "{n}"\nship = "{s}"\nduration_s = 60.0\nrun_in_s = 10.0\n'
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from helpers import ROOT, run_cli
 
-from experiments.provenance import LIBRARIES, environment, environment_differences
-from experiments.trial_log import SAMPLES, SIDECAR
+from shiphandling.experiments.provenance import LIBRARIES, environment, environment_differences
+from shiphandling.experiments.trial_log import SAMPLES, SIDECAR
 
 
 def _simulate(tmp_path, *extra):

@@ -8,15 +8,15 @@ import pytest
 from helpers import write_protocol
 from PIL import Image
 
-import analysis.report.plotting as plotting
-from analysis.dp.figures import dp_trial_figures
-from analysis.helmsman.figures import trial_figures
-from analysis.helmsman.trial import AnalysisOptions
-from experiments.analyze import _analyze_folder
-from experiments.batch import batch_specs
-from experiments.lifecycle import run_trial
-from experiments.notes import add_note
-from experiments.protocol import load_protocol
+import shiphandling.analysis.report.plotting as plotting
+from shiphandling.analysis.dp.figures import dp_trial_figures
+from shiphandling.analysis.helmsman.figures import trial_figures
+from shiphandling.analysis.helmsman.trial import AnalysisOptions
+from shiphandling.experiments.analyze import _analyze_folder
+from shiphandling.experiments.batch import batch_specs
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.notes import add_note
+from shiphandling.experiments.protocol import load_protocol
 
 COURSE = """
 [[block.trial]]
@@ -77,7 +77,7 @@ def test_a_reused_figure_draws_what_a_fresh_one_draws(tmp_path, kind):
 
 def test_notebooks_get_a_new_figure_every_time(tmp_path):
     a, _ = _analyses(tmp_path, COURSE)
-    from analysis.helmsman.figures import plot_time_histories
+    from shiphandling.analysis.helmsman.figures import plot_time_histories
 
     f1, f2 = plot_time_histories(a), plot_time_histories(a)
     assert f1 is not f2 and len(f1.axes) == len(f2.axes) == 3
@@ -86,7 +86,7 @@ def test_notebooks_get_a_new_figure_every_time(tmp_path):
 def test_pages_drawn_by_forked_workers_equal_pages_drawn_here(tmp_path):
     """Forked workers draw what this process draws: no glyph corrupted by fonts shared
     with the parent (it had drawn figures before forking), no page skipped."""
-    from experiments.analyze import analyze_paths
+    from shiphandling.experiments.analyze import analyze_paths
 
     specs = batch_specs(load_protocol(write_protocol(tmp_path / "p.toml", COURSE)),
                         ["P001", "P002", "P003"])
@@ -106,8 +106,8 @@ def test_pages_drawn_by_forked_workers_equal_pages_drawn_here(tmp_path):
 def test_a_page_that_cannot_be_drawn_is_left_out_of_the_study_page(tmp_path, monkeypatch):
     """The study page is drawn alongside the trial pages, assuming all of them; when one
     fails it is drawn again without it (and the failure is reported, the rest kept)."""
-    from experiments.analyze import analyze_paths
-    from experiments.kinds.course.kind import CourseKind
+    from shiphandling.experiments.analyze import analyze_paths
+    from shiphandling.experiments.kinds.course.kind import CourseKind
 
     specs = batch_specs(load_protocol(write_protocol(tmp_path / "p.toml", COURSE)),
                         ["P001", "P002"])

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from shipdata.ships import load_ship, preset_names, ship_from_table, steering_gears
-from sim.ship import ShipParamError, ShipParams, alpha_from_loop_width, loop_width
-from sim.units import DEG
+from shiphandling.shipdata.ships import load_ship, preset_names, ship_from_table, steering_gears
+from shiphandling.sim.ship import ShipParamError, ShipParams, alpha_from_loop_width, loop_width
+from shiphandling.sim.units import DEG
 
 # Table 4.1: loop width (deg), K', alpha' (deg^-2), as printed in the seed.
 TABLE_4_1 = [(5, -2.24, -0.00470), (10, -1.30, -0.00352), (15, -0.93, -0.00305),

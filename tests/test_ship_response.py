@@ -3,10 +3,10 @@ import control
 import numpy as np
 import pytest
 
-from analysis.ship_response import plant_tf
-from shipdata.ships import load_ship
-from sim.frequency import phase_compensation, plant_phase, plant_response
-from sim.units import DEG
+from shiphandling.analysis.ship_response import plant_tf
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.frequency import phase_compensation, plant_phase, plant_response
+from shiphandling.sim.units import DEG
 
 # Table 2.2, last column, magnitude (the A40 signs are discussed in the seed README).
 TABLE_2_2 = {"A10-4": 6.07, "A10-10": 13.87, "A10-20": 22.17,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from sim import sea_spectra as spectra
-from sim.units import DEG
+from shiphandling.sim import sea_spectra as spectra
+from shiphandling.sim.units import DEG
 
 
 def test_issc_variance_is_h_squared_over_16_and_peak():

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from analysis.helmsman.cross_spectra import (
+from shiphandling.analysis.helmsman.cross_spectra import (
     SpectralError,
     blackman_tukey,
     cross_spectra,

@@ -13,12 +13,12 @@ import pygame  # noqa: E402
 import pytest  # noqa: E402
 from helpers import run_cli, write_protocol  # noqa: E402
 
-from experiments.catalogue import Catalogue  # noqa: E402
-from experiments.protocol import load_protocol  # noqa: E402
-from experiments.trial_log import read_trial  # noqa: E402
-from ui.clock import FrameClock  # noqa: E402
-from ui.screens.course import layout  # noqa: E402
-from ui.station import State, Station  # noqa: E402
+from shiphandling.experiments.catalogue import Catalogue  # noqa: E402
+from shiphandling.experiments.protocol import load_protocol  # noqa: E402
+from shiphandling.experiments.trial_log import read_trial  # noqa: E402
+from shiphandling.ui.clock import FrameClock  # noqa: E402
+from shiphandling.ui.screens.course import layout  # noqa: E402
+from shiphandling.ui.station import State, Station  # noqa: E402
 
 ONE = ('[[block.trial]]\nname = "one"\nship = "A10-10"\nsea = "heavy"\nduration_s = {d}\n'
        'run_in_s = 2.0\ndevice = "{device}"\nfeedback = {feedback}\n{extra}')
@@ -316,7 +316,7 @@ def test_a_skipped_questionnaire_is_recorded_as_skipped(tmp_path):
 
 # ------------------------------------------------------------- what is seen
 def drawn_texts(monkeypatch):
-    import ui.drawing.instruments as ins
+    import shiphandling.ui.drawing.instruments as ins
 
     seen = []
     real = ins._render
@@ -330,9 +330,9 @@ def drawn_texts(monkeypatch):
 
 
 def test_no_text_below_2_5_percent_of_the_screen_and_no_internals(tmp_path, monkeypatch):
-    from ui.screenshots import render_screens
+    from shiphandling.ui.screenshots import render_screens
 
-    real = __import__("ui.drawing.instruments", fromlist=["_render"])._render
+    real = __import__("shiphandling.ui.drawing.instruments", fromlist=["_render"])._render
     real.cache_clear()
     seen = drawn_texts(monkeypatch)
     study = load_protocol(write_protocol(tmp_path / "p.toml", ONE.format(
@@ -351,7 +351,7 @@ def test_the_rate_of_turn_scale_is_the_study_s_for_every_ship(tmp_path):
         "A10-10", "D5-5'")
     study = load_protocol(write_protocol(tmp_path / "p.toml", trials,
                                          "[station]\nrot_scale_degpm = 90\n"))
-    from ui.screens.course import CourseKeepingScreen
+    from shiphandling.ui.screens.course import CourseKeepingScreen
 
     st = Station(study, tmp_path / "s", participant="P1", size=(800, 600), fps=None)
     scales = {CourseKeepingScreen(st, s).rot_range for s in st.specs}
@@ -359,7 +359,7 @@ def test_the_rate_of_turn_scale_is_the_study_s_for_every_ship(tmp_path):
 
 
 def test_a_protocol_can_hide_instruments(tmp_path, monkeypatch):
-    import ui.screens.course as screen
+    import shiphandling.ui.screens.course as screen
 
     drawn = []
     for name in ("draw_forward_view", "draw_compass", "draw_rudder_indicator", "draw_wheel",
@@ -387,7 +387,7 @@ def test_the_dp_allocator_is_hidden_from_the_volunteer(tmp_path, monkeypatch):
 
 # ---------------------------------------------------------------- sound, I/O
 def test_sound_cues(tmp_path, monkeypatch):
-    from ui.sound import Sounds
+    from shiphandling.ui.sound import Sounds
 
     played = []
     monkeypatch.setattr(Sounds, "play", lambda self, cue: played.append(cue))
@@ -407,7 +407,7 @@ def test_without_an_audio_device_the_station_is_silent_and_says_so(tmp_path):
     from helpers import ROOT
     code = ("import os; os.environ['SDL_VIDEODRIVER'] = 'dummy'; "
             "os.environ['SDL_AUDIODRIVER'] = 'no-such-driver'\n"
-            "from ui.sound import Sounds\nfrom experiments.station_settings import StationSettings\n"
+            "from shiphandling.ui.sound import Sounds\nfrom shiphandling.experiments.station_settings import StationSettings\n"
             "s = Sounds(StationSettings()); print(s.available, s.note); s.play('start')")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                        timeout=60)

@@ -15,10 +15,10 @@ from pathlib import Path
 import pytest
 from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_until, write_protocol
 
-from experiments.catalogue import CATALOGUE_FILE, Catalogue
-from experiments.lifecycle import run_trial
-from experiments.protocol import load_protocol
-from experiments.trial_log import PART, SAMPLES, SIDECAR, read_trial
+from shiphandling.experiments.catalogue import CATALOGUE_FILE, Catalogue
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.protocol import load_protocol
+from shiphandling.experiments.trial_log import PART, SAMPLES, SIDECAR, read_trial
 
 TRIAL = ('[[block.trial]]\nname = "{n}"\nship = "{s}"\nsea = "heavy"\nduration_s = {d}\n'
          'run_in_s = 10.0\n')
@@ -86,7 +86,7 @@ def test_a_trial_another_process_writes_is_left_alone(tmp_path):
     study = tmp_path / "s"
     folder = study / spec.key
     holder = subprocess.Popen([sys.executable, "-c", (
-        "import sys, time; from experiments.locks import TrialLock; "
+        "import sys, time; from shiphandling.experiments.locks import TrialLock; "
         f"TrialLock({str(folder)!r}).acquire(); print('locked', flush=True); time.sleep(60)")],
         cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
@@ -126,7 +126,7 @@ ORPHAN_SCRIPT = """
 import multiprocessing, os, sys, time
 from concurrent.futures import ProcessPoolExecutor
 sys.path.insert(0, {root!r})
-from experiments.workers import init_worker
+from shiphandling.experiments.workers import init_worker
 
 def slow_start(started):
     with open(started, "w") as fh:
@@ -201,7 +201,7 @@ def test_an_attempt_moved_aside_by_a_killed_run_is_indexed_by_the_next(tmp_path,
     """A kill between moving an unfinished attempt aside and indexing it left that
     attempt out of the catalogue for good (found by the kill -9 loop above): the next
     run that claims the trial indexes it."""
-    from experiments.lifecycle import TrialLifecycle, virtual_operator
+    from shiphandling.experiments.lifecycle import TrialLifecycle, virtual_operator
 
     spec = load_protocol(protocol(tmp_path)).trials_for("P001")[0]
     study = tmp_path / "s"
@@ -291,7 +291,7 @@ def test_a_trial_killed_before_it_was_indexed_is_listed(tmp_path):
     used to leave it out of ``trials list`` (found by a kill -9 of a grouped batch):
     it is listed as incomplete from its sidecar, a live writer's as running, without
     writing the catalogue; a damaged sidecar there is named."""
-    from experiments.lifecycle import TrialLifecycle, virtual_operator
+    from shiphandling.experiments.lifecycle import TrialLifecycle, virtual_operator
 
     first, second = load_protocol(protocol(tmp_path)).trials_for("P001")
     study = tmp_path / "s"
@@ -321,7 +321,7 @@ def test_a_trial_killed_before_it_was_indexed_is_listed(tmp_path):
 def test_analyze_skips_a_trial_being_written(tmp_path):
     """analyze during a run analysed a trial still being written (its first rows, or
     none) and stored those scores in the catalogue; they outlived the trial's end."""
-    from experiments.lifecycle import TrialLifecycle, virtual_operator
+    from shiphandling.experiments.lifecycle import TrialLifecycle, virtual_operator
 
     first, second = load_protocol(protocol(tmp_path)).trials_for("P001")
     study = tmp_path / "s"

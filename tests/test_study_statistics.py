@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.helmsman.study_stats import (
+from shiphandling.analysis.helmsman.study_stats import (
     compare_conditions,
     condition_table,
     learning_table,
@@ -107,8 +107,8 @@ def test_study_page_answers_per_condition(tmp_path):
     trials' own analyze --json figures; practice trials are left out; the mean
     describing function of each condition is the virtual operator's within 1.5 dB at
     the crossover region."""
-    from shipdata.ships import load_ship
-    from sim.operator_params import McRuerParams
+    from shiphandling.shipdata.ships import load_ship
+    from shiphandling.sim.operator_params import McRuerParams
 
     (tmp_path / "p.toml").write_text(STUDY)
     run = [sys.executable, "main.py"]
@@ -144,8 +144,8 @@ def test_default_study_spans_the_lead_ships_need():
     """The shipped default protocol is a small version of the thesis's experiment:
     several ships from easy to hard (-theta_c from under 10 to about 30 deg), in a
     counterbalanced order, long enough to identify each (10 minutes)."""
-    from experiments.protocol import DEFAULT_PROTOCOL, load_protocol
-    from sim.frequency import phase_compensation
+    from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+    from shiphandling.sim.frequency import phase_compensation
 
     study = load_protocol(DEFAULT_PROTOCOL())
     main = [s for s in study.trials_for("P001") if not s.practice]

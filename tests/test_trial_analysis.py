@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 from helpers import run_cli
 
-from analysis.helmsman.chart import difficulty_grid, k_nd_for_width
-from analysis.helmsman.scores import course_keeping_scores, rudder_reversals
-from analysis.helmsman.trial import analyze_trial
-from experiments import kinds
-from experiments.catalogue import Catalogue
-from shipdata.ships import load_ship
-from sim.frequency import phase_compensation
-from sim.units import DEG
+from shiphandling.analysis.helmsman.chart import difficulty_grid, k_nd_for_width
+from shiphandling.analysis.helmsman.scores import course_keeping_scores, rudder_reversals
+from shiphandling.analysis.helmsman.trial import analyze_trial
+from shiphandling.experiments import kinds
+from shiphandling.experiments.catalogue import Catalogue
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.frequency import phase_compensation
+from shiphandling.sim.units import DEG
 
 REQUIRED = ("trial", "ship", "theta_c_deg", "omega_theta_c", "crossover_rad_s",
             "phase_margin_deg", "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg",
@@ -105,7 +105,7 @@ def test_calm_trial_scores_but_no_describing_function(tmp_path):
 
 
 def test_nan_samples_are_reported_rest_still_analysed(study, tmp_path):
-    from experiments.trial_log import read_trial
+    from shiphandling.experiments.trial_log import read_trial
 
     log = read_trial(study / "virtual-1" / "02-main-A10-10")
     f = log.frame.copy()

@@ -10,8 +10,8 @@ import time
 import numpy as np
 import pytest
 
-from experiments.kinds.course.session import COLUMNS, course_row
-from experiments.trial_log import PART, SAMPLES, SIDECAR, TrialLogError, TrialLogWriter, read_trial
+from shiphandling.experiments.kinds.course.session import COLUMNS, course_row
+from shiphandling.experiments.trial_log import PART, SAMPLES, SIDECAR, TrialLogError, TrialLogWriter, read_trial
 
 
 def write_log(folder, n=50, seed=0, close="complete"):
@@ -146,8 +146,8 @@ def test_existing_log_is_not_overwritten(tmp_path):
 
 WRITER = r"""
 import sys, time
-from experiments.kinds.course.session import COLUMNS, course_row
-from experiments.trial_log import TrialLogWriter
+from shiphandling.experiments.kinds.course.session import COLUMNS, course_row
+from shiphandling.experiments.trial_log import TrialLogWriter
 folder, start_file = sys.argv[1], sys.argv[2]
 w = TrialLogWriter(folder, {"spec": {"dt": 0.05}}, columns=COLUMNS, dt=0.05).open()
 t0 = time.monotonic()
@@ -188,7 +188,7 @@ def test_kill_9_keeps_every_sample_older_than_one_second(tmp_path):
 def test_the_samples_file_exists_before_the_sidecar(tmp_path, monkeypatch):
     """A writer killed at any point of open() never leaves a sidecar without its samples
     file: the header is on disk when the sidecar is written."""
-    import experiments.trial_log as tl
+    import shiphandling.experiments.trial_log as tl
 
     seen = []
     real = tl.write_json_atomic
@@ -207,7 +207,7 @@ def test_a_writer_killed_before_its_first_row_reads_as_an_empty_unfinished_log(t
     """Sidecar (running, dead writer) and no samples - as a kill between the two files
     left it before the header came first - or an empty samples file: no rows, status
     incomplete, a warning; never an error. A complete log without samples is damage."""
-    from experiments.trial_log import write_json_atomic
+    from shiphandling.experiments.trial_log import write_json_atomic
 
     meta = {"spec": {"trial": "x", "dt": 0.05}, "status": "running", "pid": 2**22 + 12345,
             "host": os.uname().nodename, "columns": list(COLUMNS), "format_version": 2}

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from helpers import ROOT, run_cli, write_protocol
 
-from experiments.batch import batch_specs, participant_ids, run_batch
-from experiments.catalogue import Catalogue
-from experiments.kinds.course.session import CourseSession as TrialSession
-from experiments.lifecycle import run_trial
-from experiments.protocol import load_protocol
-from experiments.trial_log import SAMPLES, read_trial
+from shiphandling.experiments.batch import batch_specs, participant_ids, run_batch
+from shiphandling.experiments.catalogue import Catalogue
+from shiphandling.experiments.kinds.course.session import CourseSession as TrialSession
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.protocol import load_protocol
+from shiphandling.experiments.trial_log import SAMPLES, read_trial
 
 SHORT = ('[[block.trial]]\nname = "{n}"\nship = "{s}"\nsea = "heavy"\nduration_s = {d}\n'
          'run_in_s = 10.0\n')
@@ -175,9 +175,9 @@ WRITER = r"""
 import sys
 from pathlib import Path
 from dataclasses import replace
-from experiments.adhoc import single_trial_spec
-from experiments.catalogue import Catalogue
-from experiments.trial_log import FORMAT_VERSION, write_json_atomic
+from shiphandling.experiments.adhoc import single_trial_spec
+from shiphandling.experiments.catalogue import Catalogue
+from shiphandling.experiments.trial_log import FORMAT_VERSION, write_json_atomic
 study, tag = Path(sys.argv[1]), sys.argv[2]
 base = single_trial_spec("A10-10", "calm", 10.0)
 with Catalogue(study) as cat:

@@ -10,12 +10,12 @@ import pygame  # noqa: E402
 import pytest  # noqa: E402
 from helpers import run_cli, write_protocol  # noqa: E402
 
-from experiments.catalogue import Catalogue  # noqa: E402
-from experiments.protocol import load_protocol  # noqa: E402
-from experiments.trial_log import read_trial  # noqa: E402
-from ui.clock import FixedStepClock, FrameClock  # noqa: E402
-from ui.input.calibration import Calibration, load_calibration, save_calibration  # noqa: E402
-from ui.station import Station, layout  # noqa: E402
+from shiphandling.experiments.catalogue import Catalogue  # noqa: E402
+from shiphandling.experiments.protocol import load_protocol  # noqa: E402
+from shiphandling.experiments.trial_log import read_trial  # noqa: E402
+from shiphandling.ui.clock import FixedStepClock, FrameClock  # noqa: E402
+from shiphandling.ui.input.calibration import Calibration, load_calibration, save_calibration  # noqa: E402
+from shiphandling.ui.station import Station, layout  # noqa: E402
 
 TRIALS = ('[[block.trial]]\nname = "one"\nship = "A10-10"\nsea = "heavy"\nduration_s = 20.0\n'
           'run_in_s = 2.0\ndevice = "{device}"\n'
@@ -202,7 +202,7 @@ def test_trial_without_display_is_a_clear_error():
 
 
 def test_calibration_screen_measures_rest_and_dead_zone(tmp_path, monkeypatch):
-    from ui.input.calibration import REST_S, calibrate
+    from shiphandling.ui.input.calibration import REST_S, calibrate
 
     pygame.display.init()
     pygame.font.init()
@@ -241,7 +241,7 @@ def test_calibration_screen_measures_rest_and_dead_zone(tmp_path, monkeypatch):
 def test_an_inverted_axis_is_not_accepted_silently(tmp_path, monkeypatch):
     """Turning left raised the raw value: the old calibration stored it and the helm
     ran the wrong way (bang-bang); now the screen asks, and I stores an inverted axis."""
-    from ui.input.calibration import CalibrationError, calibrate, calibration_from
+    from shiphandling.ui.input.calibration import CalibrationError, calibrate, calibration_from
 
     with pytest.raises(CalibrationError, match="not between"):
         calibration_from([0.0] * 10, 0.5, 0.9)

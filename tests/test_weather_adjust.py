@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from helpers import run_cli
 
-from analysis.autopilot.check_weather_adjust import simulate_oscillation
-from analysis.autopilot.weather_adjust_loss import (
+from shiphandling.analysis.autopilot.check_weather_adjust import simulate_oscillation
+from shiphandling.analysis.autopilot.weather_adjust_loss import (
     backlash_reduction_seed,
     describing_function_of,
     dual_input_df,
@@ -17,11 +17,11 @@ from analysis.autopilot.weather_adjust_loss import (
     oscillation_grid,
     steering_reduction,
 )
-from shipdata.ships import load_ship
-from sim.controllers import Observation
-from sim.operator_params import AutopilotParams, make_operator
-from sim.units import DEG
-from sim.weather_adjust import Backlash, DeadBand, DualGain
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.controllers import Observation
+from shiphandling.sim.operator_params import AutopilotParams, make_operator
+from shiphandling.sim.units import DEG
+from shiphandling.sim.weather_adjust import Backlash, DeadBand, DualGain
 
 AMPS = [1.2, 1.5, 2.0, 3.0, 5.0, 10.0]
 
@@ -143,11 +143,11 @@ def test_nonlinear_power_loss_prediction_against_simulation():
     standard sea; r'^2 from the full rate, as ch. 5.3). Measured: within 10% at TD = 20 and
     50 s; at TD = 10 s the simulation is lower (the waves shrink the oscillation, the
     dual-input effect; the seed also finds its largest error there)."""
-    from analysis.autopilot.check_weather_adjust import simulate_loop_mean_squares
-    from analysis.autopilot.power_loss import frequency_grid, mean_squares, weights_for_ship
-    from analysis.autopilot.weather_adjust_loss import oscillation_loss, reduced_loss
-    from shipdata.seas import load_sea
-    from sim.disturbance import random_phase_series, yaw_disturbance_spectrum
+    from shiphandling.analysis.autopilot.check_weather_adjust import simulate_loop_mean_squares
+    from shiphandling.analysis.autopilot.power_loss import frequency_grid, mean_squares, weights_for_ship
+    from shiphandling.analysis.autopilot.weather_adjust_loss import oscillation_loss, reduced_loss
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.sim.disturbance import random_phase_series, yaw_disturbance_spectrum
 
     ship = load_ship("E10-10")
     w = weights_for_ship(ship)
@@ -173,7 +173,7 @@ def test_nonlinear_power_loss_prediction_against_simulation():
 
 
 def test_interference_term_of_5_33():
-    from analysis.autopilot.check_weather_adjust import interference_corrected
+    from shiphandling.analysis.autopilot.check_weather_adjust import interference_corrected
 
     t = np.linspace(0, 2000, 200001)
     w0 = 0.05

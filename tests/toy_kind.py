@@ -16,15 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import kinds
-from experiments.checks import ProtocolError, number
-from experiments.recorded import Recorded, recorded_inputs
-from experiments.session import LoggedSession
-from shipdata.ships import load_ship
-from sim.core import DEFAULT_DT, Simulation
-from sim.ship import ShipParams
-from sim.units import DEG
-from specs.identity import TrialIdentity
+from shiphandling.experiments import kinds
+from shiphandling.experiments.checks import ProtocolError, number
+from shiphandling.experiments.recorded import Recorded, recorded_inputs
+from shiphandling.experiments.session import LoggedSession
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.sim.core import DEFAULT_DT, Simulation
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
+from shiphandling.specs.identity import TrialIdentity
 
 COLUMNS = ("t_s", "heading_deg", "yaw_rate_degps", "rudder_deg", "event", "heading_rad",
            "helm_cmd_rad")

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pygame
 
-from experiments import kinds
-from experiments.follow import Followed, StudyFollower
-from experiments.notes import MAX_NOTE_CHARS, add_note
+from shiphandling.experiments import kinds
+from shiphandling.experiments.follow import Followed, StudyFollower
+from shiphandling.experiments.notes import MAX_NOTE_CHARS, add_note
 
 from .drawing.instruments import COLORS, text
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pygame
 
-from experiments.station_settings import FORM_ITEMS, QUESTIONNAIRES
+from shiphandling.experiments.station_settings import FORM_ITEMS, QUESTIONNAIRES
 
 from .screens import screen_for
 from .station import INPUT_GUARD_S, State, Station

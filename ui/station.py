@@ -50,10 +50,10 @@ from pathlib import Path
 
 import pygame
 
-from experiments import kinds
-from experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
-from experiments.nmea import attach as attach_nmea
-from experiments.participants import save_participant
+from shiphandling.experiments import kinds
+from shiphandling.experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
+from shiphandling.experiments.nmea import attach as attach_nmea
+from shiphandling.experiments.participants import save_participant
 
 from .clock import FixedStepClock
 from .drawing.instruments import COLORS, set_min_text, text

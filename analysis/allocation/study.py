@@ -24,9 +24,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sim.dp.allocation import ConventionalAllocator, ExplicitAllocator, QPAllocator
-from sim.dp.thrusters import ThrusterLayout
-from sim.dp.vessel import ThrusterBank
+from shiphandling.sim.dp.allocation import ConventionalAllocator, ExplicitAllocator, QPAllocator
+from shiphandling.sim.dp.thrusters import ThrusterLayout
+from shiphandling.sim.dp.vessel import ThrusterBank
 
 __all__ = ["command_series", "MethodRun", "run_method", "follow_rate_limited",
            "count_regions_by_sampling", "face_samples", "compare_allocators", "COMPARED_SECTORS"]

@@ -13,9 +13,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from sim.core import DEFAULT_DT, BatchSimulation
-from sim.disturbance import DisturbanceSpectrum, random_phase_series
-from sim.ship import ShipParams
+from shiphandling.sim.core import DEFAULT_DT, BatchSimulation
+from shiphandling.sim.disturbance import DisturbanceSpectrum, random_phase_series
+from shiphandling.sim.ship import ShipParams
 
 from .power_loss import WAVE_CUTOFF
 

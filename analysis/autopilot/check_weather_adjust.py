@@ -10,10 +10,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from sim.core import DEFAULT_DT, BatchSimulation
-from sim.ship import ShipParams
-from sim.units import DEG
-from sim.weather_adjust import make_weather_adjust
+from shiphandling.sim.core import DEFAULT_DT, BatchSimulation
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
+from shiphandling.sim.weather_adjust import make_weather_adjust
 
 __all__ = ["simulate_oscillation"]
 

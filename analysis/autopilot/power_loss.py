@@ -32,8 +32,8 @@ from importlib import resources
 
 import numpy as np
 
-from sim.disturbance import DisturbanceSpectrum
-from sim.ship import ShipParams
+from shiphandling.sim.disturbance import DisturbanceSpectrum
+from shiphandling.sim.ship import ShipParams
 
 __all__ = ["Weights", "WeightsError", "load_weights", "hull_names", "weights_for_ship",
            "FrequencyGrid", "frequency_grid", "closed_loop", "mean_squares", "PowerLoss",
@@ -64,7 +64,7 @@ class Weights:
 
 
 def _hulls() -> dict:
-    path = resources.files("analysis.autopilot") / "data" / "evaluation_weights.toml"
+    path = resources.files("shiphandling.analysis.autopilot") / "data" / "evaluation_weights.toml"
     return {h["name"]: h for h in tomllib.loads(path.read_text(encoding="utf-8"))["hull"]}
 
 

@@ -16,8 +16,8 @@ from dataclasses import replace
 
 import pandas as pd
 
-from sim.sea import SeaState
-from sim.ship import ShipParams
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParams
 
 from .studies import AutopilotCondition, power_loss_map
 

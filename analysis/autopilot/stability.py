@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.frequency import plant_phase, plant_response
-from sim.ship import ShipParams
-from sim.units import DEG
+from shiphandling.sim.frequency import plant_phase, plant_response
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
 
 __all__ = ["characteristic", "hurwitz_stable", "hurwitz_margin", "td_boundary",
            "closed_loop_poles", "MarginMap", "margin_map"]

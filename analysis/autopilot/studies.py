@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.disturbance import DisturbanceSpectrum, yaw_disturbance_spectrum
-from sim.sea import SeaState
-from sim.ship import ShipParams
+from shiphandling.sim.disturbance import DisturbanceSpectrum, yaw_disturbance_spectrum
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParams
 
 from .power_loss import (
     FrequencyGrid,

@@ -32,9 +32,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sim.frequency import plant_phase, plant_response
-from sim.ship import ShipParams
-from sim.units import DEG
+from shiphandling.sim.frequency import plant_phase, plant_response
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
 
 __all__ = ["df_deadband", "df_dualgain", "df_backlash", "describing_function_of",
            "numeric_df", "altered_nonlinearity", "dual_input_df", "Oscillation",

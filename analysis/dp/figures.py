@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.dp.vessel import VesselParams
+from shiphandling.sim.dp.vessel import VesselParams
 
 from ..report.notes import mark_notes
 from ..report.plotting import page_figure, pyplot, save_figure

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from specs.dp import DPTrialSpec
+from shiphandling.specs.dp import DPTrialSpec
 
 from ..report.jsonsafe import json_safe
 

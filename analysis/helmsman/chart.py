@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.frequency import phase_compensation
-from sim.ship import ShipParams, loop_width
-from sim.units import DEG
+from shiphandling.sim.frequency import phase_compensation
+from shiphandling.sim.ship import ShipParams, loop_width
+from shiphandling.sim.units import DEG
 
 from ..report.plotting import pyplot, save_figure
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from sim.disturbance import grid_band_powers
+from shiphandling.sim.disturbance import grid_band_powers
 
 __all__ = ["SpectralError", "psd", "band_powers", "compare_band_powers", "default_nperseg",
            "CrossSpectra", "cross_spectra", "blackman_tukey", "welch_dof"]

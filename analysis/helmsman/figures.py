@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from sim.frequency import plant_phase, plant_response
+from shiphandling.sim.frequency import plant_phase, plant_response
 
 from ..report.notes import mark_notes
 from ..report.plotting import page_figure, pyplot, save_figure

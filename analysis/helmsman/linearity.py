@@ -14,7 +14,7 @@ the error or a rate limit on the command leaves a residual those functions predi
 Measured on the project's simulator (A10-10, heavy sea, 10-minute trials, 20 seeds
 each): linear McRuer and PID forms with or without remnant explain at most 0.03 of
 the residual; a McRuer operator behind a 0.5 deg dead band and a 3 deg/s rate limit
-explains 0.11-0.32 without remnant (see the README table for the figures with
+explains 0.11-0.32 without remnant (see the table in docs/analysis.md for the figures with
 remnant). ``NONLINEAR_SHARE`` sits between.
 """
 

@@ -22,9 +22,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sim.frequency import phase_compensation, plant_phase, plant_response
-from sim.ship import ShipParams
-from sim.units import DEG
+from shiphandling.sim.frequency import phase_compensation, plant_phase, plant_response
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
 
 from .describing_function import DescribingFunction
 

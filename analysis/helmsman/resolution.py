@@ -14,7 +14,7 @@ chosen from the trial and the ship:
   trials buy averages once the resolution is fine enough.
 
 Measured on the project's simulator (A10-10, heavy sea, 20 seeds, no remnant; see
-the README table): fixed 205-s segments gave worst gain errors of 1.1 dB (McRuer
+the table in docs/analysis.md): fixed 205-s segments gave worst gain errors of 1.1 dB (McRuer
 form) and 1.7 dB (PID form) at the two lowest bins of 10-minute trials and did not
 improve on 20-minute ones; with this rule every bin whose 95 % band lies within
 +-1 dB is within 1 dB of the truth.

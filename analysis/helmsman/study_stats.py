@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from specs.course import INSTRUMENTS
+from shiphandling.specs.course import INSTRUMENTS
 
 __all__ = ["MEASURES", "CONDITION", "trial_rows", "participant_means", "condition_table",
            "compare_conditions", "describing_function_by_condition", "learning_table",

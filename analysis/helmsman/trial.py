@@ -23,11 +23,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from sim.disturbance import MultisineDesign
-from sim.frequency import phase_compensation
-from sim.ship import ShipParams, loop_width
-from sim.units import DEG
-from specs.course import TrialSpec
+from shiphandling.sim.disturbance import MultisineDesign
+from shiphandling.sim.frequency import phase_compensation
+from shiphandling.sim.ship import ShipParams, loop_width
+from shiphandling.sim.units import DEG
+from shiphandling.specs.course import TrialSpec
 
 from ..report.jsonsafe import json_safe
 from .cross_spectra import CrossSpectra

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import math
 
-from sim import maneuvers
-from sim.ship import loop_width
+from shiphandling.sim import maneuvers
+from shiphandling.sim.ship import loop_width
 
 from ..report.jsonsafe import json_safe
 from .imo import imo_criteria

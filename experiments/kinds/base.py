@@ -4,7 +4,7 @@ names (experiments.kinds registers them; :func:`experiments.kinds.kind_of` finds
 
 To add a kind, subclass :class:`TrialKind` in one module, fill in the attributes and
 methods below, and call :func:`experiments.kinds.register` on an instance; give it a
-station screen (``screen = "ui.screens.mine:MyScreen"``) if people are to run it.
+station screen (``screen = "shiphandling.ui.screens.mine:MyScreen"``) if people are to run it.
 """
 
 from __future__ import annotations

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from analysis.helmsman.chart import k_nd_for_width
-from sim.ship import ShipParams, alpha_from_loop_width
-from sim.units import DEG
+from shiphandling.analysis.helmsman.chart import k_nd_for_width
+from shiphandling.sim.ship import ShipParams, alpha_from_loop_width
+from shiphandling.sim.units import DEG
 
 __all__ = ["CHART_SPEED_MPS", "chart_ship", "chart_ships", "DEFAULT_L_OVER_V", "DEFAULT_WIDTHS"]
 

@@ -11,7 +11,7 @@ the same arithmetic as the per-trial path, so a cell equals its logged trial to 
 
 Per cell, after the run-in: rms heading error and rudder (deg), the largest
 ``window_s`` running rms of the heading error, and ``lost``: control is lost when that
-running rms exceeds ``lost_deg`` (defaults 60 s and 15 deg; stated in the README).
+running rms exceeds ``lost_deg`` (defaults 60 s and 15 deg; stated in docs/limits.md).
 """
 
 from __future__ import annotations
@@ -22,14 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from experiments.kinds.course.kind import HELMSMAN_SEED_TAG
-from sim.core import BatchSimulation
-from sim.disturbance import random_phase_series, yaw_disturbance_spectrum
-from sim.human_operators import HumanHelmsmen, HumanTraits, adapt, wrap_errors
-from sim.sea import SeaState
-from sim.ship import ShipParams, loop_width
-from sim.units import DEG
-from specs.course import TrialSpec
+from shiphandling.experiments.kinds.course.kind import HELMSMAN_SEED_TAG
+from shiphandling.sim.core import BatchSimulation
+from shiphandling.sim.disturbance import random_phase_series, yaw_disturbance_spectrum
+from shiphandling.sim.human_operators import HumanHelmsmen, HumanTraits, adapt, wrap_errors
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParams, loop_width
+from shiphandling.sim.units import DEG
+from shiphandling.specs.course import TrialSpec
 
 __all__ = ["Cell", "LossCriterion", "trial_seed", "cell_spec", "run_cells", "CellResult"]
 

@@ -24,13 +24,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.helmsman.limits_checks import check_claims
-from analysis.report.jsonsafe import json_safe
-from sim.core import DEFAULT_DT
-from sim.population import population, with_style
-from sim.sea import SeaState
-from sim.ship import ShipParams
-from sim.units import DEG
+from shiphandling.analysis.helmsman.limits_checks import check_claims
+from shiphandling.analysis.report.jsonsafe import json_safe
+from shiphandling.sim.core import DEFAULT_DT
+from shiphandling.sim.population import population, with_style
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
 
 from ..workers import init_worker, stop_workers
 from .grid import DEFAULT_L_OVER_V, DEFAULT_WIDTHS, chart_ships
@@ -126,7 +126,7 @@ def history_frame(h: dict, dt: float) -> pd.DataFrame:
 
 def identify(cell: Cell, h: dict) -> dict:
     """Crossover and lead identified by (2.6) from one kept trial."""
-    from analysis.helmsman.trial import analyze_trial
+    from shiphandling.analysis.helmsman.trial import analyze_trial
 
     a = analyze_trial(history_frame(h, cell.dt), cell_spec(cell), {"status": "complete"})
     loop = a.loop
@@ -211,7 +211,7 @@ def summarise_ships(trials: pd.DataFrame) -> pd.DataFrame:
 def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None,
                log_sample: int = 0, progress: bool = False) -> LimitsResult:
     """Run the study, write its tables and figures into ``out_dir``, return the tables."""
-    from experiments.progress import Progress
+    from shiphandling.experiments.progress import Progress
 
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -238,7 +238,7 @@ def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None
 
 
 def _figures(ships, checks, out_dir: Path, seas: list[str], grid: bool) -> list[Path]:
-    from analysis.helmsman.limits_figures import (
+    from shiphandling.analysis.helmsman.limits_figures import (
         plot_limits_chart,
         plot_limits_crossover,
         plot_limits_scores,
@@ -264,7 +264,7 @@ def sample_indices(n_cells: int, n: int) -> list[int]:
 
 
 def _log_sample(cells: list[Cell], n: int, folder: Path) -> list[dict]:
-    from experiments.lifecycle import run_trial
+    from shiphandling.experiments.lifecycle import run_trial
 
     out = []
     for j in sample_indices(len(cells), n):

@@ -25,7 +25,7 @@ def attach(session, settings: NmeaSettings | None):
     """Send ``session``'s rows as NMEA while it runs; returns the feed (or None)."""
     if settings is None:
         return None
-    from experiments import kinds
+    from shiphandling.experiments import kinds
 
     feed = kinds.kind_of(session.spec).nmea_feed(session.spec, session.columns, settings)
     if feed is not None:
@@ -36,8 +36,8 @@ def attach(session, settings: NmeaSettings | None):
 def stream_log(log, settings: NmeaSettings, speed: float = 1.0) -> dict:
     """Send a recorded trial's rows as NMEA, ``speed`` times real time (0 = as fast as
     possible); returns the sender's report."""
-    from experiments import kinds
-    from experiments.kinds import spec_from_meta
+    from shiphandling.experiments import kinds
+    from shiphandling.experiments.kinds import spec_from_meta
 
     spec = spec_from_meta(log.meta)
     frame = log.frame

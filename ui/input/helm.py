@@ -14,7 +14,7 @@ from dataclasses import asdict
 
 import pygame
 
-from sim.units import DEG
+from shiphandling.sim.units import DEG
 
 from .calibration import Calibration
 from .live import JOYSTICK_MOVE, LiveInput

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import importlib
 
-from experiments import kinds
+from shiphandling.experiments import kinds
 
 __all__ = ["screen_for"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pygame
 
-from sim.units import DEG
+from shiphandling.sim.units import DEG
 
 from ..drawing.instruments import (
     COLORS,

@@ -8,8 +8,8 @@ ENTER on an empty text), and a skip is recorded as such.
 
 from __future__ import annotations
 
-from experiments.participants import FORM_CHOICES
-from experiments.questionnaires import (
+from shiphandling.experiments.participants import FORM_CHOICES
+from shiphandling.experiments.questionnaires import (
     HANDLING_BANDS,
     HANDLING_QUESTIONS,
     TLX_PAIRS,

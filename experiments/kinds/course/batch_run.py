@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.batch_helmsmen import batch_helm
-from sim.core import BatchSimulation
-from sim.human_operators import wrap_errors
+from shiphandling.sim.batch_helmsmen import batch_helm
+from shiphandling.sim.core import BatchSimulation
+from shiphandling.sim.human_operators import wrap_errors
 
 __all__ = ["batch_key", "run_histories", "run_scores", "log_columns", "SCORE_FIELDS"]
 

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from shipdata.seas import load_sea
-from shipdata.ships import legacy_wind_f_deg, load_ship
-from sim.sea_spectra import SpectrumError
-from sim.ship import ShipParamError
-from sim.units import DEG
-from specs.course import DEVICES, DISTURBANCE_KINDS, INSTRUMENTS, TrialSpec
-from specs.operators import operator_from_table
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import legacy_wind_f_deg, load_ship
+from shiphandling.sim.sea_spectra import SpectrumError
+from shiphandling.sim.ship import ShipParamError
+from shiphandling.sim.units import DEG
+from shiphandling.specs.course import DEVICES, DISTURBANCE_KINDS, INSTRUMENTS, TrialSpec
+from shiphandling.specs.operators import operator_from_table
 
 from ...checks import ProtocolError, boolean, file_ref, number
 from ..base import SpecContext, TrialKind, fmt_optional
@@ -48,7 +48,7 @@ class CourseKind(TrialKind):
                          "feedback": False, "instruments": list(INSTRUMENTS)}
     devices = DEVICES[:3]
     virtual_section = "virtual"
-    screen = "ui.screens.course:CourseKeepingScreen"
+    screen = "shiphandling.ui.screens.course:CourseKeepingScreen"
     score_columns = ("rms_heading_deg", "rms_rudder_deg", "theta_c_deg", "crossover_rad_s",
                      "phase_margin_deg", "helmsman_lead_deg", "coherence_mean")
     list_columns = ("rms_heading_deg",)
@@ -164,7 +164,7 @@ class CourseKind(TrialKind):
                 for j, s in enumerate(sessions)]
 
     def score_together(self, specs, tolerance_deg):
-        from specs.course import trial_disturbance
+        from shiphandling.specs.course import trial_disturbance
 
         from .batch_run import run_scores
 
@@ -185,7 +185,7 @@ class CourseKind(TrialKind):
         return replay_course(log, spec, folder, ship=ship)
 
     def analyze(self, log, spec, key, options):
-        from analysis.helmsman.trial import analyze_trial
+        from shiphandling.analysis.helmsman.trial import analyze_trial
 
         return analyze_trial(log.frame, spec, {**log.meta, "status": log.status}, key, options)
 
@@ -207,12 +207,12 @@ class CourseKind(TrialKind):
                 f"{flags}")
 
     def report_page(self, analysis, folder: Path) -> Path:
-        from analysis.helmsman.report import write_trial_report
+        from shiphandling.analysis.helmsman.report import write_trial_report
 
         return write_trial_report(analysis, folder)
 
     def report_section(self, analyses, pages, folder) -> str:
-        from analysis.helmsman.report import course_study_section
+        from shiphandling.analysis.helmsman.report import course_study_section
 
         return course_study_section(analyses, pages, folder)
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.ship import ShipParams
-from sim.units import DEG
-from specs.course import TrialSpec
+from shiphandling.sim.ship import ShipParams
+from shiphandling.sim.units import DEG
+from shiphandling.specs.course import TrialSpec
 
 from ...recorded import Recorded, recorded_inputs
 from ...trial_log import TrialLog

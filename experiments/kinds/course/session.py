@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.controllers import Observation
-from sim.core import Simulation
-from sim.units import DEG, wrap_angle
-from specs.course import TrialSpec, trial_disturbance
+from shiphandling.sim.controllers import Observation
+from shiphandling.sim.core import Simulation
+from shiphandling.sim.units import DEG, wrap_angle
+from shiphandling.specs.course import TrialSpec, trial_disturbance
 
 from ...session import LoggedSession
 

@@ -6,14 +6,14 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from shipdata.dp import load_dp_layout, load_vessel, load_weather
-from sim.dp.allocation import AllocationError, check_allocator
-from sim.dp.thrusters import LayoutError
-from sim.dp.vessel import VesselError
-from sim.ship import ShipParamError
-from sim.units import DEG
-from specs.dp import DP_DEVICES, DPTrialSpec, allocator_for
-from specs.operators import dp_operator_from_table
+from shiphandling.shipdata.dp import load_dp_layout, load_vessel, load_weather
+from shiphandling.sim.dp.allocation import AllocationError, check_allocator
+from shiphandling.sim.dp.thrusters import LayoutError
+from shiphandling.sim.dp.vessel import VesselError
+from shiphandling.sim.ship import ShipParamError
+from shiphandling.sim.units import DEG
+from shiphandling.specs.dp import DP_DEVICES, DPTrialSpec, allocator_for
+from shiphandling.specs.operators import dp_operator_from_table
 
 from ...checks import ProtocolError, boolean, number
 from ..base import SpecContext, TrialKind, fmt_optional
@@ -44,7 +44,7 @@ class DPKind(TrialKind):
                          "device": "keyboard", "feedback": False, "blind": True}
     devices = DP_DEVICES[:2]
     virtual_section = "virtual_dp"
-    screen = "ui.screens.dp:DPScreen"
+    screen = "shiphandling.ui.screens.dp:DPScreen"
     score_columns = ("rms_position_m", "thrust_cost", "slew_limit_s", "azimuth_reversals")
     list_columns = ("allocator", "rms_position_m", "thrust_cost")
     replay_options = frozenset({"allocator", "sector"})
@@ -129,7 +129,7 @@ class DPKind(TrialKind):
         return replay_dp(log, spec, new, folder)
 
     def analyze(self, log, spec, key, options):
-        from analysis.dp.trial import analyze_dp_trial
+        from shiphandling.analysis.dp.trial import analyze_dp_trial
 
         return analyze_dp_trial(log.frame, spec, {**log.meta, "status": log.status}, key)
 
@@ -142,7 +142,7 @@ class DPKind(TrialKind):
                 f"reversals, rms force error {f(d['rms_force_error_N'], '.0f')} N")
 
     def study_summary(self, analyses) -> str:
-        from analysis.dp.trial import allocator_table
+        from shiphandling.analysis.dp.trial import allocator_table
 
         table = allocator_table(analyses)
         if table.empty:
@@ -157,12 +157,12 @@ class DPKind(TrialKind):
                 + shown.to_string(index=False, float_format="%.3g"))
 
     def report_page(self, analysis, folder: Path) -> Path:
-        from analysis.dp.report import write_dp_trial_report
+        from shiphandling.analysis.dp.report import write_dp_trial_report
 
         return write_dp_trial_report(analysis, folder)
 
     def report_section(self, analyses, pages, folder) -> str:
-        from analysis.dp.report import dp_study_section
+        from shiphandling.analysis.dp.report import dp_study_section
 
         return dp_study_section(analyses, pages, folder)
 

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.dp.allocation import check_allocator
-from sim.units import DEG, wrap_angles, wrapped_deg
-from specs.dp import DPTrialSpec, allocator_for
+from shiphandling.sim.dp.allocation import check_allocator
+from shiphandling.sim.units import DEG, wrap_angles, wrapped_deg
+from shiphandling.specs.dp import DPTrialSpec, allocator_for
 
 from ...recorded import Recorded, recorded_inputs
 from ...trial_log import TrialLog

@@ -31,10 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.dp.controller import DPController, DPObservation
-from sim.dp.plant import Actuation, DPPlant
-from sim.units import DEG, wrapped_deg
-from specs.dp import DPTrialSpec, allocator_for, dp_current, dp_gust
+from shiphandling.sim.dp.controller import DPController, DPObservation
+from shiphandling.sim.dp.plant import Actuation, DPPlant
+from shiphandling.sim.units import DEG, wrapped_deg
+from shiphandling.specs.dp import DPTrialSpec, allocator_for, dp_current, dp_gust
 
 from ...session import LoggedSession
 
