@@ -79,10 +79,15 @@ def interrupted_line(args) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import warnings
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        with terminate_as_interrupt():
+        with terminate_as_interrupt(), warnings.catch_warnings():
+            # numpy's RuntimeWarnings (a mean of nothing, a division by zero in a flagged
+            # estimate) are not messages for a researcher: the results say what is missing
+            warnings.simplefilter("ignore", RuntimeWarning)
             return args.func(args)
     except CheckFailed as exc:
         print(f"check failed: {exc}", file=sys.stderr)

@@ -67,7 +67,9 @@ def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
     from shiphandling.experiments.batch import one_blas_thread
     from shiphandling.experiments.grouped import GROUP_SIZE, iter_specs
     from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.specs.identity import check_path_lengths
 
+    check_path_lengths(out, [s.key for s in specs])      # before anything runs
     if nmea is not None or speed > 0:      # rows go out as they are made: one by one
         done = ((i, run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea,
                               speed=speed)) for i, s in enumerate(specs))
@@ -237,7 +239,7 @@ def cmd_trials_list(args) -> int:
         for row, rel in zip(rows, df["path"]):
             row["environment"] = environment_of(Path(args.study) / rel)
         _print_json(rows)
-        return 0
+        return 1 if problems else 0
     if df.empty:
         print("no trials catalogued")
         return 1 if problems else 0

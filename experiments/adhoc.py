@@ -8,6 +8,7 @@ import math
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import load_ship
 from shiphandling.specs.course import TrialSpec
+from shiphandling.specs.identity import normalize_participant
 from shiphandling.specs.operators import operator_from_table
 
 __all__ = ["single_trial_spec"]
@@ -21,7 +22,7 @@ def single_trial_spec(ship: str, sea: str, duration_s: float, seed: int = 0,
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
         raise ValueError(f"--duration must be > 0 s, got {duration_s!r}")
     ship_p, sea_p = load_ship(ship), load_sea(sea)
-    return TrialSpec(study="simulate", participant=participant, block="simulate", sequence=1,
+    return TrialSpec(study="simulate", participant=normalize_participant(participant), block="simulate", sequence=1,
                      trial=f"{ship_p.name}-{sea_p.name}-seed{seed}", ship=ship_p, sea=sea_p,
                      duration_s=duration_s, run_in_s=min(60.0, 0.1 * duration_s), seed=seed,
                      device="virtual",

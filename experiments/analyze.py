@@ -75,6 +75,9 @@ def _analyze_folder(folder: Path, options: AnalysisOptions):
     if log.status == "running":
         raise TrialLogError(f"still being written by {holder(folder)}; analyse it when it "
                             "has ended")
+    if log.unbound:                  # not attributed to anyone until it is put right
+        raise TrialLogError("not analysed: " + "; ".join(p.removeprefix(f"{folder}: ")
+                                                         for p in log.unbound))
     study = _study_of(folder)
     key = str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
     try:

@@ -22,7 +22,7 @@ from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
-from shiphandling.specs.identity import MAX_PARTICIPANTS
+from shiphandling.specs.identity import MAX_PARTICIPANTS, check_path_lengths
 
 from . import kinds
 from .checks import ProtocolError
@@ -214,6 +214,7 @@ def run_batch(specs: list, study_dir: Path, workers: int = 1,
     object), in runs of up to ``group_size`` trials stepped together (1: one by one).
     Returns the per-trial summaries in completion order."""
     _check_sizes(workers, group_size)
+    check_path_lengths(study_dir, [s.key for s in specs])     # before anything runs
     study_dir = _study_folder(study_dir)
     dicts = [s.to_dict() for s in specs]
     bar = Progress(len(dicts)) if progress else None

@@ -19,21 +19,24 @@ a local disk of the machine that runs the catalogue's writers.
 from __future__ import annotations
 
 import json
+import os
 import random
 import sqlite3
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
+from urllib.parse import quote
 
 from . import kinds
 from .attempts import attempt_of, current_name
+from .binding import identity_problems
 
 if TYPE_CHECKING:
     import pandas as pd
 
 from .trial_log import SIDECAR, TrialLogError, effective_status, read_sidecar, read_trial, utc_now
 
-__all__ = ["Catalogue", "CatalogueError", "CATALOGUE_FILE", "listing", "LIST_COLUMNS",
+__all__ = ["Catalogue", "CatalogueError", "CatalogueBusy", "holders_of", "CATALOGUE_FILE", "listing", "LIST_COLUMNS",
            "rebuild", "trial_folders"]
 
 CATALOGUE_FILE = "catalogue.sqlite"
@@ -56,6 +59,47 @@ CREATE TABLE IF NOT EXISTS trials (
 
 class CatalogueError(ValueError):
     """The catalogue file cannot be used (damaged, unreadable); the message names it."""
+
+
+class CatalogueBusy(CatalogueError):
+    """Another process held the catalogue for longer than the bounded wait; it is not
+    damaged, and nothing is moved aside (the message names the holders it can see)."""
+
+
+def busy_wait_s() -> float:
+    """How long to wait for a catalogue another process holds (s): 60, or the value of
+    ``SHIPHANDLING_CATALOGUE_WAIT_S``."""
+    try:
+        return max(0.1, float(os.environ.get("SHIPHANDLING_CATALOGUE_WAIT_S", "60")))
+    except ValueError:
+        return 60.0
+
+
+def _is_busy(exc: BaseException) -> bool:
+    text = str(exc).lower()
+    return "locked" in text or "busy" in text
+
+
+def holders_of(path: Path) -> list[str]:
+    """``PID N (command)`` of the processes on this machine that have ``path`` (or its
+    -wal/-shm files) open, as far as /proc shows (Linux; empty elsewhere)."""
+    names = {str(Path(path).resolve()) + x for x in ("", "-wal", "-shm", "-journal")}
+    out = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        if int(proc.name) == os.getpid():
+            continue
+        try:
+            fds = [os.readlink(fd) for fd in (proc / "fd").iterdir()]
+        except OSError:
+            continue
+        if names & set(fds):
+            try:
+                cmd = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(
+                    errors="replace").strip()
+            except OSError:
+                cmd = "?"
+            out.append(f"PID {proc.name} ({cmd[:60]})")
+    return out
 
 
 def _wanted_columns() -> dict[str, str]:
@@ -98,26 +142,52 @@ class Catalogue:
     def __init__(self, study_dir: Path):
         self.study_dir = Path(study_dir)
         self.path = self.study_dir / CATALOGUE_FILE
+        self.read_only = _read_only(self.study_dir, self.path)
+        wait = busy_wait_s()
         try:
-            self.study_dir.mkdir(parents=True, exist_ok=True)
-            self._db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+            if self.read_only:
+                # an archived study: nothing writes it, so it is opened as immutable
+                # (a WAL database cannot otherwise be read where -shm cannot be made)
+                self._db = sqlite3.connect(f"file:{quote(str(self.path.resolve()))}"
+                                           "?mode=ro&immutable=1", uri=True,
+                                           isolation_level=None)
+            else:
+                self.study_dir.mkdir(parents=True, exist_ok=True)
+                self._db = sqlite3.connect(self.path, timeout=wait, isolation_level=None)
         except (OSError, sqlite3.Error) as exc:
             raise CatalogueError(self._message(exc)) from None
         try:
-            self._db.execute("PRAGMA busy_timeout = 60000")
+            if self.read_only:
+                ok = self._db.execute("PRAGMA quick_check").fetchone()[0]
+                if ok != "ok":
+                    raise sqlite3.DatabaseError(f"integrity check: {ok}")
+                return
+            self._db.execute(f"PRAGMA busy_timeout = {int(wait * 1000)}")
             # switching to WAL needs an exclusive lock and does not wait on the busy
             # handler: two processes creating the catalogue at once may see "locked"
-            _retry_locked(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
-            ok = _retry_locked(lambda: self._db.execute("PRAGMA quick_check").fetchone()[0])
+            _retry_locked(lambda: self._db.execute("PRAGMA journal_mode = WAL"), wait)
+            ok = _retry_locked(lambda: self._db.execute("PRAGMA quick_check").fetchone()[0],
+                               wait)
             if ok != "ok":
                 raise sqlite3.DatabaseError(f"integrity check: {ok}")
-            _retry_locked(lambda: self._write(_SCHEMA))
-            _retry_locked(self._add_missing_columns)
+            _retry_locked(lambda: self._write(_SCHEMA), wait)
+            _retry_locked(self._add_missing_columns, wait)
         except sqlite3.Error as exc:
             self._db.close()
+            if _is_busy(exc):
+                raise CatalogueBusy(self._busy_message(wait)) from None
             raise CatalogueError(self._message(exc)) from None
 
+    def _busy_message(self, wait: float) -> str:
+        who = holders_of(self.path)
+        return (f"catalogue {str(self.path)!r} is busy: another process held it for the "
+                f"{wait:g} s waited ({', '.join(who) if who else 'no holder visible here'}); "
+                "it is not damaged and nothing was changed: close that program (a database "
+                "browser with unsaved changes?) and run the command again")
+
     def _message(self, exc) -> str:
+        if _is_busy(exc):
+            return self._busy_message(busy_wait_s())
         return (f"catalogue {str(self.path)!r} cannot be used ({exc}); the trial logs are "
                 f"intact: rebuild the catalogue from them with `trials reindex "
                 f"{self.study_dir}`")
@@ -142,6 +212,9 @@ class Catalogue:
         self._db.close()
 
     def _write(self, sql: str, params=()) -> None:
+        if self.read_only:
+            raise CatalogueError(f"catalogue {str(self.path)!r} is read-only (the study "
+                                 "folder cannot be written): nothing was stored in it")
         self._db.execute("BEGIN IMMEDIATE")
         try:
             self._db.execute(sql, params)
@@ -159,8 +232,10 @@ class Catalogue:
 
     def _guard(self, fn, *args):
         try:
-            return _retry_locked(lambda: fn(*args))
+            return _retry_locked(lambda: fn(*args), busy_wait_s())
         except sqlite3.Error as exc:
+            if _is_busy(exc):
+                raise CatalogueBusy(self._busy_message(busy_wait_s())) from None
             raise CatalogueError(self._message(exc)) from None
 
     # ---------------------------------------------------------------- rows
@@ -272,6 +347,14 @@ class Catalogue:
         return self._db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
 
 
+def _read_only(study: Path, path: Path) -> bool:
+    """Whether the study cannot be written: its catalogue (or, without one, its folder)
+    is not writable, as for an archived study."""
+    if path.exists():
+        return not (os.access(path, os.W_OK) and os.access(study, os.W_OK))
+    return study.is_dir() and not os.access(study, os.W_OK)
+
+
 def _move_damaged(path: Path) -> Path:
     n = 1
     while path.with_name(f"{path.name}.damaged-{n}").exists():
@@ -293,9 +376,16 @@ def rebuild(study_dir: Path) -> dict:
     study = Path(study_dir)
     if not study.is_dir():
         raise ValueError(f"{study} is not a folder")
+    if _read_only(study, study / CATALOGUE_FILE):
+        raise CatalogueError(f"{study} cannot be written (a read-only or archived study): "
+                             "its catalogue cannot be rebuilt there; `trials list`, "
+                             "`analyze --report ELSEWHERE` and `export --out ELSEWHERE` "
+                             "read it as it is")
     moved = reason = None
     try:
         Catalogue(study).close()
+    except CatalogueBusy:
+        raise                               # busy is not damaged: nothing is moved
     except CatalogueError as exc:
         reason = str(exc).split(" cannot be used (", 1)[-1].split("); the trial logs", 1)[0]
         moved = str(_move_damaged(study / CATALOGUE_FILE))
@@ -316,6 +406,7 @@ def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], "pd.Da
         df = cat.frame()
         if not reconcile:
             df = _with_unindexed(cat, df, problems)
+    df = _checked_against_folders(study, df, problems)
     present = [kinds.get(kinds.DEFAULT_KIND)] + [
         k for k in kinds.kinds()
         if k.name != kinds.DEFAULT_KIND and "kind" in df and (df["kind"] == k.name).any()]
@@ -325,6 +416,37 @@ def listing(study_dir: Path, reconcile: bool = False) -> tuple[list[str], "pd.Da
             if c not in cols:
                 cols.insert(cols.index("problems" if c in k.score_columns else "status"), c)
     return problems, df, cols
+
+
+def _checked_against_folders(study: Path, df: "pd.DataFrame",
+                             problems: list[str]) -> "pd.DataFrame":
+    """Each listed row against its folder as it is now: ``missing`` when the folder is
+    gone, ``unreadable`` when its sidecar is garbled; the sidecar's status when the row lags behind it (a kill between finishing a
+    log and indexing it: a complete trial is never listed incomplete); the identity
+    problems of a folder copied to another participant or a sidecar edited to one
+    (experiments.binding), also added to ``problems`` so the command says so."""
+    if df.empty:
+        return df
+    df = df.copy()
+    for i in df.index:
+        folder = study / df.at[i, "path"]
+        if not (folder / SIDECAR).exists():
+            df.at[i, "status"] = "missing"
+            continue
+        try:
+            meta = read_sidecar(folder)
+        except TrialLogError as exc:     # garbled since it was indexed
+            df.at[i, "status"] = "unreadable"
+            df.at[i, "problems"] = str(exc)
+            problems.append(str(exc))
+            continue
+        if df.at[i, "status"] in ("running", "incomplete"):
+            df.at[i, "status"] = effective_status(folder, meta)
+        wrong = identity_problems(folder, meta)
+        if wrong:
+            df.at[i, "problems"] = "; ".join(wrong)
+            problems.extend(f"{folder}: {w}" for w in wrong)
+    return df
 
 
 def _with_unindexed(cat: Catalogue, df: "pd.DataFrame", problems: list[str]) -> "pd.DataFrame":

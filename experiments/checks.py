@@ -14,9 +14,15 @@ class ProtocolError(ValueError):
     """A protocol file is malformed; the message names the file, block, trial and key."""
 
 
-def number(where: str, key: str, value, *, minimum=None, strict=False, integer=False):
+MAGNITUDE = 1e12
+"""No protocol number (other than an integer seed) is this large: ``1e300`` is a typo."""
+
+
+def number(where: str, key: str, value, *, minimum=None, strict=False, integer=False,
+           maximum=None):
     """``value`` if it is a finite number (an integer when ``integer``) at or above
-    ``minimum`` (above when ``strict``), else ProtocolError naming the key."""
+    ``minimum`` (above when ``strict``) and at most ``maximum``, else ProtocolError
+    naming the key. Floats beyond +-:data:`MAGNITUDE` are refused whatever the bounds."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ProtocolError(f"{where}: {key} must be a finite number, got {value!r}")
     if integer and not isinstance(value, int):
@@ -24,6 +30,11 @@ def number(where: str, key: str, value, *, minimum=None, strict=False, integer=F
     if minimum is not None and (value <= minimum if strict else value < minimum):
         raise ProtocolError(f"{where}: {key} must be {'>' if strict else '>='} {minimum}, "
                             f"got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ProtocolError(f"{where}: {key} must be <= {maximum}, got {value!r}")
+    if isinstance(value, float) and abs(value) > MAGNITUDE:
+        raise ProtocolError(f"{where}: {key} = {value!r} is beyond any sensible value "
+                            f"(|{key}| <= {MAGNITUDE:g})")
     return value
 
 
@@ -37,6 +48,9 @@ def boolean(where: str, key: str, value) -> bool:
 
 
 def unknown_keys(where: str, table: dict, known: set) -> None:
+    if not isinstance(table, dict):
+        raise ProtocolError(f"{where} must be a table (keys = values under a [header]), got "
+                            f"the {type(table).__name__} {table!r}")
     bad = sorted(set(table) - set(known))
     if bad:
         raise ProtocolError(f"{where}: unknown key(s) {bad}; known: {sorted(known)}")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -133,9 +134,12 @@ def _package(name: str, resources: list[dict]) -> dict:
             "resources": resources}
 
 
-def study_datapackage(study_dir: Path) -> Path:
-    """``STUDY/datapackage.json`` describing every trial's samples.csv in place."""
+def study_datapackage(study_dir: Path) -> Path | None:
+    """``STUDY/datapackage.json`` describing every trial's samples.csv in place (None,
+    and nothing written, for a study folder that cannot be written: an archive)."""
     study_dir = Path(study_dir)
+    if not os.access(study_dir, os.W_OK):
+        return None
     resources = []
     for samples in sorted(study_dir.rglob(SAMPLES)):
         try:                     # the header is enough: the columns the writer wrote

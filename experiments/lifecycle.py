@@ -41,6 +41,7 @@ from .trial_log import (
     software_version,
     utc_now,
     write_json_atomic,
+    writer_may_live,
 )
 
 __all__ = ["trial_folder", "is_complete", "TrialLifecycle", "Claim", "run_trial",
@@ -205,6 +206,11 @@ class TrialLifecycle:
             raise SpecChanged(f"{folder} belongs to participant {meta.get('participant')!r}, "
                               f"not {spec.participant!r} (the file system folded their ids "
                               "together); use another study folder or id")
+        if meta is not None and meta.get("status") == "running":
+            alive = writer_may_live(folder, meta)
+            if alive:                    # we hold a lock, but not the one it holds
+                raise LockBusy(f"{folder} says running and {alive}: it is left alone "
+                               "(was its lock file deleted?)")
         if meta is not None and effective_status(folder, meta) == "complete":
             if self._same_spec(meta, spec):
                 lock.release()
@@ -285,8 +291,11 @@ class TrialLifecycle:
         return session
 
     def index_running(self, session) -> None:
-        """Index a just-opened trial as ``running`` (a new attempt: old scores cleared)."""
-        self._index(session.folder, session.meta, clear_scores=True)
+        """Index a just-opened trial as ``running`` (a new attempt: old scores cleared),
+        from the writer's own sidecar, which carries the status (the session's copy
+        does not)."""
+        meta = session.writer.meta if session.writer is not None else session.meta
+        self._index(session.folder, meta, clear_scores=True)
 
     # ----------------------------------------------------------- 4. finish
     def finish(self, claim: Claim, session, status: str, **extra) -> dict:

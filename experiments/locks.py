@@ -8,6 +8,13 @@ writer's process ends in any way (``kill -9`` included), so a lock held by a dea
 process is never in the way. The lock file holds ``PID HOST`` of the holder, for the
 message a second process prints.
 
+The lock file is not the only guard: deleting it while a trial runs lets a second
+process take a new lock, so before anything is moved aside the life cycle also proves
+the recorded writer dead (experiments.trial_log.writer_may_live: PID, start time and
+boot id on this host; samples unchanged for 10 s from another host), and a writer whose
+folder was moved under it refuses to mark it complete. Do not delete lock files of a
+study that may be running; they are harmless leftovers only when nothing runs.
+
 A reader that wants to know whether a trial marked ``running`` is being written tries
 a shared lock for an instant (:func:`is_locked`). Locks work between processes on one
 machine and, where the file system supports flock (local disks; NFS with lock
@@ -64,6 +71,14 @@ def is_locked(folder: Path) -> bool:
         os.close(fd)
 
 
+def _same_file(fd: int, path: Path) -> bool:
+    try:
+        a, b = os.fstat(fd), os.stat(path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
 class TrialLock:
     """The exclusive lock of one trial folder; ``acquire()`` then ``release()`` (or a
     ``with`` block). ``wait_s`` > 0 waits that long for a busy lock; readers that test
@@ -76,18 +91,24 @@ class TrialLock:
 
     def acquire(self) -> "TrialLock":
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         deadline = time.monotonic() + max(self.wait_s, 0.2)
         while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
             except OSError:
+                os.close(fd)
                 if time.monotonic() >= deadline:
-                    os.close(fd)
                     raise LockBusy(f"{self.folder} is being written by {holder(self.folder)}"
                                    ) from None
                 time.sleep(0.02)
+                continue
+            if _same_file(fd, self.path):
+                break
+            # the file was deleted or replaced between open and flock: the lock we hold
+            # is on a file nobody else will open; take the one at the path instead
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()} {socket.gethostname()}\n".encode())
         self.fd = fd

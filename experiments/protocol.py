@@ -53,7 +53,13 @@ import numpy as np
 
 from shiphandling.shipdata.toml_files import read_toml
 from shiphandling.sim.core import DEFAULT_DT
-from shiphandling.specs.identity import MAX_DT, MIN_DT, SpecError, check_participant
+from shiphandling.specs.identity import (
+    MAX_DT,
+    MIN_DT,
+    SpecError,
+    check_participant,
+    normalize_participant,
+)
 
 from . import kinds
 from .checks import ProtocolError, boolean, check_timing, number, require_name, unknown_keys
@@ -117,7 +123,9 @@ class Study:
     station: StationSettings = StationSettings()
 
     def trials_for(self, participant: str) -> list:
-        """The participant's ordered session: practice and main blocks, as typed specs."""
+        """The participant's ordered session: practice and main blocks, as typed specs
+        (the id normalized first: specs.identity.normalize_participant)."""
+        participant = normalize_participant(participant)
         try:
             check_participant(participant)
         except SpecError as exc:

@@ -55,15 +55,28 @@ def _cpu_model() -> str:
 
 
 def _blas() -> list[dict]:
-    """The BLAS and OpenMP libraries loaded by numpy/scipy (threadpoolctl)."""
-    import numpy  # noqa: F401  (loads its BLAS so that threadpoolctl can see it)
+    """numpy's BLAS library as threadpoolctl sees it loaded: API, version, the CPU kernel
+    it picked, threads. Only numpy's: which other BLAS (scipy's own) or OpenMP runtime is
+    loaded depends on what the process imported before, so recording them would make two
+    processes' sidecars differ for no reason. A numpy linked to a system BLAS (no
+    numpy.libs) records every BLAS loaded."""
+    import numpy
 
     try:
         from threadpoolctl import threadpool_info
     except ImportError:
         return []
     keep = ("user_api", "internal_api", "version", "architecture", "num_threads", "prefix")
-    return [{k: lib.get(k) for k in keep if k in lib} for lib in threadpool_info()]
+    blas = [lib for lib in threadpool_info() if lib.get("user_api") == "blas"]
+    home = Path(numpy.__file__).resolve().parent           # .../site-packages/numpy
+    shipped = (home, home.parent / "numpy.libs")             # where a numpy wheel keeps it
+
+    def numpys(lib) -> bool:
+        path = Path(lib.get("filepath") or "/").resolve()
+        return any(path.is_relative_to(d) for d in shipped)
+
+    own = [lib for lib in blas if numpys(lib)]
+    return [{k: lib.get(k) for k in keep if k in lib} for lib in (own or blas)]
 
 
 def _git(*args: str) -> str | None:

@@ -29,6 +29,7 @@ Status in the sidecar: ``running`` while writing, then ``complete`` or
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
@@ -43,6 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .binding import binding_problems
 from .locks import is_locked, lock_path
 from .provenance import environment
 
@@ -60,6 +62,8 @@ __all__ = [
     "SAMPLES",
     "integrity_problems",
     "format_block",
+    "writer_may_live",
+    "process_identity",
 ]
 
 SIDECAR = "trial.json"
@@ -218,6 +222,10 @@ class TrialLogWriter:
         self.sync_interval_s = sync_interval_s
         self.clock = clock
         self._fh = None
+        self._sha = hashlib.sha256()
+        self._first_t: float | None = None
+        self._last_t: float | None = None
+        self._folder_id: tuple[int, int] | None = None
         self._pending: list[str] = []
         self._events: list[str] = []
         self.n_samples = 0
@@ -233,11 +241,14 @@ class TrialLogWriter:
                 raise TrialLogError(f"{self.folder}: a finished log is already there")
             self.meta.update(status="running", start_utc=utc_now(), pid=os.getpid(),
                              host=socket.gethostname(), format_version=FORMAT_VERSION,
-                             columns=list(self.columns), environment=environment())
+                             columns=list(self.columns), environment=environment(),
+                             **process_identity())
             # the header first: a folder with a sidecar always has its samples file,
             # whenever the writer is killed
             self._fh = open(self.folder / PART, "w", encoding="utf-8", newline="\n")
-            self._fh.write(",".join(self.columns) + "\n")
+            self._write_text(",".join(self.columns) + "\n")
+            self._folder_id = _inode(self.folder)
+            _OPEN_HERE.add(str(self.folder.resolve()))
             self._sync()
             write_json_atomic(self.folder / SIDECAR, self.meta)
         except OSError as exc:
@@ -282,6 +293,7 @@ class TrialLogWriter:
         if self._events:
             self._record_events(row[0])
         line = ",".join(_fmt(v) for v in row)
+        self._track_time(row[0], row[0])
         with self._lock:
             self._pending.append(line)
         self.n_samples += 1
@@ -302,6 +314,8 @@ class TrialLogWriter:
             raise ValueError("the event column of a block must be one string")
         text, n = format_block(columns)
         if n:
+            t = np.asarray(columns[0], dtype=float)
+            self._track_time(float(t[0]), float(t[-1]))
             with self._lock:
                 self._pending.append(text[:-1])
             self.n_samples += n
@@ -312,11 +326,21 @@ class TrialLogWriter:
             for e, w in self._events)
         self._events = []
 
+    def _track_time(self, first: float, last: float) -> None:
+        if self._first_t is None:
+            self._first_t = float(first)
+        self._last_t = float(last)
+
+    def _write_text(self, text: str) -> None:
+        """Every byte of samples.csv goes through here, so the checksum is of the file."""
+        self._fh.write(text)
+        self._sha.update(text.encode("utf-8"))
+
     def _sync(self) -> None:
         with self._lock:
             pending, self._pending = self._pending, []
         if pending:
-            self._fh.write("\n".join(pending) + "\n")
+            self._write_text("\n".join(pending) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
         self._last_sync = self.clock()
@@ -339,10 +363,19 @@ class TrialLogWriter:
                                 f"{self._failure}")
         self._sync()
         self._fh.close()
+        _OPEN_HERE.discard(str(self.folder.resolve()))
+        if _inode(self.folder) != self._folder_id:
+            self.closed = True
+            raise TrialLogError(
+                f"{self.folder}: the trial folder was moved or replaced while this process "
+                f"wrote it (its lock file deleted?); the samples written here stay in the "
+                f"moved folder as {PART}, and nothing was marked {status}")
         os.replace(self.folder / PART, self.folder / SAMPLES)
         _fsync_dir(self.folder)
         self.meta.update({k: v for k, v in extra.items() if v is not None})
-        self.meta.update(status=status, n_samples=self.n_samples, end_utc=utc_now())
+        self.meta.update(status=status, n_samples=self.n_samples, end_utc=utc_now(),
+                         samples_sha256=self._sha.hexdigest(), first_t_s=self._first_t,
+                         last_t_s=self._last_t)
         write_json_atomic(self.folder / SIDECAR, self.meta)
         self.closed = True
         return self.meta
@@ -359,7 +392,12 @@ class TrialLog:
     status: str
     warnings: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
-    """Rows that contradict the sidecar (a complete log cut short, a repeated row)."""
+    """Rows that contradict the sidecar (a complete log cut short, a repeated row), and
+    the binding problems below."""
+    unbound: list[str] = field(default_factory=list)
+    """The log is not bound to its sidecar, folder or person (experiments.binding): a
+    swapped samples file, an edited spec, a folder copied to another participant.
+    Readers refuse such a log for analysis and say how to fix it."""
 
 
 def _pid_alive(pid) -> bool:
@@ -368,6 +406,78 @@ def _pid_alive(pid) -> bool:
     except (OSError, ValueError, TypeError):
         return False
     return True
+
+
+_OPEN_HERE: set[str] = set()
+"""Trial folders this process has open for writing (a sidecar of ours saying running)."""
+
+FRESH_S = 10.0
+"""A log written from another host whose samples changed this recently may still have a
+live writer (it fsyncs at least every 0.5 s while it runs)."""
+
+
+def _inode(path: Path) -> tuple[int, int] | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_dev, st.st_ino
+
+
+def _boot_id() -> str | None:
+    try:
+        with open("/proc/sys/kernel/random/boot_id", encoding="ascii") as fh:
+            return fh.read().strip()
+    except OSError:
+        return None
+
+
+def _pid_start(pid) -> int | None:
+    """When process ``pid`` started (clock ticks since boot; Linux), to tell it from a
+    later process that reused its number."""
+    try:
+        with open(f"/proc/{int(pid)}/stat", encoding="ascii", errors="replace") as fh:
+            return int(fh.read().rsplit(")", 1)[1].split()[19])
+    except (OSError, ValueError, IndexError, TypeError):
+        return None
+
+
+def process_identity() -> dict:
+    """What a sidecar records so that a reader can prove its writer dead: the boot id
+    and the writer's start time (``pid`` and ``host`` are recorded beside them)."""
+    return {"boot_id": _boot_id(), "pid_start": _pid_start(os.getpid())}
+
+
+def writer_may_live(folder: Path, meta: dict) -> str | None:
+    """Why the writer named by a sidecar that says ``running`` may still be alive (None
+    when it is proven dead). Used before anything is moved aside, so that a deleted
+    lock file cannot let a second writer take a live trial: on this host the PID must
+    be gone (or be another process: other start time, other boot); from another host
+    the samples must have stopped changing for :data:`FRESH_S`."""
+    folder = Path(folder)
+    pid, host = meta.get("pid"), meta.get("host")
+    if host == socket.gethostname():
+        if meta.get("boot_id") and _boot_id() and meta["boot_id"] != _boot_id():
+            return None                          # written before a reboot
+        if int(pid or -1) == os.getpid():
+            return (f"this process is writing it" if str(folder.resolve()) in _OPEN_HERE
+                    else None)
+        if not _pid_alive(pid):
+            return None
+        started = _pid_start(pid)
+        if meta.get("pid_start") is not None and started is not None \
+                and started != meta["pid_start"]:
+            return None                          # the number was reused
+        return f"its writer, PID {pid} on {host}, is alive"
+    part = folder / PART
+    try:
+        age = time.time() - part.stat().st_mtime
+    except OSError:
+        return None
+    if age < FRESH_S:
+        return (f"its samples changed {age:.1f} s ago, written from {host or 'another host'} "
+                f"(PID {pid}), whose processes cannot be seen from here")
+    return None
 
 
 def read_sidecar(folder: Path) -> dict:
@@ -432,7 +542,7 @@ def integrity_problems(frame: "pd.DataFrame", meta: dict, status: str) -> list[s
         if off.any():
             k = int(np.flatnonzero(off)[0])
             what = ("repeats the row before it" if k and t[k] == t[k - 1] else
-                    f"is t_s = {t[k]!r} where {expected[k]:.6g} s was due")
+                    f"is t_s = {float(t[k])!r} where {expected[k]:.6g} s was due")
             out.append(f"line {k + 2} {what} (t_s must advance by dt = {dt:g} s)")
     return out
 
@@ -604,4 +714,5 @@ def read_trial(folder: Path) -> TrialLog:
                                     f"value {frame[c].iloc[row]!r}")
             frame[c] = coerced.astype(float)
     problems = [f"{path}: {p}" for p in integrity_problems(frame, meta, status)]
-    return TrialLog(folder, frame, meta, status, warnings, problems)
+    bound = [f"{folder}: {p}" for p in binding_problems(folder, path, meta, status, frame)]
+    return TrialLog(folder, frame, meta, status, warnings, problems + bound, bound)

@@ -21,6 +21,13 @@ def read_toml(path: Path, what: str, error: type[Exception]) -> dict:
         return tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise error(f"{what} file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise error(f"{what} file {str(path)!r} is a folder, not a TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} file {str(path)!r} is not UTF-8 text (a binary file? byte "
+                    f"{exc.start} is 0x{exc.object[exc.start]:02x})") from None
+    except OSError as exc:
+        raise error(f"{what} file {str(path)!r} cannot be read ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{what} file {str(path)!r} is not valid TOML: {exc}") from None
 

@@ -22,11 +22,12 @@ import hashlib
 import json
 import math
 import re
+import unicodedata
 from urllib.parse import quote
 
 __all__ = ["TrialIdentity", "safe_name", "folder_part", "fingerprint", "SpecError",
            "MAX_DURATION_S", "MAX_STEPS", "MIN_DT", "MAX_DT", "MAX_NAME_CHARS", "MAX_PARTICIPANTS",
-           "check_participant"]
+           "check_participant", "normalize_participant", "check_path_lengths", "NAME_MAX_BYTES"]
 
 MAX_DURATION_S = 6 * 3600.0
 """Longest trial (s): six hours."""
@@ -58,15 +59,56 @@ def folder_part(text: str) -> str:
     return "%2E" + out[1:] if out.startswith(".") else out
 
 
+def normalize_participant(participant):
+    """A participant id as it is stored: Unicode NFC, without surrounding blanks, so
+    that ``Jürgen`` typed composed or decomposed, or ``P001 `` with a trailing blank, is
+    one participant (anything not a string is returned as it is, for
+    :func:`check_participant` to refuse)."""
+    if not isinstance(participant, str):
+        return participant
+    return unicodedata.normalize("NFC", participant).strip()
+
+
 def check_participant(participant) -> str:
     """A participant id: a non-empty string of printable characters, at most
-    :data:`MAX_NAME_CHARS` long, not only blanks."""
+    :data:`MAX_NAME_CHARS` long, not only blanks, and already normalized
+    (:func:`normalize_participant`; the entry points normalize what is typed)."""
     if not isinstance(participant, str) or not participant.strip():
         raise SpecError(f"participant id must be a non-empty string, got {participant!r}")
     if len(participant) > MAX_NAME_CHARS or not participant.isprintable():
         raise SpecError(f"participant id must be at most {MAX_NAME_CHARS} printable "
                         f"characters, got {participant!r}")
+    if participant != normalize_participant(participant):
+        raise SpecError(f"participant id {participant!r} has surrounding blanks or is not "
+                        f"in Unicode NFC; the same person is {normalize_participant(participant)!r}")
     return participant
+
+
+NAME_MAX_BYTES = 255
+"""Longest file or folder name most file systems take (bytes)."""
+
+
+def check_path_lengths(study_dir, keys) -> None:
+    """SpecError naming the first trial whose folder name, or whole path, is too long
+    for the file system (checked before anything runs, not when the trial opens)."""
+    import os
+
+    try:
+        path_max = os.pathconf(str(study_dir) if os.path.isdir(study_dir) else ".",
+                               "PC_PATH_MAX")
+    except (OSError, ValueError):
+        path_max = 4096
+    for key in keys:
+        for part in key.split("/"):
+            if len(part.encode()) + len(".incomplete-99") > NAME_MAX_BYTES:
+                raise SpecError(f"trial {key!r}: its folder name {part[:40]!r}... is "
+                                f"{len(part.encode())} bytes, and a file system takes "
+                                f"{NAME_MAX_BYTES - len('.incomplete-99')} with room for an "
+                                "attempt suffix; use shorter participant, block or trial names")
+        full = len(os.fsencode(os.path.abspath(os.path.join(str(study_dir), key)))) + 40
+        if full > path_max:
+            raise SpecError(f"trial {key!r}: its path in {str(study_dir)!r} would be {full} "
+                            f"bytes, over the file system's {path_max}; use a shorter --out")
 
 
 def fingerprint(spec_dict: dict, software_version: str) -> str:

@@ -55,7 +55,7 @@ HELMSMEN = {
     "human-bangbang": {"kind": "human", "style": "bangbang", "remnant_rms_deg": 0.0},
     "human-deadzone": {"kind": "human", "style": "bangbang_deadzone"},
 }
-_VOLATILE = ("start_utc", "end_utc", "pid", "host")
+_VOLATILE = ("start_utc", "end_utc", "pid", "host", "pid_start", "boot_id")
 
 
 @pytest.fixture(scope="module")

@@ -111,7 +111,11 @@ def test_replay_check_fails_on_a_tampered_dp_log(tmp_path):
     lines[200] = ",".join(row)
     csv.write_text("\n".join(lines) + "\n")
     r = run_cli("replay", res["path"], "--check")
-    assert r.returncode == 1 and "differs" in r.stderr
+    # the edited file is not the one its sidecar recorded (issue 31), and the replay of
+    # its commands differs from its positions
+    assert r.returncode == 1 and "is not the file its sidecar recorded" in r.stderr
+    d = json.loads(run_cli("replay", res["path"], "--check", "--json").stdout)
+    assert d["exactness"]["verdict"] == "differs" and d["max_position_diff_m"] > 1e-9
 
 
 def test_replay_with_another_allocator_and_bad_allocator(tmp_path):

@@ -82,7 +82,7 @@ def test_a_log_from_another_environment_is_within_tolerance_and_says_why(course_
     """A log whose last bits differ (as another CPU kernel gives) and whose sidecar names
     another numpy and OPENBLAS_CORETYPE: the check passes within tolerance and names both."""
     import shutil
-    other = tmp_path / "other"
+    other = tmp_path / "other" / course_log.parent.name / course_log.name     # same key
     shutil.copytree(course_log, other)
     meta = json.loads((other / SIDECAR).read_text())
     meta["environment"].update(numpy="1.26.4", openblas_coretype="Haswell")
@@ -93,6 +93,9 @@ def test_a_log_from_another_environment_is_within_tolerance_and_says_why(course_
     fields[col] = repr(float(fields[col]) * (1 + 1e-14) + 1e-15)
     lines[400] = ",".join(fields)
     (other / SAMPLES).write_text("\n".join(lines))
+    import hashlib                     # the other machine recorded the file it wrote
+    meta["samples_sha256"] = hashlib.sha256((other / SAMPLES).read_bytes()).hexdigest()
+    (other / SIDECAR).write_text(json.dumps(meta))
     r = run_cli("replay", other, "--check")
     assert r.returncode == 0, r.stderr
     assert "replay within tolerance" in r.stdout

@@ -165,6 +165,21 @@ def test_a_worker_whose_parent_died_while_it_started_ends(tmp_path, start):
 
 # --------------------------------------------------------------- kills, resume
 @pytest.mark.slow
+def _ran_for_cpu(p: subprocess.Popen, cpu_s: float, timeout_s: float = 300.0) -> bool:
+    """Wait until ``p`` has used ``cpu_s`` s of CPU (True) or has ended (False)."""
+    psutil = pytest.importorskip("psutil")
+    deadline = time.monotonic() + timeout_s
+    while p.poll() is None and time.monotonic() < deadline:
+        try:
+            t = psutil.Process(p.pid).cpu_times()
+        except psutil.Error:
+            return False
+        if t.user + t.system >= cpu_s:
+            return p.poll() is None
+        time.sleep(0.01)
+    return p.poll() is None
+
+
 def test_kill_9_loop_then_resume_matches_an_uninterrupted_run(tmp_path):
     names = tuple("abcdef")
     proto = protocol(tmp_path, names=names, ships=("A10-10", "E10-10") * 3, duration=600.0)
@@ -177,11 +192,12 @@ def test_kill_9_loop_then_resume_matches_an_uninterrupted_run(tmp_path):
     for _ in range(12):     # a fixed number of runs: once the study is complete a run is
         p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,   # quick and seldom killed
                              stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.3, 1.6))
-        if p.poll() is None:
+        # the moment of the kill in the child's own CPU time, not in wall time: on a busy
+        # machine a wall-clock moment lands before the child has even imported its code
+        if _ran_for_cpu(p, rng.uniform(0.7, 2.2)):
             p.send_signal(signal.SIGKILL)
             kills += 1
-        p.wait(30)
+        p.wait(120)
     assert kills >= 3 and list(study.glob("P1/*.incomplete-*"))   # killed mid-trial
     final = run_cli("simulate", "--protocol", proto, "--participant", "P1", "--out", study)
     assert final.returncode == 0, final.stderr
@@ -217,6 +233,8 @@ def test_an_attempt_moved_aside_by_a_killed_run_is_indexed_by_the_next(tmp_path,
             raise KeyboardInterrupt
         return index(self, folder, *a, **kw)
 
+    from shiphandling.experiments import trial_log
+    trial_log._OPEN_HERE.clear()            # ... and its process is gone with it
     monkeypatch.setattr(TrialLifecycle, "_index", killed_after_the_rename)
     with pytest.raises(KeyboardInterrupt):
         run_trial(spec, study)
@@ -237,7 +255,7 @@ def test_reindex_after_a_resume_keeps_the_real_trial(tmp_path):
                     "01-human-keyboard-A10-10", folder)          # an unfinished attempt
     meta = json.loads((folder / SIDECAR).read_text())
     (folder / SIDECAR).write_text(json.dumps(dict(meta, status="running", pid=1, host="x",
-                                                  participant="P001")))
+                                                  participant="P001", key=spec.key)))
     r = run_trial(spec, study)
     assert r["moved_aside"].endswith(".incomplete-1")
     listed = run_cli("trials", "list", study, "--reconcile", "--json")
@@ -417,10 +435,11 @@ def test_a_log_cut_to_half_its_rows_fails_replay_check(made, tmp_path):
     r = run_cli("replay", a, "--check")
     assert r.returncode == 1 and "n_samples" in r.stderr and "Traceback" not in r.stderr
     an = run_cli("analyze", study, "--json")
-    assert an.returncode == 1 and "integrity" in an.stderr
+    # the cut file is not the one the sidecar recorded: not analysed, and said why
+    # (issue 31; it used to be analysed from the rows left, with an integrity note)
+    assert an.returncode == 1 and "not analysed" in an.stderr and "cut or edited" in an.stderr
     flagged = {d["trial"]: d["notes"] for d in json.loads(an.stdout)}
-    assert any("n_samples" in n for n in flagged["a"]) and not any(
-        "integrity" in n for n in flagged["b"])
+    assert list(flagged) == ["b"] and not any("integrity" in n for n in flagged["b"])
     listed = json.loads(run_cli("trials", "list", study, "--reconcile", "--json").stdout)
     assert [bool(d["problems"]) for d in listed] == [True, False]
 
@@ -620,7 +639,10 @@ def test_a_dask_client_killed_mid_batch_leaves_only_complete_trials(tmp_path):
     trials (complete, indexed logs); nothing is left half-written or running. Trials
     run two to a task here (``--group-size 2``), so 8 trials are 4 tasks on 2 workers."""
     dask = pytest.importorskip("dask.distributed")
-    proto = protocol(tmp_path, names=("a",), ships=("A10-10",), duration=20000.0)
+    # long enough that the first tasks are still stepping when the client is killed
+    # (the kill waits for their logs to open, not for a wall-clock moment); their logs
+    # are written before the test ends, so shorter is faster
+    proto = protocol(tmp_path, names=("a",), ships=("A10-10",), duration=4000.0)
     study = tmp_path / "s"
     with dask.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None) as cluster:

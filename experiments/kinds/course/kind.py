@@ -3,6 +3,8 @@ waves (Hasegawa ch. 2); protocol keys, spec, session, replay, analysis and repor
 
 from __future__ import annotations
 
+import math
+
 from pathlib import Path
 
 import numpy as np
@@ -89,21 +91,23 @@ class CourseKind(TrialKind):
                                     f"got {t[key]!r}")
         band = t["multisine_band"]
         if (not isinstance(band, list) or len(band) != 2
-                or not all(isinstance(v, (int, float)) for v in band) or not 0 < band[0] < band[1]):
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) for v in band)
+                or not 0 < band[0] < band[1] <= 100.0):
             raise ProtocolError(f"{where}: multisine_band must be [lo, hi] rad/s with "
-                                f"0 < lo < hi, got {band!r}")
+                                f"0 < lo < hi <= 100, got {band!r}")
         course = t["course_deg"]
         if isinstance(course, list):
             if not course or not all(isinstance(p, list) and len(p) == 2 for p in course):
                 raise ProtocolError(f"{where}: course_deg schedule must be [[t_s, deg], ...]")
             times = [number(where, "course_deg time", p[0], minimum=0) for p in course]
             for p in course:
-                number(where, "course_deg", p[1])
+                number(where, "course_deg", p[1], minimum=-360, maximum=360)
             if times[0] != 0 or times != sorted(times):
                 raise ProtocolError(f"{where}: course_deg schedule must start at t = 0 and "
                                     "increase")
         else:
-            number(where, "course_deg", course)
+            number(where, "course_deg", course, minimum=-360, maximum=360)
         try:
             return dict(t, _ship=load_ship(file_ref(t["ship"], base)),
                         _sea=load_sea(file_ref(t["sea"], base)))
