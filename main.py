@@ -42,6 +42,9 @@ from shiphandling.experiments.held_signals import Terminated, terminate_as_inter
 
 __all__ = ["main", "build_parser"]
 
+OPTIONAL_LIBRARIES = {"pygame": "station", "dask": "cluster", "distributed": "cluster"}
+"""Libraries of the install extras (pyproject.toml), by the extra that brings them."""
+
 
 def version() -> str:
     """The installed package's version (package metadata), or a note when not installed."""
@@ -99,6 +102,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(interrupted_line(args), file=sys.stderr)
         return 130
+    except ModuleNotFoundError as exc:
+        extra = OPTIONAL_LIBRARIES.get((exc.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(f"error: `{args.command}` needs {exc.name.split('.')[0]}, which an install "
+              f"without the '{extra}' extra leaves out: pip install 'shiphandling[{extra}]' "
+              "(or '[all]')", file=sys.stderr)
+        return 2
     except (ValueError, OSError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"error: {msg}", file=sys.stderr)

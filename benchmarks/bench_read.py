@@ -3,7 +3,8 @@
 of 5 after a first read) and in peak memory (the first read's rise of the peak resident
 set over the resident set just before it, each reader in a fresh interpreter that has
 imported both).
-Target (issue 21): read_trial <= 1.5x pandas.read_csv in both.
+Target (issue 21): read_trial <= 1.5x pandas.read_csv in both, with the samples'
+checksum (issue 31) computed on every timed read, as a fresh process computes it.
 """
 import json
 import statistics
@@ -22,9 +23,13 @@ import pandas as pd
 from shiphandling.experiments.trial_log import read_trial
 which, folder = sys.argv[1], sys.argv[2]
 
+from shiphandling.experiments import binding
+
 def read():
     if which == "pandas":
         return pd.read_csv(folder + "/samples.csv")
+    if which == "read_trial":             # what a fresh process pays: the checksum too
+        binding._CACHE.clear()
     return read_trial(folder).frame
 
 gc.collect()
@@ -63,12 +68,18 @@ def main():
         size = (folder / "samples.csv").stat().st_size
         print(f"2-hour log: {spec.n_steps:,} rows, {size / 2**20:.1f} MiB")
         base, ours = probe("pandas", folder), probe("read_trial", folder)
+        cached = probe("read_trial_cached", folder)
         tb, to = statistics.median(base["times"]), statistics.median(ours["times"])
+        tc = statistics.median(cached["times"])
         mb, mo = base["rise_kib"] / 1024, ours["rise_kib"] / 1024
         print(f"baseline pandas.read_csv: {tb:.3f} s, peak memory +{mb:.0f} MiB")
         print(f"read_trial:               {to:.3f} s ({to / tb:.2f}x; "
               f"{'meets' if to <= 1.5 * tb else 'misses'} <= 1.5x), peak memory +{mo:.0f} MiB "
-              f"({mo / mb:.2f}x; {'meets' if mo <= 1.5 * mb else 'misses'} <= 1.5x)")
+              f"({mo / mb:.2f}x; {'meets' if mo <= 1.5 * mb else 'misses'} <= 1.5x); "
+              f"with its samples' SHA-256 checked (experiments.binding)")
+        print(f"read_trial, checksum cached (same size and mtime, as when a study is read "
+              f"again in one process): {tc:.3f} s ({tc / tb:.2f}x); the checksum costs "
+              f"{to - tc:.3f} s")
 
 
 if __name__ == "__main__":

@@ -31,7 +31,8 @@ from shiphandling.specs.identity import fingerprint, folder_part, safe_name
 
 from .attempts import current_name
 
-__all__ = ["binding_problems", "identity_problems", "file_sha256"]
+__all__ = ["binding_problems", "identity_problems", "file_sha256", "checksum_later",
+           "wants_checksum"]
 
 _CACHE: dict[str, tuple[int, int, str]] = {}
 
@@ -57,6 +58,38 @@ def file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def checksum_later(path: Path):
+    """Start :func:`file_sha256` of ``path`` in a thread (hashlib releases the GIL, so it
+    runs beside the CSV parser on another core); returns a function that waits for the
+    hex digest (or re-raises the error)."""
+    import threading
+
+    box: dict = {}
+
+    def work():
+        try:
+            box["digest"] = file_sha256(path)
+        except OSError as exc:
+            box["error"] = exc
+
+    thread = threading.Thread(target=work, name="samples-sha256", daemon=True)
+    thread.start()
+
+    def result() -> str:
+        thread.join()
+        if "error" in box:
+            raise box["error"]
+        return box["digest"]
+
+    return result
+
+
+def wants_checksum(meta: dict, status: str, samples: Path) -> bool:
+    """Whether a read of ``samples`` checks its recorded SHA-256."""
+    return (status in ("complete", "aborted") and isinstance(meta.get("samples_sha256"), str)
+            and Path(samples).name == "samples.csv")
+
+
 def identity_problems(folder: Path, meta: dict) -> list[str]:
     """Folder, key and participant disagreeing (module docstring), each with its fix."""
     folder = Path(folder)
@@ -79,8 +112,11 @@ def identity_problems(folder: Path, meta: dict) -> list[str]:
     return out
 
 
-def binding_problems(folder: Path, samples: Path, meta: dict, status: str, frame) -> list[str]:
-    """Every check of the module docstring for a log read from ``samples``."""
+def binding_problems(folder: Path, samples: Path, meta: dict, status: str, frame,
+                     sha256_of=None) -> list[str]:
+    """Every check of the module docstring for a log read from ``samples``
+    (``sha256_of``: a function giving its SHA-256, from :func:`checksum_later`; computed
+    here when None)."""
     out = identity_problems(folder, meta)
     recorded_fp = meta.get("fingerprint")
     if isinstance(recorded_fp, str) and isinstance(meta.get("spec"), dict):
@@ -89,18 +125,17 @@ def binding_problems(folder: Path, samples: Path, meta: dict, status: str, frame
             out.append(f"the sidecar's spec does not give its recorded fingerprint "
                        f"({recorded_fp[:12]}, recomputed {now[:12]}): the spec in trial.json "
                        "was edited after the trial; restore it or run the trial again")
-    digest = meta.get("samples_sha256")
-    if status in ("complete", "aborted") and isinstance(digest, str) \
-            and Path(samples).name == "samples.csv":
-        found = file_sha256(samples)
-        if found != digest:
+    if wants_checksum(meta, status, samples):
+        recorded = meta["samples_sha256"]
+        found = sha256_of() if sha256_of is not None else file_sha256(samples)
+        if found != recorded:
             out.append(f"samples.csv is not the file its sidecar recorded at the end of the "
-                       f"trial (SHA-256 {digest[:12]} recorded, {found[:12]} found): it was "
+                       f"trial (SHA-256 {recorded[:12]} recorded, {found[:12]} found): it was "
                        "replaced, cut or edited; restore it or run the trial again")
         elif len(frame):
             t = frame["t_s"].to_numpy()
             if (meta.get("first_t_s"), meta.get("last_t_s")) != (float(t[0]), float(t[-1])):
-                out.append(f"the first and last times of samples.csv ({t[0]!r}, {t[-1]!r}) "
-                           f"are not the recorded ({meta.get('first_t_s')!r}, "
+                out.append(f"the first and last times of samples.csv ({float(t[0])!r}, "
+                           f"{float(t[-1])!r}) are not the recorded ({meta.get('first_t_s')!r}, "
                            f"{meta.get('last_t_s')!r})")
     return out

@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .binding import binding_problems
+from .binding import binding_problems, checksum_later, wants_checksum
 from .locks import is_locked, lock_path
 from .provenance import environment
 
@@ -683,6 +683,8 @@ def read_trial(folder: Path) -> TrialLog:
     if tuple(header) != columns:
         raise TrialLogError(f"{path}: line 1: the header does not match the sidecar's columns "
                             f"(got {header[:4]}...)")
+    # the samples' checksum (experiments.binding) is computed in a thread meanwhile
+    sha256_of = checksum_later(path) if wants_checksum(meta, status, path) else None
     # Fast path: pandas parses the whole file. It refuses a line with too many fields;
     # a short line (or a blank one) leaves its last field empty, i.e. NaN - and only
     # then, or on a refusal, is every line's field count checked (_check_fields), which
@@ -714,5 +716,6 @@ def read_trial(folder: Path) -> TrialLog:
                                     f"value {frame[c].iloc[row]!r}")
             frame[c] = coerced.astype(float)
     problems = [f"{path}: {p}" for p in integrity_problems(frame, meta, status)]
-    bound = [f"{folder}: {p}" for p in binding_problems(folder, path, meta, status, frame)]
+    bound = [f"{folder}: {p}"
+             for p in binding_problems(folder, path, meta, status, frame, sha256_of)]
     return TrialLog(folder, frame, meta, status, warnings, problems + bound, bound)

@@ -136,3 +136,25 @@ def test_the_citation_file_validates_against_the_cff_schema():
     assert cff["license"] == PYPROJECT["project"]["license"]
     with pytest.raises(jsonschema.ValidationError):          # the check can fail
         jsonschema.validate({**cff, "license": "not-a-licence"}, schema)
+
+
+@pytest.mark.parametrize("missing, argv, extra", [
+    ("pygame", ["monitor", "{study}", "--png", "{tmp}/m.png"], "station"),
+    ("dask", ["batch", "--protocol", "{proto}", "--participants", "2", "--scheduler",
+              "tcp://127.0.0.1:1", "--out", "{tmp}/b"], "cluster")], ids=["station", "cluster"])
+def test_a_command_that_needs_an_extra_says_which(tmp_path, missing, argv, extra):
+    """An analysis-only install (no extras) gave a ModuleNotFoundError traceback for the
+    station, the monitor and batch --scheduler."""
+    from helpers import write_protocol
+
+    proto = write_protocol(tmp_path / "p.toml", '[[block.trial]]\nname = "a"\nship = "A10-10"\n'
+                           'sea = "heavy"\nduration_s = 60.0\n')
+    study = tmp_path / "s"
+    assert run_cli("simulate", "--protocol", proto, "--out", study).returncode == 0
+    args = [a.format(study=study, tmp=tmp_path, proto=proto) for a in argv]
+    code = (f"import sys\nsys.modules[{missing!r}] = None\n"      # as if not installed
+            f"from shiphandling.main import main\nsys.exit(main({args!r}))\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert f"pip install 'shiphandling[{extra}]'" in r.stderr and missing in r.stderr
