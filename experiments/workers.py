@@ -106,3 +106,9 @@ def stop_workers(pool, timeout_s: float = 10.0) -> None:
         p.join(max(0.0, deadline - time.monotonic()))
         if p.is_alive():
             p.kill()
+    # let the pool's manager thread see its workers gone and end (it closes its wake-up
+    # pipe as it ends): on Python 3.11 the exit hook of concurrent.futures otherwise races
+    # it and can print "Bad file descriptor" after the command's last line (seen under load)
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(max(1.0, deadline - time.monotonic()))
