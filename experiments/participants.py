@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from shiphandling.specs.identity import folder_part
+from shiphandling.specs.identity import folder_part, normalize_participant
 
 from .trial_log import utc_now, write_json_atomic
 
@@ -24,13 +24,16 @@ FORM_CHOICES = {
 
 
 def participant_file(study_dir: Path, participant: str) -> Path:
-    return Path(study_dir) / folder_part(participant) / PARTICIPANT_FILE
+    """Where the form answers live: beside the trials, under the normalized id (the same
+    folder whichever Unicode form or surrounding blanks the id was typed with)."""
+    return Path(study_dir) / folder_part(normalize_participant(participant)) / PARTICIPANT_FILE
 
 
 def save_participant(study_dir: Path, participant: str, answers: dict) -> Path:
     """Write (or update) the participant's form answers atomically."""
     path = participant_file(study_dir, participant)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(path, {"participant": participant, "saved_utc": utc_now(),
+    write_json_atomic(path, {"participant": normalize_participant(participant),
+                             "saved_utc": utc_now(),
                              "answers": answers})
     return path

@@ -361,3 +361,14 @@ def test_messages_show_plain_numbers_not_numpy_reprs(tmp_path):
     out = run_cli("replay", folder, "--check")
     assert out.returncode == 1 and "t_s = 25.0 where" in out.stderr
     assert "np.float64" not in out.stderr + out.stdout and "Warning" not in out.stderr
+
+
+def test_the_participant_form_lives_beside_the_trials_however_the_id_was_typed(tmp_path):
+    import unicodedata
+
+    from shiphandling.experiments.participants import participant_file, save_participant
+
+    nfd = unicodedata.normalize("NFD", "Jürgen ")
+    path = save_participant(tmp_path, nfd, {"age": "30-39"})
+    assert path == participant_file(tmp_path, "Jürgen") == tmp_path / "J%C3%BCrgen" / "participant.json"
+    assert json.loads(path.read_text())["participant"] == "Jürgen"

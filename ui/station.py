@@ -54,6 +54,7 @@ from shiphandling.experiments import kinds
 from shiphandling.experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
 from shiphandling.experiments.nmea import attach as attach_nmea
 from shiphandling.experiments.participants import save_participant
+from shiphandling.specs.identity import normalize_participant
 
 from .clock import FixedStepClock
 from .drawing.instruments import COLORS, set_min_text, text
@@ -263,6 +264,7 @@ class Station:
 
     # ----------------------------------------------------------- participant
     def _set_participant(self, pid: str) -> None:
+        pid = normalize_participant(pid)          # one person, however the id was typed
         self.participant = pid
         self.specs = self.study.trials_for(pid)
         if self.settings.participant_form:
