@@ -40,7 +40,8 @@ def cli_reference_markdown() -> str:
                  "each section is that command's `--help`, verbatim. Run a command as "
                  "`.venv/bin/python main.py COMMAND` from a checkout, or `shiphandling COMMAND` "
                  "where the package is installed. Exit codes: 0 ok, 1 a check failed (or a "
-                 "trial was skipped), 2 bad input, 130 interrupted.", "",
+                 "trial was skipped), 2 bad input, 130 interrupted (Ctrl-C), 143 and 129 "
+                 "for SIGTERM and SIGHUP, which end a command the same way.", "",
                  "## main.py", "", "```text", top.format_help().rstrip(), "```", ""]
         for words, sub in command_parsers(top):
             sub.prog = f"main.py {words}"
