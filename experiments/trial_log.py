@@ -226,9 +226,10 @@ class TrialLogWriter:
         self._first_t: float | None = None
         self._last_t: float | None = None
         self._folder_id: tuple[int, int] | None = None
-        self._pending: list[str] = []
+        self._pending: list[tuple] = []      # (text, rows, first t, last t), appended whole
+        self._synced_rows = 0
+        self._syncer = None
         self._events: list[str] = []
-        self.n_samples = 0
         self.closed = False
 
     # ---------------------------------------------------------------- lifecycle
@@ -293,10 +294,8 @@ class TrialLogWriter:
         if self._events:
             self._record_events(row[0])
         line = ",".join(_fmt(v) for v in row)
-        self._track_time(row[0], row[0])
-        with self._lock:
-            self._pending.append(line)
-        self.n_samples += 1
+        with self._lock:        # one append: an interrupt cannot leave a row half-counted
+            self._pending.append((line, 1, row[0], row[0]))
         if not self.background and self.clock() - self._last_sync >= self.sync_interval_s:
             self._sync()
 
@@ -315,10 +314,8 @@ class TrialLogWriter:
         text, n = format_block(columns)
         if n:
             t = np.asarray(columns[0], dtype=float)
-            self._track_time(float(t[0]), float(t[-1]))
             with self._lock:
-                self._pending.append(text[:-1])
-            self.n_samples += n
+                self._pending.append((text[:-1], n, float(t[0]), float(t[-1])))
 
     def _record_events(self, t_s: float) -> None:
         self.meta.setdefault("events", []).extend(
@@ -336,11 +333,32 @@ class TrialLogWriter:
         self._fh.write(text)
         self._sha.update(text.encode("utf-8"))
 
+    @property
+    def n_samples(self) -> int:
+        """Rows written or queued."""
+        return self._synced_rows + sum(p[1] for p in self._pending)
+
     def _sync(self) -> None:
+        """Write, hash, count and fsync the queued rows. On the main thread this runs on
+        a thread of its own and is waited for: Ctrl-C, SIGTERM and SIGHUP raise only in
+        the main thread, so they can no longer land between writing rows and counting or
+        hashing them (a log whose n_samples, times or checksum disagreed with its rows,
+        seen under load); the next sync (close's) waits for one in flight."""
+        if threading.current_thread() is not threading.main_thread():
+            return self._sync_now()
+        if self._syncer is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._syncer = ThreadPoolExecutor(1, thread_name_prefix="trial-log-sync")
+        self._syncer.submit(self._sync_now).result()
+
+    def _sync_now(self) -> None:
         with self._lock:
             pending, self._pending = self._pending, []
         if pending:
-            self._write_text("\n".join(pending) + "\n")
+            self._write_text("\n".join(p[0] for p in pending) + "\n")
+            self._synced_rows += sum(p[1] for p in pending)
+            self._track_time(pending[0][2], pending[-1][3])
         self._fh.flush()
         os.fsync(self._fh.fileno())
         self._last_sync = self.clock()
@@ -362,6 +380,9 @@ class TrialLogWriter:
             raise TrialLogError(f"cannot write trial log in {str(self.folder)!r}: "
                                 f"{self._failure}")
         self._sync()
+        if self._syncer is not None:
+            self._syncer.shutdown(wait=True)
+            self._syncer = None
         self._fh.close()
         _OPEN_HERE.discard(str(self.folder.resolve()))
         if _inode(self.folder) != self._folder_id:
