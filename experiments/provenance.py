@@ -99,9 +99,9 @@ def _git_state() -> tuple[str | None, bool | None]:
 
 
 @functools.lru_cache(maxsize=1)
-def _environment() -> tuple:
+def _environment() -> dict:
     commit, dirty = _git_state()
-    env = {
+    return {
         "python": platform.python_version(),
         **{dist: _version(dist) for dist in LIBRARIES},
         "platform": f"{platform.system()} {platform.release()} {platform.machine()}",
@@ -112,15 +112,14 @@ def _environment() -> tuple:
         "git_dirty": dirty,
         "executable": sys.executable,
     }
-    return tuple(env.items())
 
 
 def environment() -> dict:
     """This process's environment as a sidecar records it (computed once per process;
-    a fresh dict each call)."""
+    a fresh copy each call, so a caller may change it)."""
     import copy
 
-    return copy.deepcopy(dict(_environment()))
+    return copy.deepcopy(_environment())
 
 
 def _blas_summary(blas, threads: bool = True) -> str:
