@@ -9,7 +9,10 @@ Each local worker of ``batch`` (and of report drawing) runs :func:`init_worker` 
   once;
 - Ctrl-C (SIGINT, which the terminal sends to the whole process group) is ignored:
   the parent decides; SIGTERM ends the trial in progress as ``aborted`` (it raises
-  SystemExit inside the trial loop, which the life cycle records).
+  SystemExit inside the trial loop, which the life cycle records). Only the first
+  SIGTERM does: later ones are ignored, so that a second one (the pool's manager
+  thread terminates every worker when one of them exits) cannot cut the finalising
+  of that trial in the middle and leave it ``running``.
 
 :func:`stop_workers` is what the parent does on Ctrl-C: cancel what has not started,
 SIGTERM the workers, wait for them.
@@ -28,6 +31,9 @@ import time
 __all__ = ["init_worker", "stop_workers", "worker_task", "PARENT_POLL_S"]
 
 PARENT_POLL_S = 0.5
+STOP_TIMEOUT_S = 30.0
+"""How long :func:`stop_workers` waits for SIGTERMed workers to finalise their trials
+(a few hundredths of a second on an idle machine; generous for a loaded one)."""
 _PR_SET_PDEATHSIG = 1
 
 
@@ -66,6 +72,8 @@ _stopping = False
 
 def _terminate(signum, frame):
     global _stopping
+    if _stopping:           # already ending the trial in progress: let it finish
+        return
     _stopping = True
     raise SystemExit(128 + signum)
 
@@ -93,9 +101,10 @@ def init_worker() -> None:
     signal.signal(signal.SIGTERM, _terminate)
 
 
-def stop_workers(pool, timeout_s: float = 10.0) -> None:
+def stop_workers(pool, timeout_s: float = STOP_TIMEOUT_S) -> None:
     """Cancel a ProcessPoolExecutor's pending work, SIGTERM its workers (their trials
-    end as aborted) and wait for them."""
+    end as aborted) and wait for them, at most ``timeout_s`` (then SIGKILL: a trial
+    still finalising is left incomplete, and the next run redoes it)."""
     procs = list(getattr(pool, "_processes", {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:

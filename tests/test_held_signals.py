@@ -177,3 +177,56 @@ def test_sigterm_of_a_batch_with_workers_stops_them_and_aborts_their_trials(tmp_
     statuses = {k: (v.status, v.meta.get("error"), len(v.frame)) for k, v in logs.items()}
     assert statuses and {s for s, _, _ in statuses.values()} <= {"aborted", "complete"}, statuses
     assert "aborted" in {s for s, _, _ in statuses.values()}
+
+
+_SECOND_SIGTERM_WHILE_FINALISING = """
+import os, signal, sys
+from shiphandling.experiments import workers
+from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_log import TrialLogWriter
+from shiphandling.shipdata.seas import load_sea
+from shiphandling.shipdata.ships import load_ship
+from shiphandling.specs.course import TrialSpec
+from shiphandling.specs.operators import operator_from_table
+
+workers.init_worker()
+close = TrialLogWriter.close
+
+def close_while_terminated_again(self, *a, **kw):
+    os.kill(os.getpid(), signal.SIGTERM)     # as the pool's manager thread does
+    return close(self, *a, **kw)
+
+TrialLogWriter.close = close_while_terminated_again
+spec = TrialSpec(study="s", participant="P1", block="b", sequence=1, trial="t",
+                 ship=load_ship("A10-10"), sea=load_sea("heavy"), duration_s=20000.0,
+                 run_in_s=0.0, seed=1, disturbance="random",
+                 operator=operator_from_table({"kind": "mcruer"}))
+
+class Helm:
+    kind = "test"
+    n = 0
+    def reset(self, rng=None): pass
+    def command(self, obs):
+        self.n += 1
+        if self.n == 200:
+            os.kill(os.getpid(), signal.SIGTERM)      # the parent's stop_workers
+        return 0.0
+
+workers.worker_task(run_trial, spec, sys.argv[1], Helm())
+"""
+
+
+def test_a_second_sigterm_while_a_worker_finalises_its_trial_leaves_it_aborted(tmp_path):
+    """Seen in a fresh-clone run under load: a batch SIGTERMed with two workers left one
+    trial ``incomplete``. One worker exits after aborting its trial; the pool's manager
+    thread then SIGTERMs every other worker, and that second signal cut the first
+    worker's finalising. A worker now ends its trial on the first SIGTERM and ignores
+    the rest."""
+    script = tmp_path / "w.py"
+    script.write_text(_SECOND_SIGTERM_WHILE_FINALISING)
+    p = subprocess.run([sys.executable, str(script), str(tmp_path / "s")], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 143, p.stderr
+    (log,) = [read_trial(f.parent) for f in (tmp_path / "s").rglob("trial.json")]
+    assert log.status == "aborted" and log.meta["error"] == "SystemExit: 143", log.meta
+    assert len(log.frame) >= 199 and not log.problems
