@@ -178,6 +178,42 @@ def format_block(columns: list) -> tuple[str, int]:
     return sink.getvalue().decode("ascii"), n
 
 
+def format_rows(rows: list) -> str:
+    """The CSV lines of rows of values (as :meth:`TrialLogWriter.write_row` takes them),
+    formatted column by column (:func:`format_block`): the bytes ``",".join(_fmt(v))``
+    writes row by row, about 3x faster for the hundreds of rows of a sync."""
+    if len(rows) < 8:
+        return "".join(",".join(_fmt(v) for v in r) + "\n" for r in rows)
+    import pyarrow as pa
+
+    columns = []
+    for values in zip(*rows):
+        if all(issubclass(t, _NUMBERS) for t in set(map(type, values))):
+            columns.append(np.array(values, dtype=float))
+        else:               # strings, and anything else as _fmt takes it (or refuses it)
+            columns.append(pa.array([_fmt(v) for v in values], pa.string()))
+    return format_block(columns)[0]
+
+
+_NUMBERS = (float, int, np.floating, np.integer)
+
+
+def _pending_text(items: list) -> str:
+    """Queued rows (tuples) and blocks (text) in order, as CSV lines."""
+    out, rows = [], []
+    for item in items:
+        if isinstance(item, tuple):
+            rows.append(item)
+            continue
+        if rows:
+            out.append(format_rows(rows))
+            rows = []
+        out.append(item)
+    if rows:
+        out.append(format_rows(rows))
+    return "".join(out)
+
+
 class TrialLogWriter:
     """Append samples to a trial folder, crash-safe.
 
@@ -226,7 +262,7 @@ class TrialLogWriter:
         self._first_t: float | None = None
         self._last_t: float | None = None
         self._folder_id: tuple[int, int] | None = None
-        self._pending: list[tuple] = []      # (text, rows, first t, last t), appended whole
+        self._pending: list[tuple] = []      # (row or block text, rows, first t, last t)
         self._synced_rows = 0
         self._syncer = None
         self._events: list[str] = []
@@ -293,9 +329,9 @@ class TrialLogWriter:
         row[self._event_at] = "|".join(e for e, _ in self._events)
         if self._events:
             self._record_events(row[0])
-        line = ",".join(_fmt(v) for v in row)
+        row = tuple(row)        # formatted with its neighbours at the next sync (format_rows)
         with self._lock:        # one append: an interrupt cannot leave a row half-counted
-            self._pending.append((line, 1, row[0], row[0]))
+            self._pending.append((row, 1, row[0], row[0]))
         if not self.background and self.clock() - self._last_sync >= self.sync_interval_s:
             self._sync()
 
@@ -315,7 +351,7 @@ class TrialLogWriter:
         if n:
             t = np.asarray(columns[0], dtype=float)
             with self._lock:
-                self._pending.append((text[:-1], n, float(t[0]), float(t[-1])))
+                self._pending.append((text, n, float(t[0]), float(t[-1])))
 
     def _record_events(self, t_s: float) -> None:
         self.meta.setdefault("events", []).extend(
@@ -356,7 +392,7 @@ class TrialLogWriter:
         with self._lock:
             pending, self._pending = self._pending, []
         if pending:
-            self._write_text("\n".join(p[0] for p in pending) + "\n")
+            self._write_text(_pending_text([p[0] for p in pending]))
             self._synced_rows += sum(p[1] for p in pending)
             self._track_time(pending[0][2], pending[-1][3])
         self._fh.flush()

@@ -2,7 +2,12 @@
 identification checks: any rational G(s) e^(-tau s) (a PID form with integral action,
 for one), and a McRuer operator behind a dead band on the error and a rate limit on
 its command (a nonlinear operator, to be flagged). They plug into the life cycle as a
-trial's ``helm``, so the project's own simulator generates their trials."""
+trial's ``helm``, so the project's own simulator generates their trials
+(:func:`simulate`); :func:`simulate_many` runs many seeds of one operator at once on
+the project's batched core (experiments.kinds.course.batch_run, the same equations
+vectorised over trials) with :class:`BatchedHelmsmen`, the same operators vectorised,
+and analyses each trial's columns as its log would hold them (tested against
+:func:`simulate` in tests/test_identification_quality.py)."""
 from __future__ import annotations
 
 import math
@@ -122,26 +127,119 @@ def simulate(args) -> dict:
     duration_s, seed, remnant_deg, sea)."""
     import tempfile
 
-    from shiphandling.analysis.helmsman.trial import analyze_trial
     from shiphandling.experiments.lifecycle import run_trial
     from shiphandling.experiments.trial_log import read_trial
-    from shiphandling.shipdata.seas import load_sea
     from shiphandling.shipdata.ships import load_ship
-    from shiphandling.specs.course import TrialSpec
-    from shiphandling.specs.operators import operator_from_table
 
     name, ship_name, duration, seed, remnant_deg, sea = args
     ship = load_ship(ship_name)
-    spec = TrialSpec(study="identification", participant="P1", block="b", sequence=1,
-                     trial=f"{name}-{seed}", ship=ship, sea=load_sea(sea), duration_s=duration,
-                     run_in_s=60.0, seed=seed, disturbance="random",
-                     operator=operator_from_table({"kind": "mcruer"}))
+    spec = trial_spec(name, ship, duration, seed, sea)
     helm = operator_for(name, ship, remnant_deg)
     helm.reset(np.random.default_rng([seed, 77]))
     with tempfile.TemporaryDirectory() as tmp:
         log = read_trial(run_trial(spec, tmp, helm=helm)["path"])
-    a = analyze_trial(log.frame, spec, log.meta)
-    return {"analysis": a, "truth": helm.describing_function, "ship": ship,
-            "rudder_rms_deg": float(log.frame["rudder_deg"][log.frame["t_s"] >= 60].std()),
-            "helm_rms_deg": float(np.degrees(log.frame["helm_cmd_rad"][log.frame["t_s"] >= 60]
-                                             .std()))}
+    return _result(log.frame, spec, log.meta, helm, ship)
+
+
+class BatchedHelmsmen:
+    """``helms`` (one per trial, all of one form and one set of coefficients, each
+    reset with its own generator) stepped together: the equations of
+    :class:`LinearHelmsman` / :class:`NonlinearHelmsman` on arrays over the trials,
+    with each trial's remnant drawn from its own generator in the same order."""
+
+    _DRAWS = 4096
+
+    def __init__(self, helms: list):
+        h = helms[0]
+        if any(type(x) is not type(h) or not np.array_equal(x.A, h.A) for x in helms):
+            raise ValueError("BatchedHelmsmen needs operators of one form and coefficients")
+        self.h, self.n = h, len(helms)
+        self.x = np.zeros((h.A.shape[0], self.n))
+        self.buf, self.at = np.zeros((max(h.n_delay, 1), self.n)), 0
+        self.rngs = [x.rng for x in helms]
+        self.noise = np.array([x.n for x in helms])
+        self.draws, self.used = None, self._DRAWS
+        self.out = np.zeros(self.n)
+        self.nonlinear = isinstance(h, NonlinearHelmsman)
+
+    def _normals(self) -> np.ndarray:
+        if self.used == self._DRAWS:
+            self.draws = np.stack([r.standard_normal(self._DRAWS) for r in self.rngs], axis=1)
+            self.used = 0
+        self.used += 1
+        return self.draws[self.used - 1]
+
+    def _linear(self, u: np.ndarray) -> np.ndarray:
+        h = self.h
+        if h.n_delay:
+            u, self.buf[self.at] = self.buf[self.at].copy(), u
+            self.at = (self.at + 1) % h.n_delay
+        y = h.C[0] @ self.x + h.D[0, 0] * u
+        self.x = h.A @ self.x + h.B[:, :1] * u
+        return y
+
+    def _remnant(self) -> np.ndarray:
+        h = self.h
+        if h.remnant_rms == 0:
+            return 0.0
+        self.noise = h.a * self.noise + h.remnant_rms * math.sqrt(1 - h.a**2) * self._normals()
+        return self.noise
+
+    def command(self, e: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        if not self.nonlinear:
+            return self._linear(e) + self._remnant()
+        h = self.h
+        e = np.where(np.abs(e) < h.dead, 0.0, e - np.copysign(h.dead, e))
+        want = self._linear(e)
+        step = h.rate * h.dt
+        self.out = self.out + np.clip(want - self.out, -step, step)
+        return self.out + self._remnant()
+
+
+def trial_spec(name, ship, duration, seed, sea):
+    """The TrialSpec of one synthetic-operator trial (the disturbance its seed draws)."""
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.specs.course import TrialSpec
+    from shiphandling.specs.operators import operator_from_table
+
+    return TrialSpec(study="identification", participant="P1", block="b", sequence=1,
+                     trial=f"{name}-{seed}", ship=ship, sea=load_sea(sea), duration_s=duration,
+                     run_in_s=60.0, seed=seed, disturbance="random",
+                     operator=operator_from_table({"kind": "mcruer"}))
+
+
+def _result(frame, spec, meta, helm, ship) -> dict:
+    from shiphandling.analysis.helmsman.trial import analyze_trial
+
+    after = frame["t_s"] >= 60
+    return {"analysis": analyze_trial(frame, spec, meta), "truth": helm.describing_function,
+            "ship": ship, "frame": frame,
+            "rudder_rms_deg": float(frame["rudder_deg"][after].std()),
+            "helm_rms_deg": float(np.degrees(frame["helm_cmd_rad"][after].std()))}
+
+
+def simulate_many(name, ship_name, duration, seeds, remnant_deg, sea) -> list[dict]:
+    """:func:`simulate` of every seed in ``seeds`` at once (module docstring): the same
+    result dicts, without the logs on disk."""
+    import pandas as pd
+
+    from shiphandling.experiments.kinds.course.batch_run import log_columns, run_histories
+    from shiphandling.experiments.kinds.course.session import COLUMNS
+    from shiphandling.shipdata.ships import load_ship
+    from shiphandling.specs.course import trial_disturbance
+
+    ship = load_ship(ship_name)
+    specs = [trial_spec(name, ship, duration, seed, sea) for seed in seeds]
+    helms = []
+    for seed in seeds:
+        helms.append(operator_for(name, ship, remnant_deg))
+        helms[-1].reset(np.random.default_rng([seed, 77]))
+    h = run_histories(specs, [trial_disturbance(s)[0] for s in specs],
+                      helm=BatchedHelmsmen(helms))
+    out = []
+    for j, (spec, helm) in enumerate(zip(specs, helms)):
+        cols = log_columns(h, j)
+        frame = pd.DataFrame({c: (np.full(h.t.size, float(v)) if isinstance(v, str) and c != "event"
+                                  else v) for c, v in zip(COLUMNS, cols)})
+        out.append(_result(frame, spec, {"status": "complete"}, helm, ship))
+    return out

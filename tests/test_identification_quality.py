@@ -1,13 +1,14 @@
 """Identification you can trust (issue 17): operators whose describing function is
 known analytically (tests/synthetic_operators.py), each in 20 seeds of trials the
-project's simulator writes and reads back, analysed as `analyze` would. Slow: 200
+project's simulator runs (the seeds of a case together on its batched core, checked
+against the per-trial life cycle below), analysed as `analyze` would. Slow: 143
 trials, generated once for the module by two processes."""
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
-from synthetic_operators import simulate
+from synthetic_operators import simulate, simulate_many
 
 from shiphandling.sim.frequency import plant_response
 
@@ -26,18 +27,39 @@ CASES = {           # name -> (operator, ship, duration s, remnant deg)
 }
 
 
+def _case(args):
+    op, ship, dur, seeds, rem = args
+    return [{k: v for k, v in r.items() if k != "frame"}
+            for r in simulate_many(op, ship, dur, seeds, rem, "heavy")]
+
+
 @pytest.fixture(scope="module")
 def trials():
-    jobs = [(name, (op, ship, dur, seed, rem, "heavy"))
-            for name, (op, ship, dur, rem) in CASES.items()
-            for seed in (SEEDS if name != "slow-ship" else range(3))]
+    jobs = {name: (op, ship, dur, SEEDS if name != "slow-ship" else range(3), rem)
+            for name, (op, ship, dur, rem) in CASES.items()}
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(2, mp_context=ctx) as pool:
-        results = list(pool.map(simulate, [args for _, args in jobs], chunksize=4))
-    out = {name: [] for name in CASES}
-    for (name, _), r in zip(jobs, results):
-        out[name].append(r)
-    return out
+        return dict(zip(jobs, pool.map(_case, jobs.values())))
+
+
+@pytest.mark.parametrize("op, remnant", [("pid", 1.25), ("nonlinear", 1.0)])
+def test_seeds_run_together_are_the_trials_the_life_cycle_logs(op, remnant):
+    """simulate_many (the batched core and the test operators on arrays) against
+    simulate (one trial through the life cycle, written and read back): the same
+    columns to rounding (the operators' matrix products sum in another order) and the
+    same loop measures."""
+    seed = 4
+    many = simulate_many(op, "A10-10", 600.0, [2, seed, 9], remnant, "heavy")[1]
+    one = simulate((op, "A10-10", 600.0, seed, remnant, "heavy"))
+    for c in ("t_s", "disturbance_radps", "helm_cmd_rad", "heading_rad", "rudder_deg",
+              "heading_error_deg", "yaw_rate_degps"):
+        a, b = many["frame"][c].to_numpy(), one["frame"][c].to_numpy()
+        assert a.shape == b.shape and np.allclose(a, b, rtol=0, atol=1e-10), c
+    la, lb = many["analysis"].loop, one["analysis"].loop
+    assert np.isfinite(lb.phase_margin_deg)
+    assert la.phase_margin_deg == pytest.approx(lb.phase_margin_deg, abs=1e-6)
+    assert la.crossover_rad_s == pytest.approx(lb.crossover_rad_s, rel=1e-9)
+    assert many["analysis"].flags == one["analysis"].flags
 
 
 def _errors(r, resolved_only=True):
@@ -147,7 +169,7 @@ def test_slow_ship_refused_with_the_trial_length_needed_which_then_identifies_it
         assert np.isnan(a.loop.crossover_rad_s)                        # refused
         assert a.needed_trial_s == pytest.approx(needed_trial_s(a.omega_theta_c, 60.0))
     need = trials["slow-ship"][0]["analysis"].needed_trial_s
-    r = simulate(("mcruer", "A40-10", need, 5, 0.0, "heavy"))
+    (r,) = simulate_many("mcruer", "A40-10", need, [5], 0.0, "heavy")
     a = r["analysis"]
     wc, pm, lead = _true_loop(r)
     assert "trial_too_short" not in a.flags and "crossover_below_band" not in a.flags

@@ -321,3 +321,45 @@ def test_damaged_files_read_as_the_line_by_line_reader_read_them(tmp_path, how, 
     for what, line in ref[2]:
         assert any(f"line {line} " in x and what in x for x in log.warnings), (log.warnings, ref)
     assert len(log.warnings) == len(ref[2])
+
+
+_AWKWARD = [0.0, -0.0, 1.0, -3, 7, True, np.float32(0.1), np.int64(-5), 1e-4, 9.99e-5, 1e9,
+            1e9 - 0.5, 123456789.125, 5e-324, 1.7976931348623157e308, math.nan, math.inf,
+            -math.inf, 0.1 + 0.2, math.pi * 1e-7, -2.5e15]
+
+
+def test_rows_formatted_in_bulk_are_the_bytes_row_by_row_repr_writes():
+    """format_rows (what a sync writes for queued rows) against the definition of the
+    format, ``",".join(repr(float(v)))`` per row: awkward numbers (integral values,
+    the edges of the band Arrow formats, subnormals, NaN, infinities, numpy scalars),
+    event strings, and batches below and above the bulk threshold."""
+    from shiphandling.experiments.trial_log import format_rows
+
+    rng = np.random.default_rng(3)
+    for n in (1, 7, 8, 500):
+        rows = []
+        for k in range(n):
+            vals = [_AWKWARD[(k * 5 + j) % len(_AWKWARD)] for j in range(5)]
+            rows.append((k * 0.05, *vals, float(rng.standard_normal() * 10.0 ** rng.integers(-9, 12)),
+                         "pause|resume" if k % 3 == 0 else ""))
+        want = "".join(",".join(v if isinstance(v, str) else repr(float(v)) for v in r) + "\n"
+                       for r in rows)
+        assert format_rows(rows) == want, n
+    with pytest.raises(TypeError):
+        format_rows([(0.0, None, "")] * 20)
+
+
+def test_a_log_written_row_by_row_reads_back_every_awkward_value_exactly(tmp_path):
+    rows = [[k * 0.05] + [_AWKWARD[(k + j) % len(_AWKWARD)] for j in range(9)] + ["", 0.0, 1.0, 2.0]
+            for k in range(300)]
+    w = TrialLogWriter(tmp_path / "t", {"spec": {"trial": "x", "dt": 0.05}}, columns=COLUMNS,
+                       dt=0.05).open()
+    for k, r in enumerate(rows):
+        w.write_row(r)
+        if k % 97 == 0:
+            w._sync()            # small batches and big ones in one file
+    w.close()
+    f = read_trial(tmp_path / "t").frame
+    want = np.array([[float(v) for v in r[1:10]] for r in rows])
+    got = f[list(COLUMNS[1:10])].to_numpy()
+    assert np.array_equal(got, want, equal_nan=True)

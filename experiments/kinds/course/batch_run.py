@@ -53,12 +53,13 @@ def _helm(specs, operators, rngs):
                        for spec, op in zip(specs, operators)], rngs)
 
 
-def _steps(specs, disturbances, operators, rngs):
+def _steps(specs, disturbances, operators, rngs, helm=None):
     """Yield (k, psi, course, e, rate, cmd, delta, i) for every step: arrays over trials."""
     dt, n_steps = specs[0].dt, specs[0].n_steps
     if any((s.dt, s.n_steps) != (dt, n_steps) for s in specs):
         raise ValueError("trials run together must share dt and length")
-    helm = _helm(specs, operators, rngs)
+    if helm is None:
+        helm = _helm(specs, operators, rngs)
     rows = np.ascontiguousarray(np.stack([np.asarray(d, float)[:n_steps] for d in disturbances],
                                          axis=1))
     t = np.arange(n_steps) * dt
@@ -89,14 +90,16 @@ class Histories:
     disturbance: np.ndarray
 
 
-def run_histories(specs, disturbances, operators=None, rngs=None) -> Histories:
+def run_histories(specs, disturbances, operators=None, rngs=None, helm=None) -> Histories:
     """Run ``specs`` together; ``disturbances`` are their yaw-rate series (rad/s),
     ``operators`` their per-trial controllers (None: built from the specs) and ``rngs``
-    their helmsman generators."""
+    their helmsman generators; or ``helm``, a batched helm of the caller's own
+    (``command(errors, indicated rates) -> delta*``, arrays over the trials), which
+    replaces the specs' operators (test operators with a known describing function)."""
     n, n_steps = len(specs), specs[0].n_steps
     operators = operators or [None] * n
     arrays = [np.empty((n_steps, n)) for _ in range(7)]
-    for k, *values in _steps(specs, disturbances, operators, rngs):
+    for k, *values in _steps(specs, disturbances, operators, rngs, helm):
         for a, v in zip(arrays, values):
             a[k] = v
     return Histories(np.arange(n_steps) * specs[0].dt, *arrays)
