@@ -35,6 +35,7 @@ import json
 import math
 import os
 import socket
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -178,11 +179,19 @@ def format_block(columns: list) -> tuple[str, int]:
     return sink.getvalue().decode("ascii"), n
 
 
-def format_rows(rows: list) -> str:
-    """The CSV lines of rows of values (as :meth:`TrialLogWriter.write_row` takes them),
-    formatted column by column (:func:`format_block`): the bytes ``",".join(_fmt(v))``
-    writes row by row, about 3x faster for the hundreds of rows of a sync."""
-    if len(rows) < 8:
+BULK_ROWS = 256
+"""Queued rows from which a sync formats them column by column (when Arrow is loaded)."""
+
+
+def format_rows(rows: list, bulk: bool | None = None) -> str:
+    """The CSV lines of rows of values (as :meth:`TrialLogWriter.write_row` takes them):
+    ``",".join(_fmt(v))`` per row, or (``bulk``) the same bytes formatted column by
+    column by Arrow (:func:`format_block`), about 3x faster for thousands of rows.
+    ``bulk=None``: in bulk from :data:`BULK_ROWS` rows when pyarrow is already imported
+    (a batch process), never importing it (0.2-0.4 s) for one trial."""
+    if bulk is None:
+        bulk = len(rows) >= BULK_ROWS and "pyarrow" in sys.modules
+    if not bulk:
         return "".join(",".join(_fmt(v) for v in r) + "\n" for r in rows)
     import pyarrow as pa
 

@@ -104,9 +104,80 @@ class NonlinearHelmsman(LinearHelmsman):
         return self.out + self._remnant()
 
 
-def operator_for(name: str, ship, remnant_deg: float = 0.0) -> LinearHelmsman:
+class OutputNonlinearHelmsman(LinearHelmsman):
+    """The McRuer operator's command ``u`` (its lead filter and delay) through a static
+    or hysteretic output nonlinearity, plus the remnant:
+
+    - ``relay``: +-``amplitude`` by the sign of u, switching only when u crosses
+      +-``hysteresis`` (0: a pure relay);
+    - ``bangbang``: +-``amplitude`` beyond +-``dead_zone``, 0 inside (bang-bang helm
+      with a dead zone);
+    - ``saturation``: u clipped at +-``amplitude``.
+    """
+
+    def __init__(self, linear: LinearHelmsman, form: str, amplitude_deg: float,
+                 hysteresis_deg: float = 0.0, dead_zone_deg: float = 0.0):
+        self.__dict__.update(linear.__dict__)
+        self.kind, self.form = f"{form}-test", form
+        self.amp, self.hyst, self.dz = amplitude_deg * DEG, hysteresis_deg * DEG, dead_zone_deg * DEG
+
+    def reset(self, rng=None):
+        super().reset(rng)
+        self.state = 1.0
+
+    def output(self, u, state):
+        """(command, new relay state) for the linear command u (floats or arrays)."""
+        if self.form == "relay":
+            state = np.where(u > self.hyst, 1.0, np.where(u < -self.hyst, -1.0, state))
+            return self.amp * state, state
+        if self.form == "bangbang":
+            return self.amp * (np.sign(u) * (np.abs(u) > self.dz)), state
+        return np.clip(u, -self.amp, self.amp), state
+
+    def command(self, obs) -> float:
+        out, self.state = self.output(self._linear(obs.error), self.state)
+        return float(out) + self._remnant()
+
+
+class DriftingHelmsman(LinearHelmsman):
+    """The McRuer operator with its gain multiplied by ``factor`` ** (t / duration - 1/2):
+    a factor of ``factor`` from the start of the trial to its end, the nominal gain at
+    its middle (a helmsman who learns or tires)."""
+
+    def __init__(self, linear: LinearHelmsman, factor: float, duration_s: float):
+        self.__dict__.update(linear.__dict__)
+        self.kind, self.factor, self.duration_s = "drifting-test", factor, duration_s
+
+    def reset(self, rng=None):
+        super().reset(rng)
+        self.k = 0
+
+    def gain(self, k):
+        return self.factor ** (k * self.dt / self.duration_s - 0.5)
+
+    def command(self, obs) -> float:
+        out = self._linear(obs.error) * self.gain(self.k)
+        self.k += 1
+        return out + self._remnant()
+
+
+NONLINEAR_FORMS = {
+    # name -> (form, amplitude deg, hysteresis deg, dead zone deg), for A10-10's McRuer
+    # gains: a relay of +-8 deg switching at +-0.3 deg of error (x Kp) with and
+    # without hysteresis; bang-bang +-8 deg with a dead zone; saturation at about the
+    # linear command's rms
+    "relay": ("relay", 8.0, 0.0, 0.0),
+    "relay-hysteresis": ("relay", 8.0, 0.3, 0.0),
+    "bangbang-deadzone": ("bangbang", 8.0, 0.0, 0.5),
+    "saturation": ("saturation", 1.5, 0.0, 0.0),
+}
+
+
+def operator_for(name: str, ship, remnant_deg: float = 0.0, duration_s: float = 600.0
+                 ) -> LinearHelmsman:
     """``mcruer``, ``pid`` or ``nonlinear`` with the gains the project's McRuer operator
-    would tune for ``ship`` (crossover at omega_theta_c, 30 deg margin)."""
+    would tune for ``ship`` (crossover at omega_theta_c, 30 deg margin), or one of
+    :data:`NONLINEAR_FORMS` around that McRuer operator."""
     from shiphandling.sim.operator_params import McRuerParams
 
     m = McRuerParams().build(ship)
@@ -118,6 +189,11 @@ def operator_for(name: str, ship, remnant_deg: float = 0.0) -> LinearHelmsman:
         return pid_helmsman(Kp=m.Kp, TI_int=30.0, TD=m.TL, TF=m.TI, tau=0.5, **kw)
     if name == "nonlinear":
         return NonlinearHelmsman(mcruer)
+    if name == "drifting":
+        return DriftingHelmsman(mcruer, 2.0, duration_s)
+    if name in NONLINEAR_FORMS:
+        form, amp, hyst, dz = NONLINEAR_FORMS[name]
+        return OutputNonlinearHelmsman(mcruer, form, amp, hyst * m.Kp, dz * m.Kp)
     raise ValueError(name)
 
 
@@ -134,7 +210,7 @@ def simulate(args) -> dict:
     name, ship_name, duration, seed, remnant_deg, sea = args
     ship = load_ship(ship_name)
     spec = trial_spec(name, ship, duration, seed, sea)
-    helm = operator_for(name, ship, remnant_deg)
+    helm = operator_for(name, ship, remnant_deg, duration)
     helm.reset(np.random.default_rng([seed, 77]))
     with tempfile.TemporaryDirectory() as tmp:
         log = read_trial(run_trial(spec, tmp, helm=helm)["path"])
@@ -160,7 +236,10 @@ class BatchedHelmsmen:
         self.noise = np.array([x.n for x in helms])
         self.draws, self.used = None, self._DRAWS
         self.out = np.zeros(self.n)
+        self.state = np.ones(self.n)
         self.nonlinear = isinstance(h, NonlinearHelmsman)
+        self.output = h.output if isinstance(h, OutputNonlinearHelmsman) else None
+        self.k = 0
 
     def _normals(self) -> np.ndarray:
         if self.used == self._DRAWS:
@@ -186,6 +265,13 @@ class BatchedHelmsmen:
         return self.noise
 
     def command(self, e: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        if self.output is not None:
+            out, self.state = self.output(self._linear(e), self.state)
+            return out + self._remnant()
+        if isinstance(self.h, DriftingHelmsman):
+            out = self._linear(e) * self.h.gain(self.k)
+            self.k += 1
+            return out + self._remnant()
         if not self.nonlinear:
             return self._linear(e) + self._remnant()
         h = self.h
@@ -232,7 +318,7 @@ def simulate_many(name, ship_name, duration, seeds, remnant_deg, sea) -> list[di
     specs = [trial_spec(name, ship, duration, seed, sea) for seed in seeds]
     helms = []
     for seed in seeds:
-        helms.append(operator_for(name, ship, remnant_deg))
+        helms.append(operator_for(name, ship, remnant_deg, duration))
         helms[-1].reset(np.random.default_rng([seed, 77]))
     h = run_histories(specs, [trial_disturbance(s)[0] for s in specs],
                       helm=BatchedHelmsmen(helms))

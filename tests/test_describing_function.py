@@ -150,3 +150,23 @@ def test_bad_inputs_say_what_cannot_be_estimated(case, needle):
         return
     with pytest.raises(IdentificationError, match=needle):
         estimate_describing_function(i, e, d, 0.05)
+
+
+def test_a_vanishing_residual_is_not_called_nonlinear():
+    """Issue 32: ``nonlinear`` fired on noiseless 20-minute linear trials, a share of
+    0.08 of a linear misfit of 3e-8. A command that is linear in the error up to a
+    quadratic part of 1e-9 of its variance has a large RESET share (the quadratic
+    terms explain all of that residual) but is linear for every purpose; with 1 % of
+    the variance it is flagged."""
+    from scipy.signal import lfilter
+
+    from shiphandling.analysis.helmsman.linearity import MISFIT_FLOOR, linearity_test
+
+    rng = np.random.default_rng(5)
+    e = lfilter([1.0], [1.0, -0.98], rng.standard_normal(6000)) * 1e-3
+    lin = lfilter([2.0, -1.5], [1.0], e)
+    for size, flagged in ((3e-5, False), (3e-2, True)):
+        d = lin + size * np.std(lin) * ((e / np.std(e)) ** 2 - 1)
+        t = linearity_test(e, d, 0.2)       # 5 Hz: no decimation
+        assert t.nonlinear_share > 0.5, t
+        assert (t.linear_misfit > MISFIT_FLOOR) is flagged and t.nonlinear is flagged, t

@@ -1,14 +1,14 @@
 """Identification you can trust (issue 17): operators whose describing function is
 known analytically (tests/synthetic_operators.py), each in 20 seeds of trials the
 project's simulator runs (the seeds of a case together on its batched core, checked
-against the per-trial life cycle below), analysed as `analyze` would. Slow: 143
-trials, generated once for the module by two processes."""
+against the per-trial life cycle below), analysed as `analyze` would. Slow: 263
+trials, generated once for the module by two processes (about 25 s)."""
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
-from synthetic_operators import simulate, simulate_many
+from synthetic_operators import NONLINEAR_FORMS, simulate, simulate_many
 
 from shiphandling.sim.frequency import plant_response
 
@@ -24,7 +24,12 @@ CASES = {           # name -> (operator, ship, duration s, remnant deg)
     "pid-remnant": ("pid", "A10-10", 600.0, 1.25),
     "nonlinear": ("nonlinear", "A10-10", 600.0, 1.0),
     "slow-ship": ("mcruer", "A40-10", 600.0, 0.0),
+    "mcruer-low-snr": ("mcruer", "A10-10", 600.0, 5.0),
+    "drifting": ("drifting", "A10-10", 600.0, 1.25),
+    **{form: (form, "A10-10", 600.0, 1.0) for form in NONLINEAR_FORMS},
 }
+LINEAR = ("mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-remnant", "pid-remnant",
+          "mcruer-low-snr")
 
 
 def _case(args):
@@ -55,7 +60,7 @@ def test_seeds_run_together_are_the_trials_the_life_cycle_logs(op, remnant):
               "heading_error_deg", "yaw_rate_degps"):
         a, b = many["frame"][c].to_numpy(), one["frame"][c].to_numpy()
         assert a.shape == b.shape and np.allclose(a, b, rtol=0, atol=1e-10), c
-    la, lb = many["analysis"].loop, one["analysis"].loop
+    la, lb = many["analysis"].loop_as_measured, one["analysis"].loop_as_measured
     assert np.isfinite(lb.phase_margin_deg)
     assert la.phase_margin_deg == pytest.approx(lb.phase_margin_deg, abs=1e-6)
     assert la.crossover_rad_s == pytest.approx(lb.crossover_rad_s, rel=1e-9)
@@ -149,13 +154,73 @@ def test_band_covers_truth_with_remnant(trials, case):
     assert rate.min() >= 0.9, rate
 
 
-def test_nonlinear_operator_flagged_in_every_seed_and_linear_ones_never(trials):
-    for r in trials["nonlinear"]:
-        assert "nonlinear" in r["analysis"].flags, r["analysis"].linearity
-        assert any(n.startswith("nonlinear:") for n in r["analysis"].notes)
-    for case in ("mcruer-10", "pid-10", "mcruer-20", "mcruer-remnant", "pid-remnant"):
-        for r in trials[case]:
-            assert "nonlinear" not in r["analysis"].flags, (case, r["analysis"].linearity)
+@pytest.mark.parametrize("case", ["nonlinear", *NONLINEAR_FORMS])
+def test_every_nonlinear_form_is_flagged_and_its_loop_withheld(trials, case):
+    """Issue 32 item 1: a dead band with a rate limit, relays with and without
+    hysteresis, bang-bang helm with a dead zone and a saturation, each with a 1 deg
+    remnant, flagged ``nonlinear`` in at least 95 % of 20 ten-minute trials (a relay
+    was flagged in 4 of 30 by the RESET share alone); where flagged, crossover,
+    margin and lead are withheld (NaN, the reason given) and kept as measured."""
+    flagged = [r["analysis"] for r in trials[case] if "nonlinear" in r["analysis"].flags]
+    assert len(flagged) >= 19, [r["analysis"].linearity for r in trials[case]]
+    for a in flagged:
+        assert any(n.startswith("nonlinear:") for n in a.notes)
+        d = a.to_dict(arrays=False)
+        if a.loop_as_measured is not None and np.isfinite(a.loop_as_measured.crossover_rad_s):
+            assert d["phase_margin_deg"] is None and d["crossover_rad_s"] is None
+            assert "not linear" in d["withheld"]["phase_margin_deg"]
+            assert d["loop_as_measured"]["crossover_rad_s"] > 0
+
+
+def test_linear_operators_are_not_flagged_nonlinear(trials):
+    """At most 1 % of the linear trials (140: McRuer and PID forms at 10 and 20
+    minutes, noiseless - where the RESET share of a vanishing residual fired before -
+    and with remnants up to the size of the rudder's rms)."""
+    linear = [r["analysis"] for case in LINEAR for r in trials[case]]
+    fired = [a.linearity for a in linear if "nonlinear" in a.flags]
+    assert len(fired) <= 0.01 * len(linear), fired
+
+
+def test_a_loop_number_is_never_printed_without_its_interval_or_beyond_180_deg(trials):
+    """Issue 32 item 4: over every trial of the module, a crossover, margin or lead in
+    the JSON has its interval, and margins and leads lie within +-180 deg; the rest
+    are withheld with a flag. The low signal-to-noise operator (remnant about the
+    rudder's rms), which printed a bare margin in 19 of 20 trials, withholds most."""
+    for case, rs in trials.items():
+        for r in rs:
+            d = r["analysis"].to_dict(arrays=False)
+            for value, interval in (("crossover_rad_s", "crossover_ci_rad_s"),
+                                    ("phase_margin_deg", "phase_margin_ci_deg"),
+                                    ("helmsman_lead_deg", "helmsman_lead_ci_deg")):
+                if d[value] is not None:
+                    lo, hi = d[interval]
+                    assert lo <= d[value] <= hi, (case, value, d[value], d[interval])
+            for value in ("phase_margin_deg", "helmsman_lead_deg"):
+                assert d[value] is None or abs(d[value]) <= 180, (case, d[value])
+            if d["withheld"]:
+                assert {"nonlinear", "interval_unbounded", "implausible_loop"} & set(d["flags"])
+    low = [r["analysis"] for r in trials["mcruer-low-snr"]]
+    share = np.mean([5.0 / r["rudder_rms_deg"] for r in trials["mcruer-low-snr"]])
+    assert 0.7 < share < 1.3, share
+    assert sum("interval_unbounded" in a.flags for a in low) >= 10
+
+
+def test_a_gain_that_doubles_during_the_trial_is_flagged_with_its_drift(trials):
+    """Issue 32 item 2: a McRuer operator whose gain grows by a factor 2 over a
+    10-minute trial (with a 1.25 deg remnant) is flagged ``time_varying`` in at least
+    90 % of 20 seeds, with the change between the halves measured: log10(2) x 20 x
+    (270 s / 600 s) = 2.71 dB between the halves' mean gains, within 3 standard errors
+    of the mean over the seeds; stationary operators at most 2 %."""
+    drifting = [r["analysis"] for r in trials["drifting"]]
+    assert sum("time_varying" in a.flags for a in drifting) >= 18
+    drift = np.array([a.stationarity.drift_db for a in drifting])
+    truth = 20 * np.log10(2.0) * 270.0 / 600.0
+    assert abs(drift.mean() - truth) < 3 * drift.std() / np.sqrt(drift.size), drift
+    assert all(any(n.startswith("time_varying:") for n in a.notes)
+               for a in drifting if "time_varying" in a.flags)
+    stationary = [r["analysis"] for case in LINEAR for r in trials[case]]
+    fired = [a.stationarity for a in stationary if "time_varying" in a.flags]
+    assert len(fired) <= 0.02 * len(stationary), fired
 
 
 def test_slow_ship_refused_with_the_trial_length_needed_which_then_identifies_it(trials):

@@ -332,11 +332,11 @@ def test_rows_formatted_in_bulk_are_the_bytes_row_by_row_repr_writes():
     """format_rows (what a sync writes for queued rows) against the definition of the
     format, ``",".join(repr(float(v)))`` per row: awkward numbers (integral values,
     the edges of the band Arrow formats, subnormals, NaN, infinities, numpy scalars),
-    event strings, and batches below and above the bulk threshold."""
+    event strings, formatted in bulk (Arrow) and row by row."""
     from shiphandling.experiments.trial_log import format_rows
 
     rng = np.random.default_rng(3)
-    for n in (1, 7, 8, 500):
+    for n, bulk in ((1, True), (7, True), (8, False), (500, True), (500, False), (300, None)):
         rows = []
         for k in range(n):
             vals = [_AWKWARD[(k * 5 + j) % len(_AWKWARD)] for j in range(5)]
@@ -344,9 +344,10 @@ def test_rows_formatted_in_bulk_are_the_bytes_row_by_row_repr_writes():
                          "pause|resume" if k % 3 == 0 else ""))
         want = "".join(",".join(v if isinstance(v, str) else repr(float(v)) for v in r) + "\n"
                        for r in rows)
-        assert format_rows(rows) == want, n
-    with pytest.raises(TypeError):
-        format_rows([(0.0, None, "")] * 20)
+        assert format_rows(rows, bulk) == want, (n, bulk)
+    for bulk in (True, False):
+        with pytest.raises(TypeError):
+            format_rows([(0.0, None, "")] * 20, bulk)
 
 
 def test_a_log_written_row_by_row_reads_back_every_awkward_value_exactly(tmp_path):

@@ -165,6 +165,11 @@ def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
                        xy=(lp.crossover_rad_s, -180 + lp.phase_margin_deg), xytext=(0.6, 0.72),
                        textcoords="axes fraction", fontsize=8,
                        arrowprops=dict(arrowstyle="->", color="tab:red"))
+    elif getattr(a, "withheld", None):
+        ax[0].text(0.98, 0.95, "crossover, margin and lead withheld:\n"
+                   + a.withheld["crossover_rad_s"].replace("; ", "\n"), ha="right", va="top",
+                   transform=ax[0].transAxes, fontsize=8, color="tab:red",
+                   bbox=dict(facecolor="white", edgecolor="tab:red", alpha=0.9))
     ax[1].axvline(a.omega_theta_c, color="tab:green", lw=1, ls=":",
                   label=f"least required lead ({-a.theta_c_deg:.1f} deg) at {a.omega_theta_c:.3f} rad/s")
     ax[0].set_ylabel("|L| (dB)")

@@ -50,7 +50,10 @@ def _estimator_table(d: dict) -> str:
     if lin:
         rows += (f"<tr><th class='l'>linearity test: nonlinear share</th>"
                  f"<td>{_fmt(lin.get('nonlinear_share'))} (flagged over "
-                 f"{_fmt(lin.get('threshold'))})</td></tr>")
+                 f"{_fmt(lin.get('threshold'))})</td></tr>"
+                 f"<tr><th class='l'>linearity test: distribution distance</th>"
+                 f"<td>{_fmt(lin.get('distribution_distance'))} (flagged over "
+                 f"{_fmt(lin.get('distance_threshold'))})</td></tr>")
     flags = ", ".join(d.get("flags") or []) or "none"
     return (f"<h2>estimate</h2><table>{rows}<tr><th class='l'>quality flags</th>"
             f"<td>{html.escape(flags)}</td></tr></table>")

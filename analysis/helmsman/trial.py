@@ -10,15 +10,25 @@ Flags (codes in ``flags``, each with a sentence in ``notes``): ``low_coherence``
 (i - delta* coherence under ``LOW_COHERENCE`` at some frequencies), ``high_remnant``
 (over half of delta* power not coherent with i), ``nonlinear`` (analysis.helmsman.
 linearity), ``crossover_below_band`` / ``crossover_above_band`` /
-``crossover_at_band_edge``, ``crossover_imprecise`` (the bins around it are not
+``crossover_at_band_edge``, ``time_varying`` (analysis.helmsman.stationarity: the
+gain changed between the halves of the trial), ``crossover_imprecise`` (the bins around it are not
 resolved to +-1 dB), ``trial_too_short`` (the ship's expected crossover,
 omega_theta_c, is below what the trial resolves; the note gives the trial length
 needed).
+
+Loop measures that cannot be trusted are withheld: crossover, margin and lead (and
+their intervals) become NaN in ``loop``, in the JSON and in every table built from it,
+with the reason in ``withheld`` and a flag, and the values as measured stay in
+``loop_as_measured`` (the JSON's ``loop_as_measured``): ``nonlinear`` (the describing
+function is only an equivalent linear gain: a relay helmsman's margin ranges over tens
+of degrees from seed to seed), ``interval_unbounded`` (the band's extremes lose the
+crossing, so no interval bounds it), ``implausible_loop`` (a margin or lead beyond
++-180 deg).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -38,6 +48,7 @@ from .describing_function import (
     multisine_describing_function,
 )
 from .linearity import LinearityTest, linearity_test
+from .stationarity import StationarityTest, stationarity_test
 from .loop import LoopMeasures, loop_measures
 from .operator_fit import McRuerFit, fit_mcruer
 from .resolution import needed_trial_s
@@ -95,7 +106,10 @@ class TrialAnalysis:
     loop: LoopMeasures | None = None
     fit: McRuerFit | None = None
     linearity: LinearityTest | None = None
+    stationarity: StationarityTest | None = None
     flags: list[str] = field(default_factory=list)
+    loop_as_measured: LoopMeasures | None = None
+    withheld: dict[str, str] = field(default_factory=dict)
     needed_trial_s: float | None = None
     options: AnalysisOptions | None = None
     notes: list[str] = field(default_factory=list)
@@ -142,7 +156,11 @@ class TrialAnalysis:
             "experimenter_notes": list(self.experimenter_notes),
             "mcruer_fit": self.fit.to_dict() if self.fit else None,
             "linearity": self.linearity.to_dict() if self.linearity else None,
+            "stationarity": self.stationarity.to_dict() if self.stationarity else None,
             "flags": list(self.flags),
+            "withheld": dict(self.withheld),
+            "loop_as_measured": (self.loop_as_measured.to_dict() if self.withheld
+                                 and self.loop_as_measured else None),
             "needed_trial_s": self.needed_trial_s,
             "notes": list(self.notes),
             **questionnaire_scores(self.meta),
@@ -227,8 +245,43 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
         except ValueError as exc:
             notes.append(f"McRuer fit skipped: {exc}")
     out.linearity = linearity_test(e, d, dt)
+    out.stationarity = stationarity_test(i, e, d, dt, options.band, options.confidence)
     _raise_flags(out, spec)
+    _withhold_untrusted(out)
     return out
+
+
+_WITHHELD = ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg")
+
+
+def _withhold_untrusted(out: TrialAnalysis) -> None:
+    """Withhold the loop measures that cannot be trusted (module docstring)."""
+    loop = out.loop_as_measured = out.loop
+    if loop is None or not np.isfinite(loop.crossover_rad_s):
+        return
+    reasons = {}
+    if "nonlinear" in out.flags:
+        reasons["nonlinear"] = "the helmsman is not linear"
+    if loop.phase_margin_ci_deg is None:
+        reasons["interval_unbounded"] = "no interval bounds them"
+        out.flag("interval_unbounded", "the confidence band is too wide to bound the "
+                 "crossover (some G_H inside it never cross |L| = 1 in the band)")
+    if abs(loop.phase_margin_deg) > 180 or abs(loop.helmsman_lead_deg) > 180:
+        reasons["implausible_loop"] = "a margin or lead beyond +-180 deg"
+        out.flag("implausible_loop", f"the measured margin ({loop.phase_margin_deg:.0f} deg) or "
+                 f"lead ({loop.helmsman_lead_deg:.0f} deg) lies beyond +-180 deg")
+    if not reasons:
+        return
+    nan = float("nan")
+    out.loop = replace(loop, crossover_rad_s=nan, phase_margin_deg=nan, helmsman_lead_deg=nan,
+                       required_lead_at_crossover_deg=nan, crossover_at_min_lead=None,
+                       crossover_ci_rad_s=None, phase_margin_ci_deg=None,
+                       helmsman_lead_ci_deg=None)
+    out.withheld = {name: "; ".join(reasons.values()) for name in _WITHHELD}
+    out.notes.append(f"withheld: crossover, phase margin and helmsman lead are not reported "
+                     f"({'; '.join(reasons.values())}); as measured they were "
+                     f"{loop.crossover_rad_s:.3f} rad/s, {loop.phase_margin_deg:.1f} deg and "
+                     f"{loop.helmsman_lead_deg:.1f} deg (loop_as_measured in the JSON)")
 
 
 def _estimate(i, e, d, dt, options, omega_ship, method="welch"):
@@ -260,10 +313,24 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
                  "the band is not coherent with the disturbance")
     lt = out.linearity
     if lt is not None and lt.nonlinear:
-        out.flag("nonlinear", f"the helmsman does not act as a linear operator: nonlinear terms "
-                 f"of the heading error explain {100 * lt.nonlinear_share:.0f} % of what a linear "
-                 f"model leaves (over {100 * lt.threshold:.0f} % means a dead band, a rate limit "
-                 "or bang-bang helm); the describing function is an equivalent linear gain only")
+        why = []
+        if "reset" in lt.evidence:
+            why.append(f"nonlinear terms of the heading error explain "
+                       f"{100 * lt.nonlinear_share:.0f} % of what a linear model leaves (over "
+                       f"{100 * lt.threshold:.0f} %: a dead band or a rate limit)")
+        if "distribution" in lt.evidence:
+            why.append(f"the helm's amplitude distribution is {lt.distribution_distance:.2f} "
+                       f"(over {lt.distance_threshold:.2f}) from the shape a linear operator "
+                       "would give (a relay, bang-bang helm or a saturation)")
+        out.flag("nonlinear", "the helmsman does not act as a linear operator: "
+                 + "; ".join(why) + "; the describing function is an equivalent linear gain "
+                 "only")
+    st = out.stationarity
+    if st is not None and st.time_varying:
+        out.flag("time_varying", f"the helmsman's gain changed by {st.drift_db:+.1f} dB "
+                 f"(+-{st.drift_se_db:.1f} dB) from the first half of the trial to the second: "
+                 "the describing function and the loop measures are those of an average "
+                 "operator")
     lowest = df.band[0]
     if out.omega_theta_c < lowest:
         out.needed_trial_s = needed_trial_s(out.omega_theta_c, spec.run_in_s)
@@ -284,4 +351,4 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
                  "within one frequency of the band's edge: margin and lead are extrapolated")
     if loop.crossover_resolved is False:
         out.flag("crossover_imprecise", "the estimate around the crossover is not resolved to "
-                 "+-1 dB (see the intervals)")
+                 "+-1 dB" + (" (see the intervals)" if loop.phase_margin_ci_deg else ""))

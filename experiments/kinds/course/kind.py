@@ -201,6 +201,8 @@ class CourseKind(TrialKind):
             return f" [{format(v[0], fmt)}, {format(v[1], fmt)}]" if v else ""
 
         flags = f" | flags: {', '.join(d['flags'])}" if d.get("flags") else ""
+        if d.get("withheld"):
+            flags = f" | loop withheld: {d['withheld']['crossover_rad_s']}" + flags
         return (f"{d['key']}: {d['ship']} theta_c {f(d['theta_c_deg'], '.1f')} deg | "
                 f"crossover {f(d['crossover_rad_s'])}{ci('crossover_ci_rad_s', '.3f')} rad/s, "
                 f"phase margin {f(d['phase_margin_deg'], '.1f')}"
