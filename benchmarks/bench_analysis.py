@@ -19,6 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from shiphandling.analysis.helmsman.trial import analyze_trial
 from benchmarks.common import ONE_TRIAL_PROTOCOL as PROTOCOL
 from shiphandling.experiments import kinds
@@ -83,6 +85,27 @@ def drawing_floor(study: Path, report_dir: Path) -> tuple[float, float, float, i
 
 
 
+def trust_tests_seconds(frame, spec, n: int = 10) -> list[tuple[str, float]]:
+    """Per-trial seconds of the tests that decide whether the loop measures are trusted
+    (issue 32): linearity and stationarity, on the analysed part of the log."""
+    from shiphandling.analysis.helmsman.linearity import linearity_test
+    from shiphandling.analysis.helmsman.stationarity import stationarity_test
+
+    part = frame[frame["t_s"] >= spec.run_in_s]
+    i = part["disturbance_radps"].to_numpy()
+    e = np.radians(part["heading_error_deg"].to_numpy())
+    d = part["helm_cmd_rad"].to_numpy()
+    out = []
+    for name, fn in (("linearity", lambda: linearity_test(e, d, spec.dt)),
+                     ("stationarity", lambda: stationarity_test(i, e, d, spec.dt))):
+        fn()
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out.append((name, (time.perf_counter() - t0) / n))
+    return out
+
+
 def main():
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -103,6 +126,8 @@ def main():
         print(f"20-min 20 Hz log ({len(log.frame)} samples): read {t_read:.3f} s (baseline), "
               f"full analysis {t_an:.3f} s per trial (target < 0.2 s), "
               f"crossover {a.loop.crossover_rad_s:.3f} rad/s")
+        print("  of which " + ", ".join(f"{name} {seconds:.3f} s" for name, seconds
+                                        in trust_tests_seconds(log.frame, spec)))
         (tmp / "study.toml").write_text(PROTOCOL.format(duration=600.0))
         for n in (20, 50):
             study = tmp / f"study{n}"
