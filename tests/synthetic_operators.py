@@ -189,6 +189,8 @@ def operator_for(name: str, ship, remnant_deg: float = 0.0, duration_s: float = 
         return pid_helmsman(Kp=m.Kp, TI_int=30.0, TD=m.TL, TF=m.TI, tau=0.5, **kw)
     if name == "nonlinear":
         return NonlinearHelmsman(mcruer)
+    if name == "mcruer-low-gain":       # crosses over well below omega_theta_c
+        return mcruer_linear(m.Kp * 0.3, m.TL, m.TI, m.TN, m.tau, **kw)
     if name == "drifting":
         return DriftingHelmsman(mcruer, 2.0, duration_s)
     if name in NONLINEAR_FORMS:

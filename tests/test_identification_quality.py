@@ -1,7 +1,7 @@
 """Identification you can trust (issue 17): operators whose describing function is
 known analytically (tests/synthetic_operators.py), each in 20 seeds of trials the
 project's simulator runs (the seeds of a case together on its batched core, checked
-against the per-trial life cycle below), analysed as `analyze` would. Slow: 263
+against the per-trial life cycle below), analysed as `analyze` would. Slow: 280
 trials, generated once for the module by two processes (about 25 s)."""
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
@@ -24,6 +24,7 @@ CASES = {           # name -> (operator, ship, duration s, remnant deg)
     "pid-remnant": ("pid", "A10-10", 600.0, 1.25),
     "nonlinear": ("nonlinear", "A10-10", 600.0, 1.0),
     "slow-ship": ("mcruer", "A40-10", 600.0, 0.0),
+    "slow-ship-low-gain": ("mcruer-low-gain", "A40-10", 600.0, 0.0),
     "mcruer-low-snr": ("mcruer", "A10-10", 600.0, 5.0),
     "drifting": ("drifting", "A10-10", 600.0, 1.25),
     **{form: (form, "A10-10", 600.0, 1.0) for form in NONLINEAR_FORMS},
@@ -40,7 +41,7 @@ def _case(args):
 
 @pytest.fixture(scope="module")
 def trials():
-    jobs = {name: (op, ship, dur, SEEDS if name != "slow-ship" else range(3), rem)
+    jobs = {name: (op, ship, dur, SEEDS if not name.startswith("slow-ship") else range(10), rem)
             for name, (op, ship, dur, rem) in CASES.items()}
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(2, mp_context=ctx) as pool:
@@ -223,23 +224,30 @@ def test_a_gain_that_doubles_during_the_trial_is_flagged_with_its_drift(trials):
     assert len(fired) <= 0.02 * len(stationary), fired
 
 
-def test_slow_ship_refused_with_the_trial_length_needed_which_then_identifies_it(trials):
-    """L/V = 40 s: a 10-minute trial cannot resolve a crossover near 0.05 rad/s; the
-    analysis says so and names a length; a trial of that length identifies the loop."""
-    from shiphandling.analysis.helmsman.resolution import needed_trial_s
-
-    for r in trials["slow-ship"]:
+@pytest.mark.parametrize("case, operator", [("slow-ship", "mcruer"),
+                                             ("slow-ship-low-gain", "mcruer-low-gain")])
+def test_slow_ship_refused_with_the_trial_length_needed_which_then_identifies_it(trials, case,
+                                                                                 operator):
+    """L/V = 40 s: a 10-minute trial cannot resolve the crossover; the analysis says so
+    and names a length from the measured operator (its McRuer fit with the ship model),
+    and at the shortest length named over 10 seeds at least 90 % of 10 trials identify
+    the loop (crossover within 3 %, margin within 3 deg). The low-gain operator crosses
+    over at 0.023 rad/s, well below the ship's minimum-lead frequency (0.05 rad/s): the
+    length guessed from that frequency (24 min) left every trial below the band (issue
+    32 item 5); there the segment also adapts (segment_chosen_by "crossover")."""
+    for r in trials[case]:
         a = r["analysis"]
         assert {"trial_too_short", "crossover_below_band"} <= set(a.flags), a.flags
         assert np.isnan(a.loop.crossover_rad_s)                        # refused
-        assert a.needed_trial_s == pytest.approx(needed_trial_s(a.omega_theta_c, 60.0))
-    need = trials["slow-ship"][0]["analysis"].needed_trial_s
-    (r,) = simulate_many("mcruer", "A40-10", need, [5], 0.0, "heavy")
-    a = r["analysis"]
-    wc, pm, lead = _true_loop(r)
-    assert "trial_too_short" not in a.flags and "crossover_below_band" not in a.flags
-    assert a.loop.crossover_rad_s == pytest.approx(wc, rel=0.05)
-    assert a.loop.phase_margin_deg == pytest.approx(pm, abs=3.0)
+        assert a.predicted_crossover_rad_s == pytest.approx(_true_loop(r)[0], rel=0.1)
+    need = min(r["analysis"].needed_trial_s for r in trials[case])
+    identified = []
+    for r in simulate_many(operator, "A40-10", need, range(20, 30), 0.0, "heavy"):
+        a, (wc, pm, _) = r["analysis"], _true_loop(r)
+        identified.append(not {"trial_too_short", "crossover_below_band"} & set(a.flags)
+                          and a.loop.crossover_rad_s == pytest.approx(wc, rel=0.03)
+                          and a.loop.phase_margin_deg == pytest.approx(pm, abs=3.0))
+    assert np.mean(identified) >= 0.9, (need, identified)
 
 
 def test_mcruer_fit_recovers_the_operator(trials):

@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Resolution", "choose_segment", "segment_resolution", "needed_trial_s", "FIRST_BIN",
+__all__ = ["Resolution", "choose_segment", "segment_resolution", "needed_trial_s",
+           "crossover_segment", "MIN_RECORD_SEGMENTS", "FIRST_BIN",
            "SHIP_BIN", "SEGMENTS_PER_RECORD", "CROSSOVER_MARGIN"]
 
 FIRST_BIN = 3
@@ -49,7 +50,8 @@ MIN_SEGMENT_S = 20.0
 class Resolution:
     """The chosen segment (samples and seconds), the lowest reported frequency (rad/s)
     and why this segment (``record``: a third of the record; ``ship``: fine enough for
-    the ship; ``explicit``: asked for)."""
+    the ship; ``explicit``: asked for; ``crossover``: long enough for a crossover that the
+    first estimate put below its band, :func:`crossover_segment`)."""
 
     nperseg: int
     segment_s: float
@@ -90,6 +92,27 @@ def choose_segment(n: int, dt: float, omega_ship: float | None = None,
         if ship < record:
             return segment_resolution(ship, dt, "ship")
     return segment_resolution(record, dt, "record")
+
+
+MIN_RECORD_SEGMENTS = 1.5
+"""A segment adapted to a crossover below the band (:func:`crossover_segment`) may be up
+to the analysed record over this (three 75 %-overlapped segments)."""
+
+
+ADAPT_MARGIN = 1.15
+"""An adapted segment must put its lowest bin at least this factor below the crossover."""
+
+
+def crossover_segment(omega_c: float, n: int, dt: float) -> Resolution | None:
+    """The segment for a crossover expected at ``omega_c`` rad/s: the one whose lowest bin
+    lies at omega_c / CROSSOVER_MARGIN, or the longest that ``n`` analysed samples hold
+    MIN_RECORD_SEGMENTS times if that is shorter and still puts the lowest bin
+    ADAPT_MARGIN below omega_c; else None."""
+    need = int(math.ceil(FIRST_BIN * CROSSOVER_MARGIN * 2 * math.pi / omega_c / dt))
+    nperseg = min(need, int(n / MIN_RECORD_SEGMENTS))
+    if nperseg < 16 or FIRST_BIN * 2 * math.pi / (nperseg * dt) > omega_c / ADAPT_MARGIN:
+        return None
+    return segment_resolution(nperseg, dt, "crossover")
 
 
 def needed_trial_s(omega_c: float, run_in_s: float) -> float:

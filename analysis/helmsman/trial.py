@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from shiphandling.sim.disturbance import MultisineDesign
-from shiphandling.sim.frequency import phase_compensation
+from shiphandling.sim.frequency import phase_compensation, plant_response
 from shiphandling.sim.ship import ShipParams, loop_width
 from shiphandling.sim.units import DEG
 from shiphandling.specs.course import TrialSpec
@@ -48,11 +48,11 @@ from .describing_function import (
     multisine_describing_function,
 )
 from .linearity import LinearityTest, linearity_test
-from .stationarity import StationarityTest, stationarity_test
 from .loop import LoopMeasures, loop_measures
 from .operator_fit import McRuerFit, fit_mcruer
-from .resolution import needed_trial_s
+from .resolution import crossover_segment, needed_trial_s
 from .scores import Scores, course_keeping_scores
+from .stationarity import StationarityTest, stationarity_test
 
 __all__ = ["TrialAnalysis", "analyze_trial", "AnalysisOptions", "METHODS", "LOW_COHERENCE"]
 
@@ -110,6 +110,7 @@ class TrialAnalysis:
     flags: list[str] = field(default_factory=list)
     loop_as_measured: LoopMeasures | None = None
     withheld: dict[str, str] = field(default_factory=dict)
+    predicted_crossover_rad_s: float | None = None
     needed_trial_s: float | None = None
     options: AnalysisOptions | None = None
     notes: list[str] = field(default_factory=list)
@@ -162,6 +163,7 @@ class TrialAnalysis:
             "loop_as_measured": (self.loop_as_measured.to_dict() if self.withheld
                                  and self.loop_as_measured else None),
             "needed_trial_s": self.needed_trial_s,
+            "predicted_crossover_rad_s": self.predicted_crossover_rad_s,
             "notes": list(self.notes),
             **questionnaire_scores(self.meta),
         }
@@ -239,11 +241,9 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
         notes.append(f"describing function not estimated: {exc}")
         return out
     out.loop = loop_measures(out.df, ship)
-    if options.fit:
-        try:
-            out.fit = fit_mcruer(out.df)
-        except ValueError as exc:
-            notes.append(f"McRuer fit skipped: {exc}")
+    _fit(out, options)
+    if method == "welch" and options.segment_s is None and options.nperseg is None:
+        _adapt_to_a_low_crossover(out, i, e, d, dt, options, pc.omega)
     out.linearity = linearity_test(e, d, dt)
     out.stationarity = stationarity_test(i, e, d, dt, options.band, options.confidence)
     _raise_flags(out, spec)
@@ -282,6 +282,69 @@ def _withhold_untrusted(out: TrialAnalysis) -> None:
                      f"({'; '.join(reasons.values())}); as measured they were "
                      f"{loop.crossover_rad_s:.3f} rad/s, {loop.phase_margin_deg:.1f} deg and "
                      f"{loop.helmsman_lead_deg:.1f} deg (loop_as_measured in the JSON)")
+
+
+def _fit(out: TrialAnalysis, options: AnalysisOptions) -> None:
+    out.fit = None
+    if options.fit:
+        try:
+            out.fit = fit_mcruer(out.df)
+        except ValueError as exc:
+            out.notes.append(f"McRuer fit skipped: {exc}")
+
+
+def predicted_crossover(df: DescribingFunction, fit: McRuerFit | None, ship: ShipParams
+                        ) -> float | None:
+    """Where the loop crosses over below the band, from the measured operator: the
+    McRuer fit (which carries the measured gain and lead to low frequencies, where a
+    McRuer operator's gain levels off at Kp) times the gear and ship model, searched
+    down to 1/50 of the band's lowest frequency; None without a fit or a crossing."""
+    if fit is None:
+        return None
+    w = np.logspace(np.log10(df.band[0] / 50), np.log10(df.band[0]), 600)
+    L = fit.response(w) * plant_response(ship, w)
+    mag = np.abs(L)
+    down = np.flatnonzero((mag[:-1] >= 1) & (mag[1:] < 1))
+    if not down.size:
+        return None
+    k = int(down[-1])           # the crossing nearest the band
+    f = np.log(mag[k]) / (np.log(mag[k]) - np.log(mag[k + 1]))
+    return float(np.exp(np.log(w[k]) + f * (np.log(w[k + 1]) - np.log(w[k]))))
+
+
+def _adapt_to_a_low_crossover(out, i, e, d, dt, options, omega_ship) -> None:
+    """A crossover below the band: predict it from the measured operator; when the
+    record holds a segment long enough to resolve it, estimate again with that segment
+    (``segment_chosen_by`` "crossover"), else keep the prediction for the trial length
+    needed (issue 32 item 5)."""
+    loop = out.loop
+    low_edge = (loop.crossover_position == "edge"
+                and loop.crossover_rad_s < np.sqrt(out.df.band[0] * out.df.band[1]))
+    if loop.crossover_position != "below" and not low_edge:
+        return
+    out.predicted_crossover_rad_s = (loop.crossover_rad_s if low_edge else
+                                     predicted_crossover(out.df, out.fit, out.ship))
+    if out.predicted_crossover_rad_s is None:
+        return
+    res = crossover_segment(out.predicted_crossover_rad_s, i.size, dt)
+    if res is None:
+        return
+    try:
+        df, spectra = estimate_describing_function(
+            i, e, d, dt, nperseg=res.nperseg, window=options.window, overlap=options.overlap,
+            band=options.band, confidence=options.confidence, prewhiten=options.prewhiten)
+    except IdentificationError:
+        return
+    df = replace(df, resolution=res)
+    where = ("at the low edge of its band" if low_edge else "below its band; the McRuer fit "
+             f"puts it near {out.predicted_crossover_rad_s:.4f} rad/s")
+    out.notes.append(f"the first estimate ({out.df.resolution.segment_s:.0f}-s segments) put "
+                     f"the crossover {where}, so the describing function was estimated again "
+                     f"with {res.segment_s:.0f}-s segments")
+    out.df, out.spectra = df, spectra
+    out.notes.extend(df.notes)
+    out.loop = loop_measures(df, out.ship)
+    _fit(out, options)
 
 
 def _estimate(i, e, d, dt, options, omega_ship, method="welch"):
@@ -332,13 +395,20 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
                  "the describing function and the loop measures are those of an average "
                  "operator")
     lowest = df.band[0]
-    if out.omega_theta_c < lowest:
+    where = loop.crossover_position
+    predicted = out.predicted_crossover_rad_s
+    if where == "below" and predicted is not None:
+        out.needed_trial_s = needed_trial_s(predicted, spec.run_in_s)
+        out.flag("trial_too_short", f"the measured operator (its McRuer fit with the gear and "
+                 f"ship model) puts the crossover near {predicted:.4f} rad/s, below the "
+                 f"{lowest:.3f} rad/s this trial resolves; a trial of at least "
+                 f"{out.needed_trial_s / 60:.0f} min ({out.needed_trial_s:.0f} s) would be needed")
+    elif out.omega_theta_c < lowest and where != "inside":
         out.needed_trial_s = needed_trial_s(out.omega_theta_c, spec.run_in_s)
         out.flag("trial_too_short", f"this ship's loop is expected to cross over near "
                  f"{out.omega_theta_c:.3f} rad/s (its minimum-lead frequency), but the trial "
                  f"resolves only from {lowest:.3f} rad/s up; a trial of at least "
                  f"{out.needed_trial_s / 60:.0f} min ({out.needed_trial_s:.0f} s) would be needed")
-    where = loop.crossover_position
     if where == "below":
         out.flag("crossover_below_band", f"the loop gain is under 1 at the lowest analysed "
                  f"frequency ({lowest:.3f} rad/s): the crossover lies below what this trial "
