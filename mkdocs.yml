@@ -19,6 +19,7 @@ nav:
   - The helm station: station.md
   - Ships and seas: ships-and-seas.md
   - Trials and logs: trials.md
+  - Logs from elsewhere: foreign-logs.md
   - Analysis: analysis.md
   - Export and notebook: export.md
   - Allowable limits: limits.md

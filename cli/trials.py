@@ -6,8 +6,9 @@ import sys
 
 from shiphandling.sim.dp.allocation import ALLOCATORS
 from shiphandling.specs.identity import MAX_DURATION_S, MAX_PARTICIPANTS
-from shiphandling.specs.operators import OPERATOR_KINDS
+from shiphandling.specs.operators import SIMULATED_KINDS
 
+from . import trials_import
 from .analysis_cmds import analyze_and_print
 from .common import CheckFailed, _print_json, number
 
@@ -420,7 +421,7 @@ def register(sub) -> None:
     m.add_argument("--protocol", metavar="FILE", help="protocol TOML")
     m.add_argument("--ship", help="ship preset or TOML (without --protocol)")
     m.add_argument("--sea", help="sea-state name or TOML (without --protocol)")
-    m.add_argument("--operator", choices=OPERATOR_KINDS,
+    m.add_argument("--operator", choices=SIMULATED_KINDS,
                    help="virtual helmsman (default: the protocol's, else mcruer)")
     m.add_argument("--duration", type=number(above=0, maximum=MAX_DURATION_S, unit="s"),
                    default=600.0, help="trial length, s (default 600)")
@@ -464,7 +465,7 @@ def register(sub) -> None:
     b.add_argument("--workers", type=number(int, minimum=1, maximum=256), default=1,
                    help="local worker processes (default 1)")
     b.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")
-    b.add_argument("--operator", choices=OPERATOR_KINDS,
+    b.add_argument("--operator", choices=SIMULATED_KINDS,
                    help="virtual helmsman (course-keeping trials)")
     b.add_argument("--vary-seed", action="store_true",
                    help="give every participant its own disturbance/gust seed per trial")
@@ -517,3 +518,4 @@ def register(sub) -> None:
     ti.add_argument("study", help="study folder")
     ti.add_argument("--json", action="store_true", help="print JSON")
     ti.set_defaults(func=cmd_trials_reindex)
+    trials_import.register(tsub)

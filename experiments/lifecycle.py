@@ -269,15 +269,18 @@ class TrialLifecycle:
 
     # ------------------------------------------------------------- 2. open
     def open(self, claim: Claim, helm, helm_info: dict | None = None,
-             extra_meta: dict | None = None, background: bool = False, index: bool = True):
+             extra_meta: dict | None = None, background: bool = False, index: bool = True,
+             inputs=None):
         """Step 2: the kind's session of a claimed trial, its log open, indexed running
         (``background``: its writer writes and fsyncs from a thread of its own;
-        ``index=False`` leaves the indexing to :meth:`index_running`)."""
+        ``index=False`` leaves the indexing to :meth:`index_running`; ``inputs``: the
+        kind's input series instead of the spec's, e.g. an imported log's disturbance)."""
         spec = claim.spec
         extra = {"fingerprint": claim.fingerprint, **(extra_meta or {})}
         if claim.moved_aside:
             extra["previous_attempt"] = Path(claim.moved_aside).name
-        session = kinds.kind_of(spec).session(spec, claim.folder, helm, helm_info, extra)
+        session = kinds.kind_of(spec).session(spec, claim.folder, helm, helm_info, extra,
+                                              inputs)
         if session.writer is not None:
             session.writer.background = background
         session.open()

@@ -19,8 +19,8 @@ from .human_operators import HumanTraits
 from .ship import ShipParams
 from .units import DEG
 
-__all__ = ["AutopilotParams", "PDParams", "McRuerParams", "OperatorParams", "OPERATOR_PARAMS",
-           "make_operator"]
+__all__ = ["AutopilotParams", "PDParams", "McRuerParams", "ExternalParams", "OperatorParams",
+           "OPERATOR_PARAMS", "make_operator"]
 
 
 def _check(owner: str, name: str, value, minimum: float = 0.0, strict: bool = False,
@@ -143,8 +143,30 @@ class McRuerParams(_Params):
                               remnant_omega=self.remnant_omega_radps)
 
 
-OperatorParams = AutopilotParams | PDParams | McRuerParams | HumanTraits
-OPERATOR_PARAMS = {c.kind: c for c in (PDParams, McRuerParams, AutopilotParams, HumanTraits)}
+@dataclass(frozen=True)
+class ExternalParams(_Params):
+    """A helmsman who steered outside this simulator: a person at another lab's station,
+    or another simulator's virtual operator (``source`` says which, free text). Logs
+    that name it are read, listed, analysed, exported and replayed against their
+    recorded helm like any other (experiments.foreign imports them); nothing can
+    simulate it, so a protocol that asks for it is refused when its trials would run."""
+
+    source: str = ""
+    kind = "external"
+
+    def __post_init__(self):
+        if not isinstance(self.source, str):
+            raise ControllerError(f"external helmsman: source must be text, got {self.source!r}")
+
+    def build(self, ship: ShipParams, dt: float = DEFAULT_DT):
+        raise ControllerError("a helmsman of kind 'external' steered outside this simulator "
+                              f"({self.source or 'no source given'}): its logs can be "
+                              "analysed and replayed, but no trial can be run with it")
+
+
+OperatorParams = AutopilotParams | PDParams | McRuerParams | HumanTraits | ExternalParams
+OPERATOR_PARAMS = {c.kind: c for c in (PDParams, McRuerParams, AutopilotParams, HumanTraits,
+                                       ExternalParams)}
 """The parameter type of each virtual-helmsman kind."""
 
 

@@ -37,7 +37,8 @@ from .operators import operator_from_dict
 __all__ = ["TrialSpec", "trial_disturbance", "DISTURBANCE_KINDS", "DEVICES", "INSTRUMENTS"]
 
 DISTURBANCE_KINDS = ("random", "multisine", "none")
-DEVICES = ("keyboard", "joystick", "mouse", "virtual")
+DEVICES = ("keyboard", "joystick", "mouse", "virtual", "external")
+"""Helm devices; ``external``: an imported log's (experiments.foreign)."""
 INSTRUMENTS = ("view", "compass", "heading_error", "rudder", "wheel", "rot")
 """What the course-keeping station can show: forward view with its bearing strip,
 gyro-compass repeater, magnified heading-error indicator, rudder-angle indicator, helm

@@ -13,6 +13,9 @@ bangbang_deadzone``, ``lead_max_deg``, ``margin_deg``, ``tau``, ``TN``,
 ``crossover_scale``, ``remnant_rms_deg``, ``remnant_omega``, ``extra_rudder_deg``,
 ``deadzone_deg``, ``hysteresis_deg``; what is not given is the population median
 (sim.population).
+``kind = external`` (sim.operator_params.ExternalParams): a helmsman who steered outside
+this simulator, ``source`` (text) saying who or what; for imported logs
+(experiments.foreign), never simulated.
 
 A sidecar stores the typed fields (SI, exact); sidecars written before that stored
 the protocol table, which is read the same way as a protocol.
@@ -28,9 +31,12 @@ from shiphandling.sim.operator_params import OPERATOR_PARAMS, OperatorParams
 from shiphandling.sim.units import DEG
 
 __all__ = ["operator_from_table", "operator_from_dict", "dp_operator_from_table",
-           "OperatorError", "OPERATOR_KINDS", "VIRTUAL_KEYS", "VIRTUAL_DP_KEYS"]
+           "OperatorError", "OPERATOR_KINDS", "SIMULATED_KINDS", "VIRTUAL_KEYS",
+           "VIRTUAL_DP_KEYS"]
 
 OPERATOR_KINDS = tuple(OPERATOR_PARAMS)
+SIMULATED_KINDS = tuple(k for k in OPERATOR_KINDS if k != "external")
+"""The kinds a trial can be run with (``external`` only describes imported logs)."""
 
 # protocol key -> (typed field, factor to SI) per kind
 _COMMON = {"Kp": ("Kp", 1.0), "margin_deg": ("margin_deg", 1.0)}
@@ -49,6 +55,7 @@ _TABLE_KEYS = {
               "hysteresis_deg": ("hysteresis_rad", DEG)},
     "autopilot": {**_COMMON, "TD": ("TD_s", 1.0), "weather_adjust": ("weather_adjust", None),
                   "wa_width_deg": ("wa_width_rad", DEG), "wa_low_gain": ("wa_low_gain", 1.0)},
+    "external": {"source": ("source", None)},
 }
 VIRTUAL_KEYS = {"kind"} | {k for keys in _TABLE_KEYS.values() for k in keys}
 VIRTUAL_DP_KEYS = {f.name for f in fields(DPControllerParams)}

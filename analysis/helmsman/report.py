@@ -54,6 +54,15 @@ def _estimator_table(d: dict) -> str:
                  f"<tr><th class='l'>linearity test: distribution distance</th>"
                  f"<td>{_fmt(lin.get('distribution_distance'))} (flagged over "
                  f"{_fmt(lin.get('distance_threshold'))})</td></tr>")
+    st = d.get("stationarity") or {}
+    if st:
+        rows += (f"<tr><th class='l'>stationarity: gain change, 2nd half - 1st</th>"
+                 f"<td>{_fmt(st.get('drift_db'))} +- {_fmt(st.get('drift_se_db'))} dB over "
+                 f"{st.get('n_bins')} frequencies (flagged beyond {_fmt(st.get('z'))} standard "
+                 f"errors and {_fmt(st.get('min_drift_db'))} dB)</td></tr>")
+    if d.get("withheld"):
+        rows += (f"<tr><th class='l'>withheld</th><td>crossover, margin and lead: "
+                 f"{html.escape(d['withheld']['crossover_rad_s'])}</td></tr>")
     flags = ", ".join(d.get("flags") or []) or "none"
     return (f"<h2>estimate</h2><table>{rows}<tr><th class='l'>quality flags</th>"
             f"<td>{html.escape(flags)}</td></tr></table>")

@@ -37,6 +37,8 @@ class ReplayResult:
     heading_deg: np.ndarray
     recorded_heading_deg: np.ndarray
     warnings: tuple[str, ...]
+    external: str | None = None
+    """The source of a log imported from elsewhere (operator kind ``external``), else None."""
 
     @property
     def max_abs_diff_deg(self) -> float:
@@ -47,6 +49,12 @@ class ReplayResult:
     @property
     def checkable(self) -> str | None:
         """Why ``--check`` cannot apply (None if it can)."""
+        if self.external is not None:
+            return (f"{self.log}: imported from outside this simulator ("
+                    f"{self.external or 'operator kind external'}): --check compares a replay "
+                    "with a log this simulator wrote, and this log's headings come from "
+                    "another one; replay without --check re-runs its recorded helm and "
+                    "disturbance through this simulator's ship")
         return (None if self.ship == self.recorded_ship
                 else "--check compares with the recorded ship; drop --ship")
 
@@ -102,5 +110,6 @@ def replay_course(log: TrialLog, spec: TrialSpec, folder: Path | None = None,
         psi[k] = session.step().heading
     if folder is not None:
         session.finish("complete")
+    external = spec.operator.source if spec.operator.kind == "external" else None
     return ReplayResult(Path(log.folder), use.name, spec.ship.name, int(cmd.size), log.status,
-                        psi / DEG, recorded / DEG, tuple(log.warnings))
+                        psi / DEG, recorded / DEG, tuple(log.warnings), external)
