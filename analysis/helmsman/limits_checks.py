@@ -22,8 +22,10 @@ __all__ = ["check_claims", "CROSSOVER_TOLERANCE", "UNTRUSTED_FLAGS"]
 
 CROSSOVER_TOLERANCE = 0.30
 """Claim 3 holds when the median |identified / omega_theta_c - 1| is at most this."""
-UNTRUSTED_FLAGS = {"trial_too_short", "crossover_below_band", "crossover_above_band"}
-"""An identified crossover carrying one of these flags is left out of claim 3."""
+UNTRUSTED_FLAGS = {"trial_too_short", "crossover_below_band", "crossover_above_band",
+                   "nonlinear", "interval_unbounded", "implausible_loop"}
+"""An identified crossover carrying one of these flags is left out of claim 3 (the last
+three: analyze withholds it, analysis.helmsman.trial)."""
 
 
 def _rho(x, y) -> float:
