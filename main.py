@@ -110,9 +110,8 @@ def main(argv: list[str] | None = None) -> int:
               f"without the '{extra}' extra leaves out: pip install 'shiphandling[{extra}]' "
               "(or '[all]')", file=sys.stderr)
         return 2
-    except (ValueError, OSError, KeyError) as exc:
-        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"error: {msg}", file=sys.stderr)
+    except (ValueError, OSError) as exc:    # a KeyError is a bug: its traceback shows
+        print(f"error: {exc}", file=sys.stderr)
         return 2
 
 

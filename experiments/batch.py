@@ -22,7 +22,7 @@ from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
-from shiphandling.specs.identity import MAX_PARTICIPANTS, check_path_lengths
+from shiphandling.specs.identity import MAX_PARTICIPANTS, check_path_lengths, trial_key
 
 from . import kinds
 from .checks import ProtocolError
@@ -136,9 +136,14 @@ def run_spec_dicts(spec_dicts: list[dict], study_dir: str, rerun_changed: bool =
 
 
 def _failed(spec_dict: dict, error: str) -> dict:
-    """The summary of a trial that could not run, from its spec dict."""
-    return {"key": f"{spec_dict.get('participant', '?')}/{spec_dict.get('trial', '?')}",
-            "status": "failed", "error": error}
+    """The summary of a trial that could not run, from its spec dict, keyed as the
+    catalogue keys it (specs.identity.trial_key)."""
+    try:
+        key = trial_key(spec_dict["participant"], spec_dict["sequence"], spec_dict["block"],
+                        spec_dict["trial"])
+    except (KeyError, TypeError, ValueError):
+        key = f"{spec_dict.get('participant', '?')}/{spec_dict.get('trial', '?')}"
+    return {"key": key, "status": "failed", "error": error}
 
 
 def _study_folder(path) -> Path:

@@ -94,8 +94,7 @@ def run_specs(specs: list, study_dir, rerun_changed: bool = False, wait_s: float
 
 
 def _failed(spec, exc: BaseException) -> dict:
-    return {"key": f"{spec.participant}/{spec.trial}", "status": "failed",
-            "error": f"{type(exc).__name__}: {exc}"}
+    return {"key": spec.key, "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
 
 
 def _base(life: TrialLifecycle, spec) -> dict:

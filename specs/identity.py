@@ -27,7 +27,8 @@ from urllib.parse import quote
 
 __all__ = ["TrialIdentity", "safe_name", "folder_part", "fingerprint", "SpecError",
            "MAX_DURATION_S", "MAX_STEPS", "MIN_DT", "MAX_DT", "MAX_NAME_CHARS", "MAX_PARTICIPANTS",
-           "check_participant", "normalize_participant", "check_path_lengths", "NAME_MAX_BYTES"]
+           "check_participant", "normalize_participant", "check_path_lengths", "NAME_MAX_BYTES",
+           "trial_key"]
 
 MAX_DURATION_S = 6 * 3600.0
 """Longest trial (s): six hours."""
@@ -57,6 +58,12 @@ def folder_part(text: str) -> str:
     """An injective, readable folder-name form of ``text`` (module docstring)."""
     out = quote(text, safe=_SAFE)
     return "%2E" + out[1:] if out.startswith(".") else out
+
+
+def trial_key(participant: str, sequence: int, block: str, trial: str) -> str:
+    """A trial's key in its study (``TrialSpec.key``): participant folder / trial folder,
+    from the identity fields alone (a failed trial's row joins the catalogue by it)."""
+    return f"{folder_part(participant)}/{int(sequence):02d}-{folder_part(block)}-{folder_part(trial)}"
 
 
 def normalize_participant(participant):
@@ -169,5 +176,5 @@ class TrialIdentity:
 
     @property
     def key(self) -> str:
-        """Unique within a study: participant folder / trial folder."""
+        """Unique within a study: participant folder / trial folder (:func:`trial_key`)."""
         return f"{self.participant_folder}/{self.folder_name}"

@@ -169,6 +169,17 @@ def test_a_changed_spec_stops_the_group_where_one_by_one_would(tmp_path, study):
     res = run_specs(changed, out, stop_on_change=False)
     assert [r["status"] for r in res] == ["complete", "failed", "complete"]
     assert res[0]["skipped"] and "another trial spec" in res[1]["error"]
+    # a failed row is keyed as the catalogue keys the trial (it was participant/trial)
+    assert [r["key"] for r in res] == [s.key for s in changed]
+
+
+def test_a_trial_that_cannot_run_in_a_batch_worker_is_reported_under_its_catalogue_key(study):
+    from shiphandling.experiments.batch import _failed
+
+    spec = batch_specs(study, participant_ids(2))[3]
+    assert _failed(spec.to_dict(), "boom") == {"key": spec.key, "status": "failed",
+                                              "error": "boom"}
+    assert _failed({"trial": "x"}, "boom")["key"] == "?/x"      # what a broken dict allows
 
 
 def test_an_interrupted_group_leaves_its_trials_unfinished_and_a_rerun_finishes_them(
