@@ -27,12 +27,12 @@ fires.
    standardised linear prediction (the mean absolute difference of their sorted
    values); it does not assume the disturbance Gaussian.
 
-Measured on the project's simulator (A10-10, heavy sea, 10-minute trials, 10-20 seeds
-each, remnant 0 or 1.25 deg): linear McRuer and PID forms explain at most 0.03 of the
-residual and have a distance of at most 0.032; a McRuer operator behind a 0.5 deg dead
-band and a 3 deg/s rate limit explains 0.10-0.27; relays of +-8 deg (with and without
-hysteresis) have distances of 0.29-0.48, bang-bang with a dead zone 0.24-0.41, a
-saturation at 1.5 deg 0.11-0.81 (see docs/analysis.md). ``NONLINEAR_SHARE`` and
+Measured on the project's simulator (A10-10, heavy sea, 10-minute trials, 20 seeds each,
+remnant 0 to 5 deg): linear McRuer and PID forms explain at most 0.03 of the residual and
+have a distance of at most 0.040; with a 1 deg remnant, a McRuer operator behind a 0.5
+deg dead band and a 3 deg/s rate limit explains 0.08-0.13, relays of +-8 deg (with and
+without hysteresis) have distances of 0.37-0.45, bang-bang with a dead zone 0.27-0.36, a
+saturation at 1.5 deg 0.11-0.23 (see docs/analysis.md). ``NONLINEAR_SHARE`` and
 ``DISTRIBUTION_DISTANCE`` sit between.
 """
 
