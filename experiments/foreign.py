@@ -29,7 +29,6 @@ simulator), and nothing can run a trial with an ``external`` helmsman.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from pathlib import Path
 
@@ -38,10 +37,12 @@ import numpy as np
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import load_ship
 from shiphandling.sim.operator_params import ExternalParams
-from shiphandling.sim.units import DEG, wrap_angle
+from shiphandling.sim.human_operators import wrap_errors
+from shiphandling.sim.units import DEG
 from shiphandling.specs.course import TrialSpec
 from shiphandling.specs.identity import normalize_participant
 
+from .binding import file_sha256
 from .lifecycle import LockBusy, TrialLifecycle
 
 __all__ = ["ForeignLogError", "REQUIRED", "OPTIONAL", "read_foreign_csv", "import_trial",
@@ -98,14 +99,6 @@ def read_foreign_csv(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
-def _csv_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def foreign_spec(columns: dict, ship: str, sea: str, participant: str, trial: str,
                  study: str = "imported", run_in_s: float = 60.0, course_deg: float = 0.0,
                  source: str = "") -> TrialSpec:
@@ -139,7 +132,7 @@ def _rows(columns: dict, spec: TrialSpec) -> list:
     heading = columns["heading_deg"] * DEG
     course = (columns["course_deg"] * DEG if "course_deg" in columns
               else spec.course_series(t))
-    error = np.array([wrap_angle(c - h) for c, h in zip(course, heading)])
+    error = wrap_errors(course, heading)
     if "yaw_rate_degps" in columns:
         rate = columns["yaw_rate_degps"] * DEG
     else:
@@ -181,7 +174,7 @@ def import_trial(csv: Path, study_dir: Path, ship: str, sea: str, participant: s
     if claim.skip:
         return {"key": spec.key, "path": str(claim.folder), "status": "complete",
                 "skipped": True, "n_samples": spec.n_steps, "dt_s": spec.dt}
-    imported = {"file": str(csv.resolve()), "sha256": _csv_sha256(csv)}
+    imported = {"file": str(csv.resolve()), "sha256": file_sha256(csv)}
     try:
         session = life.open(claim, _NotSteered(), {"kind": "external", "source": source},
                             {"imported_from": imported}, inputs=columns["disturbance_degps"] * DEG)

@@ -338,7 +338,9 @@ class TrialLogWriter:
         row[self._event_at] = "|".join(e for e, _ in self._events)
         if self._events:
             self._record_events(row[0])
-        row = tuple(row)        # formatted with its neighbours at the next sync (format_rows)
+        # numbers as _fmt takes them (a bad value raises here, at its writer, as it did when
+        # rows were formatted here); formatted with their neighbours at the next sync
+        row = tuple(v if isinstance(v, str) else float(v) for v in row)
         with self._lock:        # one append: an interrupt cannot leave a row half-counted
             self._pending.append((row, 1, row[0], row[0]))
         if not self.background and self.clock() - self._last_sync >= self.sync_interval_s:

@@ -181,8 +181,11 @@ def _ran_for_cpu(p: subprocess.Popen, cpu_s: float, timeout_s: float = 300.0) ->
 
 
 def test_kill_9_loop_then_resume_matches_an_uninterrupted_run(tmp_path):
-    names = tuple("abcdef")
-    proto = protocol(tmp_path, names=names, ships=("A10-10", "E10-10") * 3, duration=600.0)
+    # ten trials, five groups: a whole run takes about 8 s of CPU, so runs killed at
+    # 0.7-2.2 s of theirs leave work for the next often enough for three kills (with six
+    # trials a run took 4.9 s, and a fast machine finished the study after two kills)
+    names = tuple("abcdefghij")
+    proto = protocol(tmp_path, names=names, ships=("A10-10", "E10-10") * 5, duration=600.0)
     ref, study = tmp_path / "ref", tmp_path / "s"
     assert run_cli("simulate", "--protocol", proto, "--participant", "P1", "--out", ref).returncode == 0
     rng = random.Random(5)

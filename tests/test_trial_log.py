@@ -364,3 +364,17 @@ def test_a_log_written_row_by_row_reads_back_every_awkward_value_exactly(tmp_pat
     want = np.array([[float(v) for v in r[1:10]] for r in rows])
     got = f[list(COLUMNS[1:10])].to_numpy()
     assert np.array_equal(got, want, equal_nan=True)
+
+
+def test_a_value_that_is_not_a_number_is_refused_by_write_row_itself(tmp_path):
+    """Rows are formatted at the next sync, but a bad value is still refused where it is
+    written (in the station, the sync runs on the writer's thread)."""
+    w = TrialLogWriter(tmp_path / "t", {"spec": {"trial": "x", "dt": 0.05}}, columns=COLUMNS,
+                       dt=0.05).open()
+    w.write_row(course_row(0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0))
+    bad = list(course_row(0.05, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0))
+    bad[1] = None
+    with pytest.raises(TypeError):
+        w.write_row(bad)
+    w.close()
+    assert read_trial(tmp_path / "t").meta["n_samples"] == 1

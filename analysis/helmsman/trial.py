@@ -48,7 +48,7 @@ from .describing_function import (
     multisine_describing_function,
 )
 from .linearity import LinearityTest, linearity_test
-from .loop import LoopMeasures, loop_measures
+from .loop import LoopMeasures, crossover, loop_measures
 from .operator_fit import McRuerFit, fit_mcruer
 from .resolution import crossover_segment, needed_trial_s
 from .scores import Scores, course_keeping_scores
@@ -243,7 +243,7 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
     out.loop = loop_measures(out.df, ship)
     _fit(out, options)
     if method == "welch" and options.segment_s is None and options.nperseg is None:
-        _adapt_to_a_low_crossover(out, i, e, d, dt, options, pc.omega)
+        _adapt_to_a_low_crossover(out, i, e, d, dt, options)
     out.linearity = linearity_test(e, d, dt)
     out.stationarity = stationarity_test(i, e, d, dt, options.band, options.confidence)
     _raise_flags(out, spec)
@@ -302,17 +302,12 @@ def predicted_crossover(df: DescribingFunction, fit: McRuerFit | None, ship: Shi
     if fit is None:
         return None
     w = np.logspace(np.log10(df.band[0] / 50), np.log10(df.band[0]), 600)
-    L = fit.response(w) * plant_response(ship, w)
-    mag = np.abs(L)
-    down = np.flatnonzero((mag[:-1] >= 1) & (mag[1:] < 1))
-    if not down.size:
-        return None
-    k = int(down[-1])           # the crossing nearest the band
-    f = np.log(mag[k]) / (np.log(mag[k]) - np.log(mag[k + 1]))
-    return float(np.exp(np.log(w[k]) + f * (np.log(w[k + 1]) - np.log(w[k]))))
+    mag = np.abs(fit.response(w) * plant_response(ship, w))
+    wc, _ = crossover(w, mag, np.zeros_like(w))
+    return float(wc) if np.isfinite(wc) else None
 
 
-def _adapt_to_a_low_crossover(out, i, e, d, dt, options, omega_ship) -> None:
+def _adapt_to_a_low_crossover(out, i, e, d, dt, options) -> None:
     """A crossover below the band: predict it from the measured operator; when the
     record holds a segment long enough to resolve it, estimate again with that segment
     (``segment_chosen_by`` "crossover"), else keep the prediction for the trial length
