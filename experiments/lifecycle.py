@@ -283,15 +283,23 @@ class TrialLifecycle:
                                               inputs)
         if session.writer is not None:
             session.writer.background = background
-        session.open()
-        if index:
-            try:
+        try:
+            session.open()
+            if index:
                 self.index_running(session)
-            except BaseException as exc:     # interrupted between opening and indexing
-                session.finish("aborted", error=f"{type(exc).__name__}: {exc}")
-                self._index(session.folder, session.writer.meta if session.writer else None)
-                raise
+        except BaseException as exc:     # a SIGTERM while the log was being opened or indexed
+            self._abort_opening(session, exc)
+            raise
         return session
+
+    def _abort_opening(self, session, exc: BaseException) -> None:
+        """End a trial interrupted while its log was being opened (its header or sidecar
+        already written) or indexed as ``aborted``, not left ``running``."""
+        writer = session.writer
+        if writer is None or not writer.started or writer.closed:
+            return
+        session.finish("aborted", error=f"{type(exc).__name__}: {exc}")
+        self._index(session.folder, writer.meta)
 
     def index_running(self, session) -> None:
         """Index a just-opened trial as ``running`` (a new attempt: old scores cleared),

@@ -277,6 +277,12 @@ class TrialLogWriter:
         self._events: list[str] = []
         self.closed = False
 
+    @property
+    def started(self) -> bool:
+        """Whether :meth:`open` got as far as creating the samples file (so that
+        :meth:`close` can finalise it, also after an interrupted open)."""
+        return self._fh is not None
+
     # ---------------------------------------------------------------- lifecycle
     def open(self) -> "TrialLogWriter":
         """Create the folder, write the sidecar (status running) and the CSV header.

@@ -249,6 +249,40 @@ def test_an_attempt_moved_aside_by_a_killed_run_is_indexed_by_the_next(tmp_path,
     assert_study_is_consistent(study)
 
 
+@pytest.mark.parametrize("where", ["sidecar", "index"])
+def test_a_sigterm_while_the_log_is_opened_ends_the_trial_aborted(tmp_path, monkeypatch,
+                                                                   where):
+    """A worker SIGTERMed just after its new log's sidecar was written (before the life
+    cycle's open returned) left the trial ``running``, read as ``incomplete`` with no
+    rows (seen in CI under load); it ends ``aborted`` as a trial cut later does."""
+    from shiphandling.experiments import trial_log
+    from shiphandling.experiments.lifecycle import TrialLifecycle
+
+    spec = load_protocol(protocol(tmp_path)).trials_for("P001")[0]
+    study = tmp_path / "s"
+    if where == "sidecar":
+        write = trial_log.write_json_atomic
+
+        def written_then_terminated(path, meta):
+            write(path, meta)
+            if meta.get("status") == "running":
+                raise SystemExit(143)
+
+        monkeypatch.setattr(trial_log, "write_json_atomic", written_then_terminated)
+    else:
+        def terminated(self, session):
+            raise SystemExit(143)
+
+        monkeypatch.setattr(TrialLifecycle, "index_running", terminated)
+    with pytest.raises(SystemExit):
+        run_trial(spec, study)
+    monkeypatch.undo()
+    log = read_trial(study / spec.key)
+    assert (log.status, log.meta.get("error")) == ("aborted", "SystemExit: 143")
+    assert_study_is_consistent(study)
+    assert run_trial(spec, study)["status"] == "complete"
+
+
 def test_reindex_after_a_resume_keeps_the_real_trial(tmp_path):
     """--reconcile used to let the .incomplete-N copy (same key) overwrite the real row."""
     spec = load_protocol(protocol(tmp_path)).trials_for("P001")[0]
