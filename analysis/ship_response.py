@@ -79,6 +79,13 @@ def ship_summary(ship: ShipParams, band: float = HELMSMAN_BAND) -> dict:
         "TE": ship.TE_eff,
         "L": ship.L,
         "V": ship.V,
+        "L_over_V": ship.L_over_V,
+        "V_disturbance": ship.V_disturbance,
+        "TE_one_pump": ship.TE,
+        "rate_max_degps": ship.rate_max_eff / DEG,
+        "rate_max_one_pump_degps": ship.rate_max / DEG,
+        "rudder_max_deg": ship.rudder_max / DEG,
+        "pumps": ship.pumps,
         "loop_width_deg": loop_width(ship.K, ship.alpha) / DEG,
         **pc.to_dict(),
     }

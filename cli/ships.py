@@ -17,13 +17,17 @@ def cmd_ships(args) -> int:
         _print_json(rows)
         return 0
     print(f"{'name':8s} {'K 1/s':>8s} {'T1 s':>8s} {'T2 s':>6s} {'T3 s':>6s} {'TE s':>5s}"
-          f" {'L m':>6s} {'V m/s':>6s} {'2dc deg':>8s} {'theta_c deg':>11s} {'at rad/s':>8s}")
+          f" {'rate d/s':>8s} {'L m':>6s} {'V m/s':>6s} {'L/V s':>6s} {'2dc deg':>8s}"
+          f" {'theta_c deg':>11s} {'at rad/s':>8s}")
     for r in rows:
         print(f"{r['name']:8s} {r['K']:8.4f} {r['T1']:8.2f} {r['T2']:6.2f} {r['T3']:6.2f}"
-              f" {r['TE']:5.2f} {r['L']:6.1f} {r['V']:6.2f} {r['loop_width_deg']:8.2f}"
+              f" {r['TE']:5.2f} {r['rate_max_degps']:8.2f} {r['L']:6.1f} {r['V']:6.2f}"
+              f" {r['L_over_V']:6.1f} {r['loop_width_deg']:8.2f}"
               f" {r['theta_c_deg']:11.2f} {r['omega_theta_c']:8.4f}")
     print(f"theta_c: max phase of ship + steering gear over omega <= {args.band} rad/s "
-          "plus 180 deg; negative = lead the helmsman must add")
+          "plus 180 deg; negative = lead the helmsman must add. TE and rate: with the "
+          "ship's running pump units; V: L / (L/V), the speed of the dynamics and "
+          "maneuvers (--json adds V_disturbance, the rudder limit and the pump count)")
     return 0
 
 

@@ -27,6 +27,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from shiphandling.sim.ship import ShipParams, with_recorded_speeds
+
 from . import kinds
 from .attempts import attempts_of, next_attempt_folder
 from .catalogue import Catalogue, CatalogueError
@@ -83,6 +85,16 @@ def _changes(old: dict, new: dict) -> str:
         simple = lambda v: isinstance(v, (int, float, str, bool, type(None)))  # noqa: E731
         shown.append(f"{k} {a!r} -> {b!r}" if simple(a) and simple(b) else k)
     return ", ".join(shown) + (" ..." if len(keys) > 4 else "")
+
+
+def _as_written_now(recorded, spec):
+    """A recorded course-keeping spec whose ship predates ``V_disturbance``, as it would
+    be written now (sim.ship.with_recorded_speeds: the same physics), so that a study
+    begun before that change resumes without redoing its complete trials."""
+    ship, now = getattr(recorded, "ship", None), getattr(spec, "ship", None)
+    if isinstance(ship, ShipParams) and isinstance(now, ShipParams):
+        return recorded.with_ship(with_recorded_speeds(ship, now))
+    return recorded
 
 
 @dataclass
@@ -176,7 +188,7 @@ class TrialLifecycle:
 
     def _same_spec(self, meta: dict, spec) -> bool:
         try:
-            recorded = kinds.spec_from_meta(meta)
+            recorded = _as_written_now(kinds.spec_from_meta(meta), spec)
         except (ValueError, KeyError, TypeError):
             return False
         version = meta.get("software_version", "unknown")

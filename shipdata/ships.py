@@ -34,7 +34,7 @@ __all__ = [
 PRESET_FILE = FILES / "ships.toml"
 
 _COMMON = {"name", "series", "source", "note", "TE", "rate_max_degps", "rudder_max_deg",
-           "pumps", "L", "V", "hull"}
+           "pumps", "L", "V", "V_disturbance", "hull"}
 _DIMENSIONAL = {"K", "T1", "T2", "T3"}
 _NONDIMENSIONAL = {"K_nd", "T1_nd", "T2_nd", "T3_nd", "L_over_V"}
 _CUBIC = {"alpha", "alpha_nd_deg", "loop_width_deg"}
@@ -96,7 +96,8 @@ def ship_from_table(table: dict, origin: str = "ship table",
         V = num.get("V", 10.0)
         alpha = _alpha(where, num, K)
         return ShipParams(name=name, K=K, T1=num["T1"], T2=num["T2"], T3=num["T3"],
-                          alpha=alpha, L=L, V=V, **gear)
+                          alpha=alpha, L=L, V=V, V_disturbance=num.get("V_disturbance"),
+                          **gear)
     L_over_V = num["L_over_V"]
     if L_over_V <= 0:
         raise ShipParamError(f"{where}: field 'L_over_V' must be > 0 s, got {L_over_V!r}")
@@ -109,7 +110,8 @@ def ship_from_table(table: dict, origin: str = "ship table",
             alpha_nd = num["alpha"] * DEG**2 / L_over_V**2
     return ShipParams.from_nondimensional(
         name, K_nd=num["K_nd"], T1_nd=num["T1_nd"], T2_nd=num["T2_nd"], T3_nd=num["T3_nd"],
-        alpha_nd_deg=alpha_nd, L_over_V=L_over_V, L=num.get("L"), V=num.get("V"), **gear,
+        alpha_nd_deg=alpha_nd, L_over_V=L_over_V, L=num.get("L"), V=num.get("V"),
+        V_disturbance=num.get("V_disturbance"), **gear,
     )
 
 

@@ -16,7 +16,9 @@ disturbance i(t) is a yaw rate added at the output (the heading is the ship's
 response plus the integral of i), as in the seed's Fig. 2.7 and Fig. 4.1. Helm
 command and disturbance are held constant over a step (zero-order hold) and the
 step is classical fourth-order Runge-Kutta with a fixed dt. With TE = 0 the gear
-is simulated as a lag of one step (TE = dt), i.e. an ideal rate-limited servo.
+is simulated as a lag of one step (TE = dt), i.e. an ideal rate-limited servo; so is
+a gear faster than a step (0 < TE < dt), which the step cannot resolve (RK4 on the
+lag is unstable below TE = dt / 2.785: a rudder that oscillates and grows).
 
 Two APIs, one set of equations:
 
@@ -43,7 +45,7 @@ import numpy as np
 from .ship import ShipParams
 
 __all__ = ["DEFAULT_DT", "ShipState", "Simulation", "BatchSimulation", "BatchState",
-           "derivatives", "model_params"]
+           "derivatives", "batch_derivatives", "model_params", "gear_note"]
 
 DEFAULT_DT = 0.05
 """Default fixed time step (s)."""
@@ -65,7 +67,7 @@ def _derivatives(x, u, d, p, lo, hi):
 
 
 def _params(ship: ShipParams, dt: float) -> tuple:
-    TE = ship.TE_eff if ship.TE_eff > 0 else dt
+    TE = ship.TE_eff if ship.TE_eff >= dt else dt
     return (ship.K, ship.T1, ship.T2, ship.T3, ship.alpha, TE, ship.rate_max_eff)
 
 
@@ -77,8 +79,25 @@ def derivatives(x, u: float, d: float, p: tuple) -> tuple:
 
 
 def model_params(ship: ShipParams, dt: float = DEFAULT_DT) -> tuple:
-    """``(K, T1, T2, T3, alpha, TE, rate)`` as the core integrates them (TE = 0 becomes dt)."""
+    """``(K, T1, T2, T3, alpha, TE, rate)`` as the core integrates them (a TE under dt,
+    0 included, becomes dt)."""
     return _params(ship, dt)
+
+
+def gear_note(ship: ShipParams, dt: float) -> str | None:
+    """What the core does with a steering gear faster than its step, said in words
+    (None when TE is 0, the ideal servo by definition, or at least dt)."""
+    if 0 < ship.TE_eff < dt:
+        return (f"steering gear TE {ship.TE_eff:g} s is shorter than the time step "
+                f"{dt:g} s: simulated as an ideal rate-limited servo lagging one step "
+                "(as TE = 0)")
+    return None
+
+
+def batch_derivatives(x, u, d, p) -> tuple:
+    """The state equations of the module docstring over arrays (numpy ufuncs): ``x``
+    rows (psi, r, z, delta), ``p`` from :func:`model_params` (scalars or arrays)."""
+    return _derivatives(x, u, d, p, np.minimum, np.maximum)
 
 
 def _check_dt(dt: float) -> float:
@@ -283,6 +302,15 @@ class BatchSimulation:
         np.multiply(K, e, out=tmp)
         np.add(kz, tmp, out=kz)
         np.add(r, d, out=kp)
+
+    def state_rows(self) -> np.ndarray:
+        """A copy of the state, rows (psi, r, z, delta) over trials."""
+        return self._x.copy()
+
+    def set_trials(self, index, rows: np.ndarray) -> None:
+        """Overwrite the state of trials ``index`` with ``rows`` (psi, r, z, delta):
+        for a maneuver that re-integrates a step it splits (sim.maneuvers)."""
+        self._x[:, index] = rows
 
     def step(self, helm_command, disturbance=0.0) -> BatchState:
         """Advance every trial one ``dt``; inputs broadcast to (n_trials,)."""

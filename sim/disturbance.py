@@ -125,11 +125,11 @@ def yaw_disturbance_spectrum(
     n = int(math.floor(omega_max / d_omega)) + 1
     omega = np.arange(n) * d_omega
     # wind: (4.11), (4.13)-(4.18), then through the ship (4.5)
-    U_A, gamma_A = spectra.apparent_wind(ship.V, sea.wind_mps, sea.gamma_T)
+    U_A, gamma_A = spectra.apparent_wind(ship.disturbance_speed, sea.wind_mps, sea.gamma_T)
     f_deg = sea.f_deg if sea.f_deg is not None else ship.wind_f_deg_at(sea.gamma_T)
     f_rad = spectra.equivalent_rudder_coefficient(gamma_A, f_deg)
     wind = spectra.ship_yaw_rate_gain_sq(ship, omega) * spectra.gust_rudder_spectrum(
-        omega, f_rad, sea.wind_mps, ship.V, sea.gamma_T, sea.drag)
+        omega, f_rad, sea.wind_mps, ship.disturbance_speed, sea.gamma_T, sea.drag)
     # waves: (4.8)-(4.10), energy-preserving deposit on the encounter grid
     wave = np.zeros(n)
     if sea.wave_height_m > 0:
@@ -139,10 +139,11 @@ def yaw_disturbance_spectrum(
             rao = spectra.TabulatedRAO(*sea.rao)(w_fine)
         else:
             rao = spectra.default_yaw_rao(w_fine, ship.L, sea.chi, sea.C_psi)
-        we = spectra.encounter_frequency(w_fine, ship.V, sea.chi)
+        we = spectra.encounter_frequency(w_fine, ship.disturbance_speed, sea.chi)
         density = we**2 * rao**2 * spectra.issc_wave_spectrum(w_fine, sea.wave_height_m,
                                                                sea.wave_period_s)
-        wave = spectra.deposit_encountered(w_fine, density, ship.V, sea.chi, omega)
+        wave = spectra.deposit_encountered(w_fine, density, ship.disturbance_speed, sea.chi,
+                                            omega)
     wind[0] = wave[0] = 0.0
     return DisturbanceSpectrum(
         omega=omega, wind=wind, wave=wave,

@@ -28,14 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import BatchSimulation, Simulation
+from .core import DEFAULT_DT, BatchSimulation, Simulation, batch_derivatives, model_params
 from .ship import ShipParams
 
 __all__ = ["ManeuverError", "ZigZag", "zigzag", "TurningCircle", "turning_circle",
            "Spiral", "direct_spiral", "reverse_spiral", "PullOut", "pull_out",
            "spiral_loop_width"]
 
-DT = 0.05
+DT = DEFAULT_DT
 
 
 class ManeuverError(ValueError):
@@ -58,7 +58,7 @@ def _rudder(ships, deg: float, name: str = "rudder angle") -> float:
 @dataclass(frozen=True)
 class ZigZag:
     """A zig-zag delta/psi_e: overshoots (deg), times (s) from the first rudder order,
-    and the histories (t s, psi rad, delta rad). ``checked`` is False when the reversed
+    and the histories (t s, psi rad, delta rad, r rad/s). ``checked`` is False when the reversed
     rudder never checked the swing (the heading ran a full turn past an execute: a
     course-unstable ship whose loop 2 delta_c is wider than 2 delta); the overshoots
     not reached are then nan."""
@@ -74,12 +74,30 @@ class ZigZag:
     t: np.ndarray
     psi: np.ndarray
     delta: np.ndarray
+    r: np.ndarray
 
     def summary(self) -> dict:
-        return {k: getattr(self, k) for k in ("ship", "rudder_deg", "execute_deg",
-                                              "first_overshoot_deg", "second_overshoot_deg",
-                                              "initial_turning_time_s",
-                                              "time_to_second_execute_s", "checked")}
+        """The figures; an overshoot the rudder never checked is None, and ``unchecked``
+        names it."""
+        d = {k: getattr(self, k) for k in ("ship", "rudder_deg", "execute_deg",
+                                           "first_overshoot_deg", "second_overshoot_deg",
+                                           "initial_turning_time_s",
+                                           "time_to_second_execute_s", "checked")}
+        missing = [k for k in ("first_overshoot_deg", "second_overshoot_deg") if d[k] != d[k]]
+        for k in ("first_overshoot_deg", "second_overshoot_deg", "initial_turning_time_s",
+                  "time_to_second_execute_s"):
+            d[k] = None if d[k] != d[k] else d[k]
+        if missing:
+            d["unchecked"] = (f"{' and '.join(k.split('_')[0] for k in missing)} "
+                              f"overshoot{'s' if len(missing) > 1 else ''} not reached: the "
+                              f"reversed rudder never checked the swing (a loop wider than "
+                              f"2 x {self.rudder_deg:g} deg)")
+        return d
+
+    def histories(self) -> dict:
+        """Time histories: t (s), heading and rudder (deg), yaw rate (deg/s)."""
+        return {"t_s": self.t, "heading_deg": np.degrees(self.psi),
+                "rudder_deg": np.degrees(self.delta), "yaw_rate_degps": np.degrees(self.r)}
 
 
 def zigzag(ships: list[ShipParams], rudder_deg: float = 10.0, execute_deg: float | None = None,
@@ -97,23 +115,29 @@ def zigzag(ships: list[ShipParams], rudder_deg: float = 10.0, execute_deg: float
     t_exec = np.full((n, 3), np.nan)
     peak = np.zeros((n, 2))
     lost = np.zeros(n, bool)
-    psi_h, delta_h = np.empty((n, steps + 1)), np.empty((n, steps + 1))
-    psi_h[:, 0] = delta_h[:, 0] = 0.0
-    state = sim.state
+    psi_h, delta_h, r_h = (np.empty((n, steps + 1)) for _ in range(3))
+    psi_h[:, 0] = delta_h[:, 0] = r_h[:, 0] = 0.0
+    params = _param_columns(ships, dt)
     for k in range(steps):
-        state = sim.step(sign * d)
-        psi = state.psi
-        psi_h[:, k + 1], delta_h[:, k + 1] = psi, state.delta
+        before = sim.state_rows()
+        command = sign * d
+        state = sim.step(command)
+        psi, r, delta = state.psi, state.r, state.delta
+        hit = np.where(sign > 0, psi >= e, psi <= -e) & (stage < 3) & ~lost
+        if hit.any():          # the rudder reverses where the heading crossed the execute
+            at = _execute_within_step(sim, before, psi, command, np.where(sign > 0, e, -e),
+                                      hit, params, dt)
+            t_exec[hit, np.minimum(stage[hit], 2)] = (k + at) * dt
+            psi, r, _, delta = sim.state_rows()
+        psi_h[:, k + 1], delta_h[:, k + 1], r_h[:, k + 1] = psi, delta, r
         for j in (0, 1):                    # overshoot after execute j + 1
             on = stage == j + 1
             peak[on, j] = np.maximum(peak[on, j], (psi[on] * (1 if j == 0 else -1)) - e)
-        hit = np.where(sign > 0, psi >= e, psi <= -e) & (stage < 3) & ~lost
-        t_exec[hit, np.minimum(stage[hit], 2)] = (k + 1) * dt
         stage = stage + hit
         sign = np.where(hit, -sign, sign)
         lost |= np.abs(psi) > e + 2 * math.pi
         if np.all((stage >= 3) | lost):
-            psi_h, delta_h = psi_h[:, :k + 2], delta_h[:, :k + 2]
+            psi_h, delta_h, r_h = psi_h[:, :k + 2], delta_h[:, :k + 2], r_h[:, :k + 2]
             break
     t = np.arange(psi_h.shape[1]) * dt
     out = []
@@ -123,14 +147,46 @@ def zigzag(ships: list[ShipParams], rudder_deg: float = 10.0, execute_deg: float
                           math.degrees(peak[i, 0]) if done >= 2 else float("nan"),
                           math.degrees(peak[i, 1]) if done >= 3 else float("nan"),
                           float(t_exec[i, 0]), float(t_exec[i, 1]), bool(done >= 3),
-                          t, psi_h[i], delta_h[i]))
+                          t, psi_h[i], delta_h[i], r_h[i]))
     return out
+
+
+def _param_columns(ships: list[ShipParams], dt: float) -> tuple:
+    """The core's parameters (sim.core.model_params) as arrays over ships."""
+    return tuple(np.array(c, dtype=float) for c in zip(*(model_params(s, dt) for s in ships)))
+
+
+def _rk4(x, u, p, h):
+    """One classical RK4 step of length ``h`` (array over trials) of the core's equations
+    (sim.core.batch_derivatives) from rows ``x`` with rudder command ``u`` held."""
+    def f(y):
+        return np.array(batch_derivatives(y, u, 0.0, p))
+    k1 = f(x)
+    k2 = f(x + 0.5 * h * k1)
+    k3 = f(x + 0.5 * h * k2)
+    k4 = f(x + h * k3)
+    return x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _execute_within_step(sim, before, psi, command, target, hit, params, dt) -> np.ndarray:
+    """Re-integrate the step in which trials ``hit`` crossed their execute heading
+    ``target``: the old rudder order up to the crossing (linear in the heading, a
+    fraction ``at`` of the step), the reversed order after it, so the execute is not
+    late by up to a step (which biased overshoots up on fast ships). Returns ``at``."""
+    idx = np.flatnonzero(hit)
+    p0, p1 = before[0, idx], psi[idx]
+    at = np.clip((target[idx] - p0) / np.where(p1 != p0, p1 - p0, 1.0), 0.0, 1.0)
+    p = tuple(c[idx] for c in params)
+    x = _rk4(before[:, idx], command[idx], p, at * dt)
+    sim.set_trials(idx, _rk4(x, -command[idx], p, (1.0 - at) * dt))
+    return at
 
 
 @dataclass(frozen=True)
 class TurningCircle:
     """Advance, transfer, tactical diameter (m; at 90 and 180 deg of heading change), the
-    steady turning rate (deg/s) and diameter (m), and the track (x ahead, y to starboard)."""
+    steady turning rate (deg/s) and diameter (m), and the track (x ahead, y to starboard),
+    heading (rad) and yaw rate (rad/s) over time."""
 
     ship: str
     rudder_deg: float
@@ -144,14 +200,21 @@ class TurningCircle:
     x: np.ndarray
     y: np.ndarray
     psi: np.ndarray
+    r: np.ndarray
 
     def summary(self) -> dict:
         d = {k: getattr(self, k) for k in ("ship", "rudder_deg", "advance_m", "transfer_m",
                                            "tactical_diameter_m", "steady_rate_degps",
                                            "steady_diameter_m")}
         d.update(advance_L=self.advance_m / self.L,
+                 transfer_L=self.transfer_m / self.L,
                  tactical_diameter_L=self.tactical_diameter_m / self.L)
         return d
+
+    def histories(self) -> dict:
+        """Time histories: t (s), heading (deg), track x ahead and y to starboard (m)."""
+        return {"t_s": self.t, "heading_deg": np.degrees(self.psi),
+                "yaw_rate_degps": np.degrees(self.r), "x_m": self.x, "y_m": self.y}
 
 
 def _at_heading(psi, values, target):
@@ -196,7 +259,7 @@ def turning_circle(ships: list[ShipParams], rudder_deg: float = 35.0, dt: float 
             s.name, rudder_deg, _at_heading(psi[i], x[i], math.pi / 2),
             _at_heading(psi[i], y[i], math.pi / 2), _at_heading(psi[i], y[i], math.pi),
             math.degrees(r_ss), 2 * s.V / r_ss if r_ss > 0 else float("nan"), s.L,
-            t, x[i], y[i], psi[i]))
+            t, x[i], y[i], psi[i], r[i]))
     return out
 
 
@@ -210,10 +273,20 @@ class Spiral:
     rudder_deg: np.ndarray
     rate_degps: np.ndarray
     loop_width_deg: float
+    note: str = ""
+    """Why no loop width was read (a direct sweep that stayed inside the loop)."""
 
     def summary(self) -> dict:
-        return {"ship": self.ship, "kind": self.kind, "loop_width_deg": self.loop_width_deg,
-                "points": len(self.rudder_deg)}
+        d = {"ship": self.ship, "kind": self.kind,
+             "loop_width_deg": None if self.loop_width_deg != self.loop_width_deg
+             else self.loop_width_deg, "points": len(self.rudder_deg)}
+        if self.note:
+            d["note"] = self.note
+        return d
+
+    def histories(self) -> dict:
+        """The points, in the order taken: rudder (deg), steady yaw rate (deg/s)."""
+        return {"rudder_deg": self.rudder_deg, "rate_degps": self.rate_degps}
 
 
 def spiral_loop_width(rudder_deg: np.ndarray, rate_degps: np.ndarray, kind: str) -> float:
@@ -221,14 +294,16 @@ def spiral_loop_width(rudder_deg: np.ndarray, rate_degps: np.ndarray, kind: str)
     the steady rate jumps sign between consecutive points (down sweep, up sweep: the
     points on either side of each jump, averaged). Reverse: the S-curve's rudder
     extremes, each refined by a parabola through the extreme point and its
-    neighbours. 0 when there is no loop."""
+    neighbours. 0 when there is no loop; nan for a direct sweep whose rate never
+    changed sign on one of its legs (it stayed inside the loop, whose width it cannot
+    tell)."""
     d, r = np.asarray(rudder_deg, float), np.asarray(rate_degps, float)
     if kind == "direct":
         keep = np.abs(r) > 1e-3 * np.max(np.abs(r))       # a point on r = 0 has no side
         d, r = d[keep], r[keep]
         jumps = [0.5 * (d[k] + d[k + 1]) for k in range(len(d) - 1)
                  if np.sign(r[k]) != np.sign(r[k + 1])]
-        return float(max(jumps) - min(jumps)) if len(jumps) >= 2 else 0.0
+        return float(max(jumps) - min(jumps)) if len(jumps) >= 2 else float("nan")
     order = np.argsort(r)
     d, r = d[order], r[order]
     inner = np.flatnonzero((np.diff(np.sign(np.diff(d))) != 0)) + 1
@@ -269,9 +344,15 @@ def direct_spiral(ships: list[ShipParams], max_deg: float = 20.0, step_deg: floa
                 if k >= n_hold - tail:
                     acc += st.r
             rates[i, j] = acc / tail
-    return [Spiral(s.name, "direct", np.degrees(angles), np.degrees(rates[i]),
-                   spiral_loop_width(np.degrees(angles), np.degrees(rates[i]), "direct"))
-            for i, s in enumerate(ships)]
+    out = []
+    for i, s in enumerate(ships):
+        width = spiral_loop_width(np.degrees(angles), np.degrees(rates[i]), "direct")
+        note = "" if width == width else (
+            f"the sweep +-{max_deg:g} deg stayed inside the loop (the steady turn never "
+            f"changed side): no loop width; sweep wider than half the loop")
+        out.append(Spiral(s.name, "direct", np.degrees(angles), np.degrees(rates[i]), width,
+                          note))
+    return out
 
 
 def reverse_spiral(ship: ShipParams, rate_max_degps: float | None = None, points: int = 81,
@@ -339,6 +420,10 @@ class PullOut:
     def summary(self) -> dict:
         return {k: getattr(self, k) for k in ("ship", "rudder_deg", "initial_rate_degps",
                                               "residual_rate_degps", "settles")}
+
+    def histories(self) -> dict:
+        """Time after the rudder's return (s) and yaw rate (deg/s)."""
+        return {"t_s": self.t, "rate_degps": self.r}
 
 
 def pull_out(ships: list[ShipParams], rudder_deg: float = 20.0, turn_s: float | None = None,

@@ -34,6 +34,7 @@ from .units import DEG
 __all__ = [
     "ShipParamError",
     "ShipParams",
+    "with_recorded_speeds",
     "DEG",
     "alpha_from_loop_width",
     "loop_width",
@@ -66,7 +67,9 @@ class ShipParams:
     L : float
         Ship length (m).
     V : float
-        Ship speed (m/s).
+        Ship speed (m/s). ``L / V`` is the ship's one L/V: the one its nondimensional
+        indices were made dimensional with, and the one its maneuvers (track lengths in
+        ship lengths) and the IMO criteria use.
     pumps : int
         Number of running pump units, 1 or 2. Two halve TE and double the rate
         limit (ch. 2.5, D5-5').
@@ -76,6 +79,12 @@ class ShipParams:
         The hull's equivalent-rudder coefficients f(gamma_A) of Table 4.2 (4.13) by
         true wind direction, resolved when the ship is loaded; empty when the seed
         tabulates none (sim.sea_spectra's stand-in applies).
+    V_disturbance : float or None
+        The speed (m/s) the disturbance models use (apparent wind (4.11), encounter
+        frequency (4.8)) when the source gives one that differs from ``V``: the E- and
+        D-series' speeds of Table 4.2, which the seed used "for the ships' response to
+        waves" while the indices were made dimensional with the L/V of the name (below
+        Table 4.2). None: ``V``.
     """
 
     name: str
@@ -92,10 +101,12 @@ class ShipParams:
     pumps: int = 1
     note: str = ""
     wind_f_deg: tuple[tuple[float, float], ...] = ()
+    V_disturbance: float | None = None
 
     def __post_init__(self) -> None:
         numeric = [f.name for f in fields(self)
-                   if f.name not in ("name", "note", "pumps", "wind_f_deg")]
+                   if f.name not in ("name", "note", "pumps", "wind_f_deg")
+                   and not (f.name == "V_disturbance" and self.V_disturbance is None)]
         for field_name in numeric:
             value = getattr(self, field_name)
             if isinstance(value, bool) or not isinstance(value, numbers.Real):
@@ -117,6 +128,8 @@ class ShipParams:
         )
         _require(self, "L", self.L > 0, "must be > 0 m")
         _require(self, "V", self.V > 0, "must be > 0 m/s")
+        if self.V_disturbance is not None:
+            _require(self, "V_disturbance", self.V_disturbance > 0, "must be > 0 m/s")
         if self.pumps not in (1, 2) or isinstance(self.pumps, bool):
             raise ShipParamError(
                 f"ship {self.name!r}: field 'pumps' must be 1 or 2, got {self.pumps!r}"
@@ -140,8 +153,14 @@ class ShipParams:
 
     @property
     def L_over_V(self) -> float:
-        """Length-to-speed ratio of the ship's own L and V (s)."""
+        """Length-to-speed ratio of the ship's own L and V (s): the one L/V of its
+        dynamics, maneuvers and criteria."""
         return self.L / self.V
+
+    @property
+    def disturbance_speed(self) -> float:
+        """The speed the disturbance models use (m/s): ``V_disturbance`` or ``V``."""
+        return self.V if self.V_disturbance is None else self.V_disturbance
 
     def wind_f_deg_at(self, gamma_T: float) -> float | None:
         """Table 4.2's f(gamma_A) (deg) of this hull at true wind direction gamma_T (rad),
@@ -163,6 +182,8 @@ class ShipParams:
             d["wind_f_deg"] = [list(p) for p in self.wind_f_deg]
         else:
             del d["wind_f_deg"]
+        if self.V_disturbance is None:       # as in sidecars written before it existed
+            del d["V_disturbance"]
         return d
 
     @classmethod
@@ -201,17 +222,25 @@ class ShipParams:
         pumps: int = 1,
         note: str = "",
         wind_f_deg: tuple[tuple[float, float], ...] = (),
+        V_disturbance: float | None = None,
     ) -> "ShipParams":
         """Build from nondimensional indices K', T1', T2', T3', alpha' (deg^-2).
 
         ``L_over_V`` (s) makes them dimensional: K = K' V/L, T = T' L/V,
-        alpha = alpha'_deg (180/pi)^2 (L/V)^2. ``L`` and ``V`` are the ship's own
-        length and speed (used by the disturbance models); they default to
-        L = 100 m and V = L / L_over_V. Table 4.2 gives E-series L and V that
-        differ slightly from the L/V of the name; the name's L/V is used here.
+        alpha = alpha'_deg (180/pi)^2 (L/V)^2, and it is the ship's one L/V: ``L``
+        and ``V`` default to L = 100 m and V = L / L_over_V, and giving both with
+        another ratio is refused (ShipParamError). A source speed that differs (the E
+        series' V of Table 4.2, 7.03 m/s for E50 where L / (L/V) = 6 m/s) is
+        ``V_disturbance``: the disturbance models use it, nothing else does.
         """
         if not (isinstance(L_over_V, numbers.Real) and math.isfinite(L_over_V) and L_over_V > 0):
             raise ShipParamError(f"ship {name!r}: field 'L_over_V' must be > 0 s, got {L_over_V!r}")
+        if L is not None and V is not None and abs(L / V / L_over_V - 1.0) > ONE_L_OVER_V_TOL:
+            raise ShipParamError(
+                f"ship {name!r}: L = {L:g} m and V = {V:g} m/s give L/V = {L / V:.4g} s, not "
+                f"the L_over_V = {L_over_V:g} s that makes its indices dimensional; a ship "
+                f"has one L/V. Leave V out (V = L / L_over_V = {L / L_over_V:.4g} m/s) and "
+                f"give V_disturbance = {V:g} if the disturbance models should use that speed")
         if L is None:
             L = 100.0 if V is None else V * L_over_V
         if V is None:
@@ -231,7 +260,24 @@ class ShipParams:
             pumps=pumps,
             note=note,
             wind_f_deg=wind_f_deg,
+            V_disturbance=V_disturbance,
         )
+
+
+def with_recorded_speeds(recorded: ShipParams, current: ShipParams) -> ShipParams:
+    """``recorded`` (a ship read from a sidecar) as it would be written now, when it
+    predates ``V_disturbance``: a D- or E-series ship then kept the disturbance's speed
+    in ``V``; now ``V`` is ``L / (L/V)`` of the name and that speed is
+    ``V_disturbance``. The physics (the indices and the disturbance's speed) is the
+    same, so a complete trial recorded before the change still counts as done."""
+    if (recorded.V_disturbance is None and current.V_disturbance is not None
+            and recorded.V == current.V_disturbance and recorded.L == current.L):
+        return replace(recorded, V=current.V, V_disturbance=current.V_disturbance)
+    return recorded
+
+
+ONE_L_OVER_V_TOL = 1e-6
+"""Relative difference between L / V and L_over_V taken as one L/V (rounding in a file)."""
 
 
 def _require(ship: ShipParams, field_name: str, ok: bool, rule: str) -> None:

@@ -137,7 +137,7 @@ def test_maneuver_command(tmp_path):
     out = json.loads(p.stdout[: p.stdout.rindex("}") + 1])
     assert out["first_overshoot_deg"] > 0 and out["checked"] is True
     assert (tmp_path / "z.png").read_bytes()[:4] == b"\x89PNG"
-    p = run_cli("maneuver", "all", "--ship", "S10-0", "--json")
+    p = run_cli("maneuver", "all", "--ship", "D25-0", "--json")      # stable, 150 m
     row = json.loads(p.stdout)[0]
     assert row["loop_width_reverse_spiral_deg"] == 0.0 and row["imo_passed"] is True
     for args, needle in ((["zigzag", "--ship", "Z9"], "unknown ship 'Z9'"),
@@ -148,3 +148,173 @@ def test_maneuver_command(tmp_path):
         bad = run_cli("maneuver", *args)
         assert bad.returncode == 2 and needle in bad.stderr, (args, bad.stderr)
         assert "Traceback" not in bad.stderr
+
+
+# ------------------------------------------------------- one L/V per ship (issue 35)
+def test_a_ship_has_one_l_over_v_for_its_dynamics_maneuvers_and_criteria():
+    """E50-5 and D50-5 have the same K', T', alpha' and L/V of the name (Tables 2.3,
+    4.1): their maneuvers in ship lengths must agree. E50's time constants were made
+    dimensional with L/V = 50 s while its lengths used Table 4.2's 300 m / 7.03 m/s =
+    42.7 s, so its advance came out 3.16 L against 2.71 L."""
+    import tomllib
+
+    from shiphandling.shipdata.ships import PRESET_FILE
+
+    for table in tomllib.loads(PRESET_FILE.read_text())["ship"]:
+        if "L_over_V" in table:
+            ship = load_ship(table["name"])
+            assert ship.L_over_V == pytest.approx(table["L_over_V"], rel=1e-12), ship.name
+            assert ship.T2 == pytest.approx(table["T2_nd"] * ship.L_over_V, rel=1e-12)
+    e50, d50 = load_ship("E50-5"), load_ship("D50-5")
+    te, td = maneuvers.turning_circle([e50, d50], 35.0)
+    assert te.summary()["advance_L"] == pytest.approx(td.summary()["advance_L"], rel=1e-9)
+    assert te.summary()["tactical_diameter_L"] == pytest.approx(
+        td.summary()["tactical_diameter_L"], rel=1e-9)
+    z = maneuvers.zigzag([e50], 10.0)[0]
+    reach = {r["criterion"]: r for r in imo_criteria(e50, z, z, te)}["initial turning"]
+    assert reach["value"] == pytest.approx(z.initial_turning_time_s / e50.L_over_V)
+    # the disturbance keeps Table 4.2's speed, which the logs were made with
+    assert e50.V == pytest.approx(6.0) and e50.disturbance_speed == 7.03
+
+
+def test_a_ship_file_with_two_l_over_v_is_refused(tmp_path):
+    from shiphandling.sim.ship import ShipParamError
+
+    f = tmp_path / "two.toml"
+    f.write_text('[[ship]]\nname = "X50"\nK_nd = -1.3\nT1_nd = -2.6\nT2_nd = 0.35\n'
+                 'T3_nd = 0.6\nalpha_nd_deg = -0.00352\nL_over_V = 50.0\nTE = 2.5\n'
+                 'rate_max_degps = 3.0\nL = 300.0\nV = 7.03\n')
+    with pytest.raises(ShipParamError, match="one L/V.*V_disturbance = 7.03"):
+        load_ship(str(f))
+    p = run_cli("maneuver", "zigzag", "--ship", str(f))
+    assert p.returncode == 2 and "one L/V" in p.stderr and "Traceback" not in p.stderr
+    f.write_text(f.read_text().replace("V = 7.03", "V_disturbance = 7.03"))
+    ship = load_ship(str(f))
+    assert (ship.V, ship.V_disturbance, ship.L_over_V) == (6.0, 7.03, 50.0)
+
+
+def test_a_trial_recorded_before_v_disturbance_still_counts_as_done(tmp_path):
+    """A study begun before the change recorded E50's ship with V = 7.03 and no
+    V_disturbance; resuming it must not call its complete trials changed."""
+    from helpers import write_protocol
+
+    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.protocol import load_protocol
+
+    proto = write_protocol(tmp_path / "p.toml", '[[block.trial]]\nname = "a"\nship = "E50-20"'
+                           '\nsea = "heavy"\nduration_s = 30.0\nrun_in_s = 5.0\n')
+    spec = load_protocol(proto).trials_for("P001")[0]
+    assert run_trial(spec, tmp_path / "s")["status"] == "complete"
+    sidecar = tmp_path / "s" / spec.key / "trial.json"
+    meta = json.loads(sidecar.read_text())
+    ship = meta["spec"]["ship"]
+    ship["V"] = ship.pop("V_disturbance")            # as written before the change
+    sidecar.write_text(json.dumps(meta))
+    again = run_trial(spec, tmp_path / "s")
+    assert again["skipped"] is True and again["status"] == "complete"
+    ship["V"] = 7.5                                   # another speed is another spec
+    sidecar.write_text(json.dumps(meta))
+    from shiphandling.experiments.lifecycle import SpecChanged
+    with pytest.raises(SpecChanged):
+        run_trial(spec, tmp_path / "s")
+
+
+# ------------------------------------------------------------- IMO scope (issue 35)
+def test_the_imo_standard_is_not_applied_under_100_m_and_single_maneuvers_get_a_verdict():
+    short, long_ = load_ship("E10-10"), load_ship("A10-10")
+    z = maneuvers.zigzag([short], 10.0)[0]
+    turn = maneuvers.turning_circle([short], 35.0)[0]
+    rows = imo_criteria(short, z, z, turn)
+    assert all(r["passed"] is None for r in rows)
+    assert {r["would_pass"] for r in rows if r["criterion"] == "10/10 first overshoot"} == {False}
+    p = run_cli("maneuver", "all", "--ship", "E10-10", "--json", "--quiet")
+    row = json.loads(p.stdout)[0]
+    assert row["imo_applies"] is False and row["imo_passed"] is None
+    assert "100 m" in row["imo_note"] and row["imo_verdict"].startswith("not applicable")
+    p = run_cli("maneuver", "zigzag", "--ship", long_.name)
+    assert "IMO MSC.137(76): fail: 10/10 first overshoot" in p.stdout, p.stdout
+    p = run_cli("maneuver", "turning", "--ship", long_.name, "--json")
+    out = json.loads(p.stdout)
+    assert [r["criterion"] for r in out["imo"]] == ["advance", "tactical diameter"]
+    assert out["imo_verdict"] == "fail: tactical diameter"     # 5.21 L > 5 L
+    p = run_cli("maneuver", "zigzag", "--ship", long_.name, "--angle", "15")
+    assert "IMO" not in p.stdout                       # the standard sets no 15/15 limit
+
+
+# ------------------------------------------------- outputs a user asks for (issue 35)
+def test_maneuver_outputs_histories_figures_and_says_what_it_could_not_read(tmp_path):
+    p = run_cli("maneuver", "all", "--plot", tmp_path / "all.png")
+    assert p.returncode == 2 and "--ship" in p.stderr and not list(tmp_path.iterdir())
+    p = run_cli("maneuver", "all", "--ship", "A10-10", "--plot", tmp_path / "a.png",
+                "--csv", tmp_path / "h", "--quiet")
+    assert p.returncode == 0, p.stderr
+    pngs = sorted(f.name for f in tmp_path.glob("a-*.png"))
+    assert pngs == sorted(f"a-{m}.png" for m in ("zigzag_10", "zigzag_20", "turning",
+                                                  "reverse_spiral", "pull_out"))
+    import pandas as pd
+
+    zz = pd.read_csv(tmp_path / "h" / "A10-10-zigzag_10.csv")
+    assert list(zz.columns) == ["t_s", "heading_deg", "rudder_deg", "yaw_rate_degps"]
+    assert zz.heading_deg.max() == pytest.approx(10.0 + 24.38, abs=0.05)
+    turn = pd.read_csv(tmp_path / "h" / "A10-10-turning.csv")
+    assert {"x_m", "y_m", "yaw_rate_degps"} <= set(turn.columns)
+    p = run_cli("maneuver", "zigzag", "--ship", "A10-20", "--json", "--histories")
+    out = json.loads(p.stdout)
+    assert out["first_overshoot_deg"] is None and "never checked" in out["unchecked"]
+    assert len(out["histories"]["t_s"]) == len(out["histories"]["heading_deg"]) > 100
+    p = run_cli("maneuver", "zigzag", "--ship", "A10-20")
+    assert "nan" not in p.stdout and "first_overshoot_deg not reached" in p.stdout
+    p = run_cli("maneuver", "spiral", "--ship", "A10-10", "--angle", "5", "--step", "2.5")
+    assert "loop_width_deg not read" in p.stdout and "stayed inside the loop" in p.stdout
+    p = run_cli("ships", "A10-10", "--json")
+    row = json.loads(p.stdout)[0]
+    assert (row["rate_max_degps"], row["rudder_max_deg"], row["pumps"]) == (3.0, 35.0, 1)
+
+
+def test_maneuver_all_shows_progress(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    from helpers import ROOT
+
+    env = dict(os.environ, SHIPHANDLING_PROGRESS="1")
+    p = subprocess.run([sys.executable, "main.py", "maneuver", "all", "--ship", "S10-0"],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and "5/5 ship-maneuvers" in p.stderr, p.stderr
+
+
+# ------------------------------------------------------------ numerics (issue 35)
+@pytest.mark.parametrize("name", ["D5-5'", "E5-10"])
+def test_the_execute_is_not_late_by_a_step(name):
+    """The rudder reversed at the end of the step in which the heading crossed the
+    execute: overshoots 0.14-0.24 deg high on these fast ships at dt = 0.05 s. Against
+    a 25 x finer step they now agree within 0.005 deg."""
+    ship = load_ship(name)
+    coarse, fine = maneuvers.zigzag([ship], 10.0)[0], maneuvers.zigzag([ship], 10.0, dt=0.002)[0]
+    assert coarse.first_overshoot_deg == pytest.approx(fine.first_overshoot_deg, abs=0.005)
+    assert coarse.second_overshoot_deg == pytest.approx(fine.second_overshoot_deg, abs=0.005)
+    assert coarse.initial_turning_time_s == pytest.approx(fine.initial_turning_time_s, abs=0.005)
+
+
+def test_a_steering_gear_faster_than_the_step_is_the_ideal_servo_and_says_so(tmp_path):
+    """TE = 0.01 s at dt = 0.05 s: RK4 on the lag is unstable below dt / 2.785 (the
+    rudder oscillated and grew). It is now simulated as TE = 0 (a lag of one step)."""
+    from dataclasses import replace
+
+    from shiphandling.sim.core import Simulation, gear_note
+
+    base = load_ship("A10-10")
+    fast, ideal = replace(base, TE=0.01), replace(base, TE=0.0)
+    a, b = maneuvers.zigzag([fast, ideal], 10.0)
+    assert np.max(np.abs(a.delta)) <= base.rudder_max + 1e-12
+    assert a.first_overshoot_deg == b.first_overshoot_deg
+    sim = Simulation(fast)
+    rudder = [sim.step(math.radians(10)).delta for _ in range(100)]
+    assert np.all(np.diff(rudder) >= -1e-15) and max(rudder) <= math.radians(10) + 1e-12
+    assert "ideal rate-limited servo" in gear_note(fast, 0.05) and gear_note(base, 0.05) is None
+    f = tmp_path / "fast.toml"
+    f.write_text('[[ship]]\nname = "fast"\nK = -0.104\nT1 = -26.3\nT2 = 3.2\nT3 = 8.0\n'
+                 'loop_width_deg = 10.0\nTE = 0.01\nrate_max_degps = 3.0\n')
+    p = run_cli("maneuver", "zigzag", "--ship", str(f))
+    assert p.returncode == 0 and "ideal rate-limited servo" in p.stdout, p.stderr

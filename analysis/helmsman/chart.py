@@ -93,20 +93,33 @@ def draw_lead_contours(ax, grid: ChartGrid, shade: bool = True) -> None:
 
 
 def plot_chart(grid: ChartGrid, path: Path | None = None, ships: list[ShipParams] = (), highlight=()):
-    fig, ax = pyplot().subplots(figsize=(8, 5.5), dpi=110)
+    fig, ax = pyplot().subplots(figsize=(9.5, 5.5), dpi=110)
     draw_lead_contours(ax, grid)
     labels: dict[tuple, list[str]] = {}
+    series = {"A": ("o", "A-series (Table 2.2)"), "D": ("s", "D-series (Table 2.3)")}
+    seen = set()
     for s in ships:
         w = loop_width(s.K, s.alpha) / DEG
-        mark = "*" if s.name in highlight else ("o" if s.name.startswith("A") else "s")
-        ax.plot(s.L_over_V, w, mark, color="tab:red" if s.name in highlight else "tab:blue",
-                ms=12 if s.name in highlight else 6, zorder=3)
+        if s.name in highlight:
+            ax.plot(s.L_over_V, w, "*", color="tab:red", ms=14, mec="k", mew=0.5, zorder=4,
+                    label="asked for (--ship)" if "asked" not in seen else None)
+            seen.add("asked")
+            ax.annotate(s.name, (s.L_over_V, w), xytext=(10, -16), textcoords="offset points",
+                        fontsize=8, color="tab:red", fontweight="bold",
+                        arrowprops=dict(arrowstyle="-", color="tab:red", lw=0.6))
+            continue
+        mark, name = series.get(s.name[0], ("^", "other ships"))
+        ax.plot(s.L_over_V, w, mark, color="tab:blue", ms=6, zorder=3,
+                label=name if name not in seen else None)
+        seen.add(name)
         labels.setdefault((round(s.L_over_V, 1), round(w, 1)), []).append(s.name)
     for (x, y), names in labels.items():
         ax.annotate(", ".join(names), (x, y), xytext=(5, 3), textcoords="offset points",
                     fontsize=7)
     ax.set_title(f"Difficulty for a helmsman (Fig. 2.19): T2' = {grid.T2_nd}, T3' = {grid.T3_nd}, "
-                 f"TE = {grid.TE} s\nshading: required lead < 20, 20-30, 30-40, > 40 deg "
-                 "(o A-series, s D-series)", fontsize=9)
+                 f"TE = {grid.TE} s\nshading: required lead < 20, 20-30, 30-40, > 40 deg",
+                 fontsize=9)
+    if seen:
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(True, which="both", alpha=0.3)
     return save_figure(fig, path)
