@@ -2,16 +2,45 @@
 
 from __future__ import annotations
 
+import re
 import sys
 
 from .common import _print_json, number
 
 
+def _note_key(note: str) -> str:
+    """Notes that differ only in their numbers are the same note (condensed output)."""
+    return re.sub(r"[-+]?\d+(?:\.\d+)?", "#", note)
+
+
+def _print_condensed(analyses, describe) -> None:
+    """A line per trial (a practice trial's says it is not analysed for the loop), then
+    each distinct note once, with the number of trials it was raised on."""
+    seen: dict[str, list] = {}
+    for a in analyses:
+        d = a.to_dict(arrays=False)
+        if getattr(a.spec, "practice", False):
+            print(f"{d['key']}: practice trial, not analysed for the loop (--verbose shows "
+                  "its analysis)")
+            continue
+        print(describe(a.kind, d))
+        for n in d["notes"]:
+            seen.setdefault(_note_key(n), [n, []])[1].append(d["key"])
+        for n in d.get("experimenter_notes", []):
+            print(f"    experimenter note at {n['t_s']:.1f} s: {n['text']}")
+    if seen:
+        print("notes (each once; --verbose prints every trial's):")
+    for first, keys in seen.values():
+        where = keys[0] if len(keys) == 1 else f"{len(keys)} trials, e.g. {keys[0]}"
+        print(f"    [{where}] {first}")
+
+
 def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
-                      quiet: bool = False) -> int:
+                      quiet: bool = False, verbose: bool = True) -> int:
     """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
-    study summary. Exit 1 when a trial was skipped or its rows contradict its sidecar,
-    2 when the catalogue could not be written."""
+    study summary; not ``verbose``: practice trials in one line and each distinct note
+    once with a count. Exit 1 when a trial was skipped or its rows contradict its
+    sidecar, 2 when the catalogue could not be written."""
     from shiphandling.analysis.helmsman.trial import AnalysisOptions
     from shiphandling.experiments import kinds
     from shiphandling.experiments.analyze import analyze_paths
@@ -26,6 +55,8 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
         print(f"error: {f}", file=sys.stderr)
     if as_json:
         _print_json([a.to_dict() for a in res.analyses])
+    elif not verbose:
+        _print_condensed(res.analyses, lambda kind, d: kinds.get(kind).describe(d))
     else:
         for a in res.analyses:
             d = a.to_dict(arrays=False)
@@ -34,6 +65,7 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
                 print(f"    note: {n}")
             for n in d.get("experimenter_notes", []):
                 print(f"    experimenter note at {n['t_s']:.1f} s: {n['text']}")
+    if not as_json:
         for kind in kinds.kinds():
             summary = kind.study_summary([a for a in res.analyses if a.kind == kind.name])
             if summary:

@@ -90,6 +90,20 @@ def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
     return 1 if any(r["status"] != "complete" for r in results) else 0
 
 
+def _print_run_tally(specs, results: list[dict], out) -> None:
+    """One line for the trials ``run`` simulated (``--verbose``: a line per trial), then
+    what did not run and the warnings."""
+    skipped = sum(bool(r.get("skipped")) and r["status"] == "complete" for r in results)
+    people = len({s.participant for s in specs})
+    print(f"{len(results)} trials ({people} participants) in {out}: "
+          f"{len(results) - skipped} simulated, {skipped} already complete")
+    for spec, r in zip(specs, results):
+        if r["status"] != "complete":
+            _print_result(spec, r)
+        else:
+            _warn(r.get("warnings", []))
+
+
 def _print_result(spec, r: dict) -> None:
     if r["status"] == "busy":
         print(f"{spec.summary()}\n  -> {r['path']} (skipped: {r['error']})")
@@ -373,7 +387,7 @@ def cmd_run(args) -> int:
         return run_station(None, None, args.out)
     people = ([args.participant] if args.participant else
               [f"virtual-{k}" for k in range(1, args.participants + 1)])
-    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), people)
+    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), people, _operator_table(args))
     from pathlib import Path
 
     if args.json:
@@ -390,11 +404,18 @@ def cmd_run(args) -> int:
         return rc or (1 if res.failures or res.flagged else 0)
     print(f"no display (or --headless): running the default study with {len(people)} virtual "
           f"helmsm{'e' if len(people) > 1 else 'a'}n")
-    rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait)
+    if args.verbose:
+        rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait)
+    else:
+        done: list = []
+        rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait,
+                                collect=done)
+        _print_run_tally(specs, done, args.out)
     if rc:
         return rc
     print(f"analysing {args.out} ...")
-    return analyze_and_print([args.out], str(Path(args.out) / "report"), as_json=False)
+    return analyze_and_print([args.out], str(Path(args.out) / "report"), as_json=False,
+                             verbose=args.verbose)
 
 
 def register(sub) -> None:
@@ -412,6 +433,11 @@ def register(sub) -> None:
     _resume_options(r)
     r.add_argument("--json", action="store_true",
                    help="headless: print the trials and their analyses as one JSON document")
+    r.add_argument("--verbose", action="store_true",
+                   help="headless: every trial's notes (default: each distinct note once)")
+    r.add_argument("--operator", choices=SIMULATED_KINDS,
+                   help="headless: this virtual helmsman instead of the protocol's "
+                   "human-limited participants (e.g. mcruer, the ideal operator)")
     r.set_defaults(func=cmd_run, runs_trials=True)
 
     m = sub.add_parser("simulate", help="run trials headless with a virtual helmsman",

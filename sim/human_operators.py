@@ -69,6 +69,9 @@ class HumanTraits:
     extra_rudder_rad: float = 5.0 * DEG
     deadzone_rad: float = 1.25 * DEG
     hysteresis_rad: float = 0.25 * DEG
+    drawn_as: str = ""
+    """Where the traits came from when drawn from a population (sim.population:
+    ``population 2026, participant 3``); empty for traits given by hand."""
 
     def __post_init__(self):
         if self.style not in STYLES:
@@ -88,7 +91,10 @@ class HumanTraits:
 
 
     def to_dict(self) -> dict:
-        return {"kind": self.kind, **asdict(self)}
+        d = {"kind": self.kind, **asdict(self)}
+        if not self.drawn_as:          # as in sidecars written before populations
+            del d["drawn_as"]
+        return d
 
     def build(self, ship: ShipParams, dt: float) -> "HumanHelmsman":
         return HumanHelmsman(self, ship, dt)

@@ -29,7 +29,8 @@ import numpy as np
 from .human_operators import STYLES, HumanTraits
 from .units import DEG
 
-__all__ = ["POPULATION_TAG", "Participant", "draw_traits", "population", "participant_id"]
+__all__ = ["POPULATION_TAG", "Participant", "HumanPopulation", "draw_traits", "population",
+           "participant_id"]
 
 POPULATION_TAG = 0x504F50
 """Third word of a virtual participant's trait seed, after the seed and their number."""
@@ -85,6 +86,26 @@ def population(n: int, seed: int = 1, style: str = "linear") -> list[Participant
     if not (isinstance(n, int) and n >= 1):
         raise ValueError(f"population size must be an integer >= 1, got {n!r}")
     return [Participant(participant_id(k), k, draw_traits(seed, k, style)) for k in range(1, n + 1)]
+
+
+@dataclass(frozen=True)
+class HumanPopulation:
+    """A protocol's ``[virtual] kind = "human"`` with ``population_seed``: each
+    participant steers with their own traits, drawn by their number from population
+    ``seed`` (:func:`draw_traits`), with the protocol's explicit keys (``overrides``,
+    typed field names) taking precedence."""
+
+    kind = "human"
+    seed: int
+    style: str = "linear"
+    overrides: tuple = ()
+
+    def for_participant(self, number: int) -> HumanTraits:
+        """The traits participant ``number`` (>= 1) steers with, saying where they came
+        from (``drawn_as``)."""
+        drawn = draw_traits(self.seed, number, self.style)
+        return replace(drawn, **dict(self.overrides),
+                       drawn_as=f"population {self.seed}, participant {number}")
 
 
 def with_style(p: Participant, style: str) -> Participant:

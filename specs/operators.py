@@ -12,7 +12,9 @@ dualgain``, ``wa_width_deg``, ``wa_low_gain``. Each kind accepts only its own ke
 bangbang_deadzone``, ``lead_max_deg``, ``margin_deg``, ``tau``, ``TN``,
 ``crossover_scale``, ``remnant_rms_deg``, ``remnant_omega``, ``extra_rudder_deg``,
 ``deadzone_deg``, ``hysteresis_deg``; what is not given is the population median
-(sim.population).
+(sim.population). With ``population_seed`` (an integer), what is not given is drawn for
+each participant by their number from that population instead (sim.population.
+HumanPopulation; the sidecar records the drawn traits and ``drawn_as``).
 ``kind = external`` (sim.operator_params.ExternalParams): a helmsman who steered outside
 this simulator, ``source`` (text) saying who or what; for imported logs
 (experiments.foreign), never simulated.
@@ -57,7 +59,7 @@ _TABLE_KEYS = {
                   "wa_width_deg": ("wa_width_rad", DEG), "wa_low_gain": ("wa_low_gain", 1.0)},
     "external": {"source": ("source", None)},
 }
-VIRTUAL_KEYS = {"kind"} | {k for keys in _TABLE_KEYS.values() for k in keys}
+VIRTUAL_KEYS = {"kind", "population_seed"} | {k for keys in _TABLE_KEYS.values() for k in keys}
 VIRTUAL_DP_KEYS = {f.name for f in fields(DPControllerParams)}
 
 
@@ -73,6 +75,8 @@ def operator_from_table(table: dict, where: str = "[virtual]") -> OperatorParams
     if kind not in _TABLE_KEYS:
         raise OperatorError(f"{where}: kind must be one of {list(OPERATOR_KINDS)}, got {kind!r}")
     known = _TABLE_KEYS[kind]
+    if kind == "human" and "population_seed" in table:
+        return _population(table, where)
     unknown = sorted(set(table) - set(known) - {"kind"})
     if unknown:
         raise OperatorError(f"{where}: unknown key(s) {unknown} for a {kind!r} helmsman; "
@@ -91,6 +95,22 @@ def operator_from_table(table: dict, where: str = "[virtual]") -> OperatorParams
         return OPERATOR_PARAMS[kind](**values)
     except ControllerError as exc:
         raise OperatorError(f"{where}: {exc}") from None
+
+
+def _population(table: dict, where: str):
+    """``[virtual] kind = "human"`` with ``population_seed``: the explicit keys checked
+    as a human helmsman's, then kept as the overrides of every participant's draw."""
+    from shiphandling.sim.population import HumanPopulation
+
+    seed = table["population_seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise OperatorError(f"{where}: population_seed must be a whole number >= 0, "
+                            f"got {seed!r}")
+    rest = {k: v for k, v in table.items() if k != "population_seed"}
+    given = operator_from_table(rest, where)
+    names = {_TABLE_KEYS["human"][k][0] for k in rest if k != "kind"}
+    overrides = tuple((n, getattr(given, n)) for n in sorted(names) if n != "style")
+    return HumanPopulation(seed, given.style, overrides)
 
 
 def operator_from_dict(d: dict) -> OperatorParams:

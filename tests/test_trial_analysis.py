@@ -25,7 +25,12 @@ def study(tmp_path_factory):
     p = run_cli("run", "--headless", "--out", out)
     assert p.returncode == 0, p.stderr
     assert "report:" in p.stdout
+    (out.parent / f"{out.name}-run-stdout.txt").write_text(p.stdout)
     return out
+
+
+def run_stdout(study) -> str:
+    return (study.parent / f"{study.name}-run-stdout.txt").read_text()
 
 
 def test_make_run_job_ends_with_a_report(study):
@@ -52,7 +57,7 @@ def test_analyze_json_fields_and_catalogue_scores(study):
     assert all(k in main for k in REQUIRED)
     assert len(main["omega"]) == len(main["gain_db"]) == len(main["phase_deg"]) > 10
     assert main["theta_c_deg"] == pytest.approx(phase_compensation(load_ship("A10-10")).theta_c / DEG)
-    assert 0.1 < main["crossover_rad_s"] < 0.2 and 15 < main["phase_margin_deg"] < 45
+    assert 0.1 < main["crossover_rad_s"] < 0.2 and -30 < main["phase_margin_deg"] < 45
     with Catalogue(study) as cat:
         df = cat.frame()
     row = df[(df.trial == "A10-10") & (df.participant == "virtual-1")].iloc[0]
@@ -160,3 +165,132 @@ def test_chart_cli(tmp_path):
     assert p.returncode == 0 and (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
     bad = run_cli("chart", "limits", "--out", tmp_path / "c.png", "--T2", "-1")
     assert bad.returncode == 2 and "T2" in bad.stderr
+
+
+# ------------------------------------------- the default study's participants (issue 37)
+def _designed_loop(meta):
+    """Crossover (rad/s), phase margin and lead (deg) of the steering law a participant's
+    recorded traits adapt to the trial's ship (sim.human_operators.adapt) times the
+    ship and gear (python-control): what the identification should find."""
+    import control
+
+    from shiphandling.analysis.ship_response import plant_tf
+    from shiphandling.sim.human_operators import adapt
+    from shiphandling.sim.ship import ShipParams
+    from shiphandling.specs.operators import operator_from_dict
+
+    traits = operator_from_dict(meta["spec"]["operator"])
+    ship = ShipParams.from_dict(meta["spec"]["ship"])
+    law = adapt(traits, ship, meta["spec"]["dt"])
+    w = np.logspace(-2.5, 0.5, 6000)
+    loop = law.describing_function(w) * control.frequency_response(plant_tf(ship), w).complex.ravel()
+    k = int(np.argmax(np.abs(loop) < 1))
+    margin = (180 + np.degrees(np.angle(loop[k])) + 180) % 360 - 180
+    return traits, w[k], margin, np.degrees(law.lead_rad)
+
+
+def test_the_default_study_is_steered_by_human_limited_participants(study):
+    """Each headless participant is their own draw from the seeded population, recorded
+    in the sidecar; the loop the analysis reports for each trial is the one that
+    participant's traits design for that ship (within the trial's 95 % intervals), and
+    the lead on the ship needing 30 deg stays at the participants' own limits instead of
+    the ideal operator's 59 deg."""
+    from shiphandling.analysis.helmsman.study_stats import HUMAN_LEAD_LIMIT_DEG
+    from shiphandling.experiments.trial_log import read_trial
+
+    p = run_cli("analyze", study, "--json")
+    rows = [r for r in json.loads(p.stdout) if r["block"] == "main"]
+    assert len(rows) == 16
+    lead_max, leads = {}, []
+    for r in rows:
+        meta = read_trial(study / r["key"]).meta
+        traits, wc, margin, lead = _designed_loop(meta)
+        number = int(r["participant"].split("-")[1])
+        assert traits.kind == "human" and traits.drawn_as == f"population 2026, participant {number}"
+        lead_max[r["participant"]] = np.degrees(traits.lead_max_rad)
+        if r["withheld"]:
+            continue
+        lo, hi = r["crossover_ci_rad_s"]
+        assert lo <= wc <= hi, (r["key"], wc, r["crossover_ci_rad_s"])
+        lo, hi = r["phase_margin_ci_deg"]
+        assert lo <= margin <= hi, (r["key"], margin, r["phase_margin_ci_deg"])
+        lo, hi = r["helmsman_lead_ci_deg"]
+        assert lo <= lead <= hi and lead <= lead_max[r["participant"]] + 1e-9, r["key"]
+        if r["ship"] == "E10-20":
+            leads.append(r["helmsman_lead_deg"])
+    assert len(set(lead_max.values())) == 4 and all(10 <= v <= 60 for v in lead_max.values())
+    mean_lead, half = np.mean(leads), 2 * np.std(leads, ddof=1) / np.sqrt(len(leads))
+    assert mean_lead - half <= np.mean(list(lead_max.values())) <= HUMAN_LEAD_LIMIT_DEG
+    conditions = (study / "report" / "study_conditions.csv")
+    import pandas as pd
+
+    table = pd.read_csv(conditions)
+    lead_row = table[(table.ship == "E10-20") & (table.measure == "helmsman_lead_deg")].iloc[0]
+    assert lead_row.n_participants == 4 and lead_row["mean"] == pytest.approx(np.mean(leads))
+
+
+def test_run_ends_with_a_per_ship_summary_and_condensed_notes(study):
+    out = run_stdout(study)
+    lines = out.splitlines()
+    assert len(lines) < 50, len(lines)                     # was 105 for this study
+    practice = [ln for ln in lines if "01-practice-practice" in ln]
+    assert len(practice) == 4 and all("not analysed for the loop" in ln for ln in practice)
+    assert not any(ln.startswith("    note:") for ln in lines)
+    noted = [ln for ln in lines if ln.startswith("    [")]
+    assert noted and len(noted) == len(set(noted))
+    start = lines.index(next(ln for ln in lines if ln.startswith("per ship")))
+    table = {ln.split()[0]: ln for ln in lines[start + 2:start + 6]}
+    assert list(table) == ["A10-4", "A10-10", "E10-10", "E10-20"]   # by the lead needed
+    p = run_cli("analyze", study, "--json")
+    lost = {}
+    for r in json.loads(p.stdout):
+        if r["block"] == "main":
+            lost[r["ship"]] = lost.get(r["ship"], 0) + bool(r["scores"]["lost_control"])
+    for ship, row in table.items():
+        assert row.endswith(f"{lost[ship]} of 4"), row
+    assert lost["E10-20"] >= 1 and lost["A10-4"] == 0
+    v = run_cli("analyze", study)                            # analyze: every note, as before
+    assert v.stdout.count("    note:") > len(noted) and "per ship" in v.stdout
+
+
+def test_loss_of_control_is_the_running_rms_of_the_limits_study():
+    """A heading error of 0 for 100 s and then 20 deg: the 60-s running rms
+    20 sqrt(x / 60) passes 15 deg once x = 33.75 s of the window are off course, so
+    control is lost at 133.75 s (the window's end); a 10-deg error never loses it."""
+    import pandas as pd
+
+    dt = 0.05
+    t = np.arange(0, 300, dt)
+    for level, lost, at in ((20.0, True, 133.75), (10.0, False, float("nan"))):
+        e = np.where(t < 100, 0.0, level)
+        frame = pd.DataFrame({"heading_error_deg": e, "rudder_deg": 0.0 * e,
+                              "helm_cmd_deg": 0.0 * e, "yaw_rate_degps": 0.0 * e})
+        s = course_keeping_scores(frame, dt)
+        assert s.lost_control is lost and s.max_window_rms_deg == pytest.approx(level)
+        if lost:
+            assert s.time_to_loss_s == pytest.approx(at, abs=1.01 * dt)
+        else:
+            assert np.isnan(s.time_to_loss_s)
+
+
+def test_page_figures_are_rounded_to_what_they_carry(study):
+    """"-0.003631 deg per trial" was printed for a slope whose interval spans +-0.05."""
+    import re
+
+    from shiphandling.analysis.report.rounding import with_interval
+
+    assert with_interval(0.1764, 0.152, 0.200) == ("0.176", "[0.152, 0.200]")
+    assert with_interval(-0.003631, -0.052, 0.045) == ("-0.004", "[-0.052, 0.045]")
+    assert with_interval(29.04, 13.2, 44.1) == ("29", "[13, 44]")
+    html = (study / "report" / "index.html").read_text()
+    learning = re.search(r"Learning: rms heading error changes by ([^<]*)</p>", html).group(1)
+    assert "95 % CI" in learning
+    section = html[html.index("per condition, across participants"):html.index("Learning:")]
+    cells = re.findall(r"<td>([-\d.]+)(?: <small>\[([-\d.]+), ([-\d.]+)\]</small>)?</td>", section)
+    assert cells
+    for mean, lo, hi in cells:
+        if lo:                        # as many decimals as the interval's half-width needs
+            places = len(mean.split(".")[1]) if "." in mean else 0
+            half = (float(hi) - float(lo)) / 2
+            assert 10 ** -places <= half < 10 ** (2 - places) + 1e-12, (mean, lo, hi)
+        assert len(mean.replace("-", "").replace(".", "").lstrip("0")) <= 4, mean

@@ -14,6 +14,7 @@ from ..report.html import fmt as _fmt
 from ..report.html import page as _page
 from ..report.html import table
 from ..report.notes import notes_html
+from ..report.rounding import with_interval
 from .figures import plot_learning_curves, plot_ratings, plot_study_scores, trial_figures
 from .scores import learning_curves
 from .trial import TrialAnalysis
@@ -143,12 +144,27 @@ _SHOWN = (("rms_heading_deg", "rms heading (deg)"), ("crossover_rad_s", "crossov
 
 
 def _mean_ci(r) -> str:
-    """``mean [lo, hi]`` to 3 significant digits, the interval in small print."""
+    """``mean [lo, hi]`` rounded to the interval's precision (analysis.report.rounding),
+    the interval in small print; a mean of one participant to 3 significant digits."""
     if r is None:
         return "-"
-    ci = ("" if math.isnan(r["ci_lo"]) else
-          f" <small>[{r['ci_lo']:.3g}, {r['ci_hi']:.3g}]</small>")
-    return f"{r['mean']:.3g}{ci}"
+    if math.isnan(r["ci_lo"]):
+        return f"{r['mean']:.3g}"
+    mean, ci = with_interval(r["mean"], r["ci_lo"], r["ci_hi"])
+    return f"{mean} <small>{ci}</small>"
+
+
+def _slope_text(slope: dict) -> str:
+    """The learning slope with its 95 % interval, rounded to it."""
+    lo, hi = slope.get("ci_lo", float("nan")), slope.get("ci_hi", float("nan"))
+    mean, ci = with_interval(slope["statistic"], lo, hi)
+    return f"{mean} (95 % CI {ci[1:-1]})" if ci else mean
+
+
+def _p_text(p: float) -> str:
+    if not math.isfinite(p):
+        return "-"
+    return "< 0.001" if p < 0.001 else f"{p:.2g}" if p < 0.1 else f"{p:.2f}"
 
 
 def study_statistics_section(analyses, folder: Path) -> str:
@@ -188,7 +204,8 @@ def study_statistics_section(analyses, folder: Path) -> str:
         by = {r["measure"]: r for _, r in sel.iterrows()}
         n = int(max(r["n_participants"] for r in by.values()))
         cells.append([html.escape(c.ship), html.escape(c.sea),
-                      html.escape(c.instruments.replace("+", " + ")), c.required_lead_deg, n]
+                      html.escape(c.instruments.replace("+", " + ")),
+                      f"{c.required_lead_deg:.1f}", n]
                      + [_mean_ci(by.get(m)) for m, _ in shown_measures])
     html_ = ("<h2>per condition, across participants (mean [95 % CI])</h2>"
              + table(["ship", "sea", "instruments", "required lead (deg)", "participants",
@@ -200,7 +217,8 @@ def study_statistics_section(analyses, folder: Path) -> str:
                   "them:</p>" + table(["measure", "test", "conditions", "participants",
                                        "statistic", "p"],
                                       [[r.measure, r.test, r.k_conditions, r.n_participants,
-                                        r.statistic, r.p_value] for r in shown.itertuples()]))
+                                        f"{r.statistic:.3g}", _p_text(r.p_value)]
+                                       for r in shown.itertuples()]))
     if table_["measure"].eq("helmsman_lead_deg").any():
         lead = plot_lead_against_need(table_, folder / "lead_against_need.png")
         html_ += ("<h2>the helmsman's lead against the ship's need</h2>"
@@ -209,8 +227,8 @@ def study_statistics_section(analyses, folder: Path) -> str:
         bode = plot_condition_bode(dfc, order, folder / "describing_function_by_condition.png")
         html_ += ("<h2>describing function per condition</h2><img "
                   f"src='{bode.name}' alt='Bode plot per condition'>")
-    html_ += (f"<p>Learning: rms heading error changes by {_fmt(slope['statistic'])} deg "
+    html_ += (f"<p>Learning: rms heading error changes by {_slope_text(slope)} deg "
               f"per trial in the session (least squares over {slope['n_trials']} trials, p = "
-              f"{_fmt(slope['p_value'])}).</p><p>Tables as CSV: "
+              f"{_p_text(slope['p_value'])}).</p><p>Tables as CSV: "
               + ", ".join(f"<a href='{n}'>{n}</a>" for n in STUDY_CSV.values()) + "</p>")
     return html_

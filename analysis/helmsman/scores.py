@@ -11,6 +11,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
+from .loss_of_control import LossCriterion, loss_of_control
+
 __all__ = ["Scores", "course_keeping_scores", "rudder_reversals", "learning_curves",
            "HEADING_TOLERANCE_DEG"]
 
@@ -28,6 +30,12 @@ class Scores:
     fraction_outside_tolerance: float
     tolerance_deg: float
     analysed_s: float
+    lost_control: bool = False
+    """The running rms of the heading error over 60 s exceeded 15 deg (as in the limits
+    study: analysis.helmsman.loss_of_control)."""
+    time_to_loss_s: float = float("nan")
+    """Seconds from the start of the analysed part to the end of the first such window."""
+    max_window_rms_deg: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -66,6 +74,9 @@ def course_keeping_scores(frame: pd.DataFrame, dt: float,
     minutes = n * dt / 60
     outside = np.abs(err) > tolerance_deg
     finite_rud = rud[np.isfinite(rud)]
+    finite_err = err[np.isfinite(err)]
+    lost, t_loss, worst = (loss_of_control(finite_err, dt, LossCriterion()) if finite_err.size
+                           else (False, float("nan"), float("nan")))
     return Scores(
         rms_heading_deg=_rms(err),
         rms_rudder_deg=_rms(rud),
@@ -76,6 +87,9 @@ def course_keeping_scores(frame: pd.DataFrame, dt: float,
         fraction_outside_tolerance=float(outside.mean()) if n else float("nan"),
         tolerance_deg=tolerance_deg,
         analysed_s=n * dt,
+        lost_control=bool(lost),
+        time_to_loss_s=float(t_loss),
+        max_window_rms_deg=float(worst),
     )
 
 

@@ -168,8 +168,11 @@ def learning_table(rows: pd.DataFrame, score: str = "rms_heading_deg") -> tuple[
     slope = {"measure": f"{score} against position", "k_conditions": None,
              "n_participants": int(rows["participant"].nunique()) if not rows.empty else 0,
              "test": "least-squares slope per trial", "statistic": float("nan"),
-             "p_value": float("nan"), "n_trials": int(len(ok))}
+             "p_value": float("nan"), "n_trials": int(len(ok)), "ci_lo": float("nan"),
+             "ci_hi": float("nan")}
     if len(ok) >= 3 and ok["position"].nunique() > 1:
         r = stats.linregress(ok["position"], ok[score])
-        slope.update(statistic=float(r.slope), p_value=float(r.pvalue))
+        half = float(stats.t.ppf(0.975, len(ok) - 2) * r.stderr)
+        slope.update(statistic=float(r.slope), p_value=float(r.pvalue),
+                     ci_lo=float(r.slope) - half, ci_hi=float(r.slope) + half)
     return table, slope

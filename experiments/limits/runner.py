@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shiphandling.analysis.helmsman.loss_of_control import LossCriterion, loss_of_control
 from shiphandling.experiments.kinds.course.kind import HELMSMAN_SEED_TAG
 from shiphandling.sim.core import BatchSimulation
 from shiphandling.sim.disturbance import random_phase_series, yaw_disturbance_spectrum
@@ -34,21 +35,6 @@ from shiphandling.specs.course import TrialSpec
 __all__ = ["Cell", "LossCriterion", "trial_seed", "cell_spec", "run_cells", "CellResult"]
 
 _D = 180.0 / math.pi
-
-
-@dataclass(frozen=True)
-class LossCriterion:
-    """Control is lost when the running rms of the heading error over ``window_s``
-    exceeds ``lost_deg`` anywhere after the run-in."""
-
-    lost_deg: float = 15.0
-    window_s: float = 60.0
-
-    def __post_init__(self):
-        if not (math.isfinite(self.lost_deg) and self.lost_deg > 0):
-            raise ValueError(f"loss threshold must be > 0 deg, got {self.lost_deg!r}")
-        if not (math.isfinite(self.window_s) and self.window_s > 0):
-            raise ValueError(f"loss window must be > 0 s, got {self.window_s!r}")
 
 
 @dataclass(frozen=True)
@@ -154,13 +140,7 @@ def run_cells(cells: list[Cell], loss: LossCriterion = LossCriterion(),
     e_deg, r_deg = err[first:] * _D, rud[first:] * _D
     rms_e = np.sqrt(np.mean(e_deg**2, axis=0))
     rms_r = np.sqrt(np.mean(r_deg**2, axis=0))
-    w = max(1, min(int(round(loss.window_s / dt)), e_deg.shape[0]))
-    c2 = np.vstack([np.zeros((1, n)), np.cumsum(e_deg**2, axis=0)])
-    window = np.sqrt(np.maximum(c2[w:] - c2[:-w], 0.0) / w)
-    max_window = window.max(axis=0)
-    over = window > loss.lost_deg
-    lost = over.any(axis=0)
-    t_loss = np.where(lost, (first + w + np.argmax(over, axis=0)) * dt, np.nan)
+    lost, t_loss, max_window = loss_of_control(e_deg, dt, loss, first)
     for j in keep:
         kept[j]["disturbance"] = dist[:, j].copy()
     return CellResult(rms_e, rms_r, max_window, lost, t_loss, kept, laws)

@@ -123,7 +123,7 @@ class CourseKind(TrialKind):
             **ctx.common(), ship=t["_ship"], sea=t["_sea"], disturbance=t["disturbance"],
             multisine_band=tuple(float(v) for v in t["multisine_band"]),
             multisine_lines=t["multisine_lines"], course_schedule=schedule,
-            rot_indicator=bool(t["rot_indicator"]), operator=ctx.virtual,
+            rot_indicator=bool(t["rot_indicator"]), operator=_for_participant(ctx),
             instruments=tuple(t["instruments"]))
 
     def spec_from_dict(self, d: dict, format_version: int) -> TrialSpec:
@@ -201,6 +201,9 @@ class CourseKind(TrialKind):
             return f" [{format(v[0], fmt)}, {format(v[1], fmt)}]" if v else ""
 
         flags = f" | flags: {', '.join(d['flags'])}" if d.get("flags") else ""
+        if d.get("scores", {}).get("lost_control"):
+            flags = (f" | control lost by {d['scores']['time_to_loss_s']:.0f} s after the "
+                     "run-in" + flags)
         if d.get("withheld"):
             flags = f" | loop withheld: {d['withheld']['crossover_rad_s']}" + flags
         return (f"{d['key']}: {d['ship']} theta_c {f(d['theta_c_deg'], '.1f')} deg | "
@@ -211,6 +214,11 @@ class CourseKind(TrialKind):
                 f"rms heading {f(d['rms_heading_deg'], '.2f')} deg, rudder "
                 f"{f(d['rms_rudder_deg'], '.2f')} deg | coherence {f(d['coherence_mean'], '.2f')}"
                 f"{flags}")
+
+    def study_summary(self, analyses) -> str:
+        from shiphandling.analysis.helmsman.study_summary import ship_summary_text
+
+        return ship_summary_text(analyses)
 
     def report_page(self, analysis, folder: Path) -> Path:
         from shiphandling.analysis.helmsman.report import write_trial_report
@@ -232,3 +240,15 @@ class CourseKind(TrialKind):
 
 
 COURSE = CourseKind()
+
+
+def _for_participant(ctx):
+    """The spec's helmsman: a population's (sim.population.HumanPopulation) is the
+    participant's own draw, numbered by their id (P007 -> 7; an id without digits by its
+    CRC32)."""
+    from ...protocol import participant_number
+
+    operator = ctx.virtual
+    if not hasattr(operator, "for_participant"):
+        return operator
+    return operator.for_participant(max(1, participant_number(ctx.participant)))
