@@ -1,6 +1,11 @@
 """Per-participant metadata from the station's participant form, stored once per
 participant under the pseudonymous id (``STUDY/PARTICIPANT/participant.json``), never in
-trial logs. Every item is optional; what was skipped is recorded as skipped."""
+trial logs. Every item is optional; what was skipped is recorded as skipped.
+
+The file keeps its history: answering the form again (an experimenter's deliberate
+edit at the station) adds a version, ``answers`` holds the current answers and
+``history`` every earlier version with its time. A question skipped in the new version
+keeps its earlier answer, so skipping never erases what a person said."""
 
 from __future__ import annotations
 
@@ -10,9 +15,12 @@ from shiphandling.specs.identity import folder_part, normalize_participant
 
 from .trial_log import utc_now, write_json_atomic
 
-__all__ = ["FORM_CHOICES", "participant_file", "save_participant", "PARTICIPANT_FILE"]
+__all__ = ["FORM_CHOICES", "participant_file", "save_participant", "read_participant",
+           "PARTICIPANT_FILE", "SKIPPED"]
 
 PARTICIPANT_FILE = "participant.json"
+SKIPPED = "skipped"
+"""The answer of a question the person skipped (the station's widgets use it too)."""
 FORM_CHOICES = {
     "age_band": ("Age", ("under 20", "20-29", "30-39", "40-49", "50-59", "60 or over")),
     "sea_experience": ("Experience at sea", ("none", "leisure boating", "professional, "
@@ -29,11 +37,34 @@ def participant_file(study_dir: Path, participant: str) -> Path:
     return Path(study_dir) / folder_part(normalize_participant(participant)) / PARTICIPANT_FILE
 
 
+def read_participant(study_dir: Path, participant: str) -> dict | None:
+    """The participant's stored form (None when there is none or it cannot be read)."""
+    import json
+
+    try:
+        data = json.loads(participant_file(study_dir, participant).read_text("utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and isinstance(data.get("answers"), dict) else None
+
+
 def save_participant(study_dir: Path, participant: str, answers: dict) -> Path:
-    """Write (or update) the participant's form answers atomically."""
+    """Write the participant's form answers atomically, as a new version when some are
+    stored already (module docstring): the earlier version goes to ``history`` and a
+    skipped answer keeps the earlier one."""
     path = participant_file(study_dir, participant)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(path, {"participant": normalize_participant(participant),
-                             "saved_utc": utc_now(),
-                             "answers": answers})
+    before = read_participant(study_dir, participant)
+    history, merged = [], dict(answers)
+    if before is not None:
+        history = list(before.get("history", [])) + [
+            {"saved_utc": before.get("saved_utc"), "answers": before["answers"]}]
+        for item, value in before["answers"].items():
+            if merged.get(item, SKIPPED) == SKIPPED and value != SKIPPED:
+                merged[item] = value
+    record = {"participant": normalize_participant(participant), "saved_utc": utc_now(),
+              "answers": merged}
+    if history:
+        record["history"] = history
+    write_json_atomic(path, record)
     return path

@@ -53,6 +53,17 @@ def make(tmp_path, schedule, trials=None, station_toml="", participant="P001", *
                    clock=FrameClock(), script=at(schedule), fps=None, **kw)
 
 
+def record_states(st, what=lambda s: s.state) -> dict:
+    """Frame -> ``what(station)`` after each frame's scripted events are posted."""
+    seen = {}
+
+    def watch(frame, s, inner=st.script):
+        inner(frame, s)
+        seen[frame] = what(s)
+    st.script = watch
+    return seen
+
+
 def log_of(tmp_path, name="01-main-one", who="P001"):
     return read_trial(tmp_path / "study" / who / name)
 
@@ -129,12 +140,7 @@ def test_a_joystick_unplugged_while_paused_refuses_resume(tmp_path):
     st = make(tmp_path, {**START, 400: ["p"], 430: [removed], 460: ["p"], 500: ["k"]},
               trials=trials)
     st.open_joystick = lambda index: Stick()
-    states = {}
-
-    def watch(frame, s, inner=st.script):
-        inner(frame, s)
-        states[frame] = s.state
-    st.script = watch
+    states = record_states(st)
     st.run(max_frames=700)
     assert states[470] == State.DEVICE_LOST          # P did not resume a dead helm
     assert states[520] == State.RUNNING              # K continued on the keyboard
@@ -174,6 +180,45 @@ def test_losing_the_window_focus_pauses_and_is_logged(tmp_path):
     pause = log.meta["pauses"][0]
     assert pause["reason"] == "focus_lost" and pause["duration_s"] == pytest.approx(100 / 60, abs=0.05)
     assert log.frame.helm_cmd_deg.max() < 0.6        # RIGHT was held for an instant only
+
+
+def test_a_focus_lost_during_the_countdown_starts_the_trial_paused(tmp_path):
+    """SPACE, SPACE, and half a second into the countdown another window takes the
+    focus: the trial ran with a dead keyboard (helm 0 in every row, no focus_lost, no
+    pause). It must start paused, logged, and run only once the volunteer is back."""
+    st = make(tmp_path, {**START, 170: [pygame.event.Event(pygame.WINDOWFOCUSLOST)],
+                         450: [pygame.event.Event(pygame.WINDOWFOCUSGAINED)],
+                         520: ["SPACE"], 560: ["RIGHT"], 640: ["-RIGHT"]})
+    states = record_states(st)
+    st.run(max_frames=900)
+    assert states[400] == State.PAUSED               # after the countdown, still away
+    log = log_of(tmp_path)
+    t = tokens(log)
+    assert t[:3] == ["focus_lost", "pause", "resume"], t
+    pause = log.meta["pauses"][0]
+    assert pause["reason"] == "focus_lost" and pause["t_s"] == 0.0
+    assert pause["duration_s"] == pytest.approx((520 - T0) / 60, abs=0.05)
+    assert log.frame.helm_cmd_deg.max() > 1.0          # the keyboard steered once back
+
+
+def test_a_focus_lost_without_an_event_pauses_the_trial(tmp_path):
+    """The window system says the focus is elsewhere though no event came: checked every
+    frame, the running trial pauses."""
+    frames = {"n": 0}
+
+    def probe():
+        return not 400 <= frames["n"] < 450
+
+    st = make(tmp_path, {**START, 500: ["SPACE"]}, focus_probe=probe)
+
+    def count(frame, s, inner=st.script):
+        frames["n"] = frame
+        inner(frame, s)
+    st.script = count
+    st.run(max_frames=700)
+    log = log_of(tmp_path)
+    assert tokens(log)[:3] == ["focus_lost", "pause", "resume"]
+    assert log.meta["pauses"][0]["t_s"] == pytest.approx((400 - T0) / 60, abs=0.1)
 
 
 def test_space_pressed_as_a_trial_ends_does_not_skip_the_feedback(tmp_path):
@@ -302,6 +347,43 @@ def test_questionnaires_and_the_participant_form(tmp_path):
     assert json.loads(r.stdout)[0]["tlx_raw"] == pytest.approx(67.5)
     page = (tmp_path / "rep" / "index.html").read_text()
     assert "workload and handling ratings" in page and (tmp_path / "rep" / "ratings.png").exists()
+
+
+def test_a_restart_keeps_the_participant_s_answers_and_an_edit_adds_a_version(tmp_path):
+    """Session 1 answered the form; session 2 (same person, to rerun a trial) asked it
+    again from "About you (1 of 3)" and what was answered replaced participant.json:
+    pressing S through it turned every answer into "skipped". Now the form is asked once
+    per participant; F at the instructions asks it again on purpose, and the new version
+    keeps what it skipped from the earlier one, with the earlier one in the history."""
+    trials = ONE.format(d=5.0, device="keyboard", feedback="false", extra="")
+    form = {70: ["3"], 140: ["1"], 210: [*[key(ord(c), unicode=c) for c in "calm"], "RETURN"]}
+    first = make(tmp_path, form, trials=trials, station_toml=STATION)
+    first.run(max_frames=300)
+    path = tmp_path / "study" / "P001" / "participant.json"
+    assert json.loads(path.read_text())["answers"] == {"age_band": "30-39", "handedness": "right",
+                                                       "note": "calm"}
+    second = make(tmp_path, {}, trials=trials, station_toml=STATION)
+    states = record_states(second)
+    second.run(max_frames=100)
+    assert states[5] == State.INSTRUCTIONS and State.FORM not in states.values()
+    edit = {70: ["f"], 140: ["s"], 210: ["2"], 280: ["RETURN"]}
+    third = make(tmp_path, edit, trials=trials, station_toml=STATION)
+    third.run(max_frames=360)
+    third.wait_io()
+    stored = json.loads(path.read_text())
+    assert stored["answers"] == {"age_band": "30-39", "handedness": "left", "note": "calm"}
+    assert [v["answers"]["handedness"] for v in stored["history"]] == ["right"]
+
+
+def test_a_stray_enter_answers_nothing(tmp_path):
+    """The first choice of every list was pre-selected, so ENTER answered "under 20"."""
+    trials = ONE.format(d=5.0, device="keyboard", feedback="false", extra="")
+    st = make(tmp_path, {70: ["RETURN"], 140: ["RETURN"], 210: ["DOWN", "RETURN"]},
+              trials=trials, station_toml=STATION)
+    states = record_states(st, lambda s: (s.state, dict(s.flow.answers) if s.flow else None))
+    st.run(max_frames=260)
+    assert states[200] == (State.FORM, {})                       # two ENTERs: still question 1
+    assert states[250][1] == {"age_band": "under 20"}            # DOWN then ENTER chooses
 
 
 def test_a_skipped_questionnaire_is_recorded_as_skipped(tmp_path):

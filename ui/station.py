@@ -16,7 +16,9 @@ time stops, logged), ESC asks for confirmation and then aborts the trial (log ke
 status aborted), or at a between-trial screen ends the session; R on the ready screen
 after a practice trial repeats it. A joystick that disappears pauses the trial; it
 continues on SPACE (joystick back) or K (keyboard). Losing the window focus pauses
-the trial. Keys pressed in the first second of a between-trial screen are ignored, so a
+the trial, checked every frame and not only on the focus event; a focus lost during the
+countdown starts the trial paused (``focus_lost``), so no row is logged with a keyboard
+that cannot reach the helm. Keys pressed in the first second of a between-trial screen are ignored, so a
 key held as a trial ends does not skip the next screen.
 
 Input never silently dies: keyboard, mouse and joystick are all live (the last one
@@ -53,7 +55,7 @@ import pygame
 from shiphandling.experiments import kinds
 from shiphandling.experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
 from shiphandling.experiments.nmea import attach as attach_nmea
-from shiphandling.experiments.participants import save_participant
+from shiphandling.experiments.participants import read_participant, save_participant
 from shiphandling.specs.identity import normalize_participant
 
 from .clock import FixedStepClock
@@ -116,7 +118,8 @@ GUARDED = (State.INSTRUCTIONS, State.READY, State.RERUN, State.FEEDBACK, State.R
 """Between-trial screens that ignore keys for INPUT_GUARD_S after they appear."""
 
 KEYS = {
-    State.INSTRUCTIONS: {pygame.K_SPACE: "_begin", pygame.K_ESCAPE: "_ask_quit"},
+    State.INSTRUCTIONS: {pygame.K_SPACE: "_begin", pygame.K_ESCAPE: "_ask_quit",
+                         pygame.K_f: "_edit_form"},
     State.READY: {pygame.K_SPACE: "_start_countdown", pygame.K_ESCAPE: "_ask_quit",
                   pygame.K_r: "_repeat_practice"},
     State.RERUN: {pygame.K_s: "_rerun_same", pygame.K_n: "_rerun_new",
@@ -171,8 +174,11 @@ class Station:
                  size=(1280, 800), fullscreen: bool = False, device: int | None = None,
                  clock=time.monotonic, script=None, fps: float | None = 60.0,
                  calibration_path: Path | None = None, dp_axes=None,
-                 rerun_changed: bool = False, display: int = 0, nmea=None):
+                 rerun_changed: bool = False, display: int = 0, nmea=None,
+                 focus_probe=None):
         self.study = study
+        self._focus_events = True            # what WINDOWFOCUSLOST/GAINED last said
+        self._focus_probe = focus_probe or _keyboard_focus
         self.settings = study.station
         self.out_dir = Path(out_dir)
         self.life = TrialLifecycle(self.out_dir, rerun_changed=rerun_changed)
@@ -267,11 +273,22 @@ class Station:
         pid = normalize_participant(pid)          # one person, however the id was typed
         self.participant = pid
         self.specs = self.study.trials_for(pid)
-        if self.settings.participant_form:
-            self.flow = FormFlow(self.settings.participant_form)
-            self._go(State.FORM)
-        else:
+        stored = read_participant(self.out_dir, pid) if self.settings.participant_form else None
+        self._form_on_file = None if stored is None else str(stored.get("saved_utc", ""))[:10]
+        if self.settings.participant_form and stored is None:
+            self._open_form()
+        else:                 # asked once per participant: a restart keeps the answers
             self._go(State.INSTRUCTIONS)
+
+    def _open_form(self) -> None:
+        self.flow = FormFlow(self.settings.participant_form)
+        self._go(State.FORM)
+
+    def _edit_form(self) -> None:
+        """F at the instructions: the experimenter asks the form again on purpose; the
+        answers become a new version (experiments.participants keeps the earlier ones)."""
+        if self.settings.participant_form:
+            self._open_form()
 
     def _form_done(self) -> None:
         self.io.submit(save_participant, self.out_dir, self.participant, self.flow.answers)
@@ -370,6 +387,7 @@ class Station:
         self._trial_t0 = self.now
         self.sounds.play("start")
         self._go(State.RUNNING)
+        self._check_focus()       # the focus went during the countdown: start paused
 
     def finish_trial(self, status: str) -> None:
         stats = self.fsclock.stats()
@@ -548,7 +566,23 @@ class Station:
             elif token == "device_restored":
                 self.message = "input device reconnected: press SPACE to continue"
 
+    @property
+    def focused(self) -> bool:
+        """Whether the window has the keyboard: the last focus event and, every frame, the
+        window system's own answer (a focus lost while no event reached us counts)."""
+        return self._focus_events and self._focus_probe()
+
+    def _check_focus(self) -> None:
+        """A running trial without the keyboard pauses (``focus_lost``), in whatever way
+        the focus went; checked every frame, not only on the event."""
+        if self.state == State.RUNNING and self.session is not None and not self.focused:
+            self._pause("focus_lost")
+
     def handle(self, ev) -> None:
+        if ev.type in (pygame.WINDOWFOCUSLOST, pygame.WINDOWFOCUSGAINED):
+            self._focus_events = ev.type == pygame.WINDOWFOCUSGAINED
+        elif ev.type == pygame.KEYDOWN:          # a key that reached us: we have the focus
+            self._focus_events = True
         if ev.type == pygame.QUIT:
             if self.session is not None:
                 self._event("window_closed")
@@ -602,6 +636,7 @@ class Station:
         elif self.state == State.REST:
             self.rest_left = max(0.0, self.rest_left - elapsed)
         elif self.state in IN_TRIAL and self.session:
+            self._check_focus()
             self._step_trial(elapsed)
 
     def _step_trial(self, elapsed: float) -> None:
@@ -675,9 +710,14 @@ class Station:
             text(s, line, (w / 2, h * 0.25 + k * small * 1.5), small)
         n = len([x for x in self.specs if not x.practice])
         practice = len(self.specs) - n
-        text(s, f"{n} trials" + (f" after {practice} practice trial(s)" if practice else ""),
+        text(s, f"{n} trial{'s' if n != 1 else ''}"
+             + (f" after {practice} practice trial{'s' if practice != 1 else ''}"
+                if practice else ""),
              (w / 2, h * 0.75), small, COLORS["dim"])
         text(s, "press SPACE to begin", (w / 2, h * 0.85), mid, COLORS["lubber"], bold=True)
+        if getattr(self, "_form_on_file", None) is not None:
+            text(s, f"participant form answered on {self._form_on_file}: kept "
+                 "(experimenter: F to ask it again)", (w / 2, h * 0.93), small, COLORS["dim"])
 
     def _draw_ready(self, s, w, h, big, mid, small) -> None:
         spec = self.spec
@@ -778,6 +818,14 @@ class Station:
         path.parent.mkdir(parents=True, exist_ok=True)
         pygame.image.save(self.screen, str(path))
         return path
+
+
+def _keyboard_focus() -> bool:
+    """The window system's answer, where there is one (a dummy or offscreen driver has
+    no window to focus: there, only focus events count)."""
+    if os.environ.get("SDL_VIDEODRIVER", "") in ("dummy", "offscreen"):
+        return True
+    return bool(pygame.key.get_focused())
 
 
 def run_session(study, out_dir: Path, participant: str | None = None, size=(1280, 800),

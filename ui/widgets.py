@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import pygame
 
+from shiphandling.experiments.participants import SKIPPED
+
 from .drawing.instruments import COLORS, text
 
 __all__ = ["ChoiceList", "TextEntry", "SliderSet", "SKIPPED", "font_sizes"]
-
-SKIPPED = "skipped"
 
 
 def font_sizes(h: int) -> tuple[int, int, int]:
@@ -20,9 +20,12 @@ def font_sizes(h: int) -> tuple[int, int, int]:
     return max(24, int(h * 0.055)), max(20, int(h * 0.038)), max(18, int(h * 0.028))
 
 
-def _moved(ev, cursor: int, n: int) -> int:
-    """The cursor after UP/DOWN (wrapping over ``n`` items); unchanged otherwise."""
+def _moved(ev, cursor: int | None, n: int) -> int | None:
+    """The cursor after UP/DOWN (wrapping over ``n`` items; from no cursor, DOWN goes to
+    the first and UP to the last); unchanged otherwise."""
     step = {pygame.K_DOWN: 1, pygame.K_UP: -1}.get(ev.key, 0)
+    if cursor is None:
+        return None if not step else (0 if step > 0 else n - 1)
     return (cursor + step) % n
 
 
@@ -49,13 +52,14 @@ def _footer(surface, msg: str) -> None:
 
 class ChoiceList:
     """One question with a list of answers: click one, or press its number (or
-    UP/DOWN and ENTER); S skips when ``skippable``."""
+    UP/DOWN and ENTER); S skips when ``skippable``. Nothing is selected at first, so a
+    stray ENTER answers nothing."""
 
     def __init__(self, title: str, question: str, choices, skippable: bool = True,
                  note: str = ""):
         self.title, self.question, self.choices = title, question, list(choices)
         self.skippable, self.note = skippable, note
-        self.cursor, self.value = 0, None
+        self.cursor, self.value = None, None
 
     def _rects(self, size):
         w, h = size
@@ -75,7 +79,7 @@ class ChoiceList:
                 self.value = self.choices[ev.key - pygame.K_1]
                 return True
             self.cursor = _moved(ev, self.cursor, len(self.choices))
-            if ev.key in (pygame.K_RETURN, pygame.K_KP_ENTER):
+            if ev.key in (pygame.K_RETURN, pygame.K_KP_ENTER) and self.cursor is not None:
                 self.value = self.choices[self.cursor]
                 return True
             return _skipped(ev, self)
