@@ -316,7 +316,7 @@ def answers_script(end):
     add("1")
     add("1")
     add("2")
-    add("2")                                               # rating 5
+    add("5")                                               # rating 5 (its own key)
     return plan
 
 
@@ -347,6 +347,25 @@ def test_questionnaires_and_the_participant_form(tmp_path):
     assert json.loads(r.stdout)[0]["tlx_raw"] == pytest.approx(67.5)
     page = (tmp_path / "rep" / "index.html").read_text()
     assert "workload and handling ratings" in page and (tmp_path / "rep" / "ratings.png").exists()
+
+
+@pytest.mark.parametrize("tree, key_, rating", [(("1", "2"), "7", 7), (("1", "2"), "9", 9),
+                                                (("2",), "0", 10), (("1", "1", "1"), "3", 3)])
+def test_a_rating_is_chosen_by_its_own_number(tree, key_, rating):
+    """The 7-9 page numbered its options twice ("1   7: Major deficiencies"): 7 did
+    nothing and 1 meant 7."""
+    from shiphandling.ui.screens.questionnaire import QuestionnaireFlow
+
+    pygame.display.init()
+    flow = QuestionnaireFlow(["handling"])
+    size = (800, 600)
+    for k in (*tree, key_):
+        flow.handle_event(key(getattr(pygame, f"K_{k}")), size)
+    assert flow.record()["handling"]["rating"] == rating
+    other = QuestionnaireFlow(["handling"])
+    for k in ("1", "2", "1"):                      # band 7-9: 1 is not a rating there
+        other.handle_event(key(getattr(pygame, f"K_{k}")), size)
+    assert "handling" not in other.record()
 
 
 def test_a_restart_keeps_the_participant_s_answers_and_an_edit_adds_a_version(tmp_path):

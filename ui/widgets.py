@@ -56,10 +56,14 @@ class ChoiceList:
     stray ENTER answers nothing."""
 
     def __init__(self, title: str, question: str, choices, skippable: bool = True,
-                 note: str = ""):
+                 note: str = "", numbers=None):
         self.title, self.question, self.choices = title, question, list(choices)
         self.skippable, self.note = skippable, note
         self.cursor, self.value = None, None
+        self.numbered = numbers is not None
+        """Choices that carry their own numbers (a rating 7-9: keys 7, 8, 9, and 0 for
+        10); otherwise they are numbered 1.. on screen and by key."""
+        self.numbers = list(numbers) if numbers is not None else list(range(1, len(choices) + 1))
 
     def _rects(self, size):
         w, h = size
@@ -75,9 +79,12 @@ class ChoiceList:
                     self.value = self.choices[i]
                     return True
         elif ev.type == pygame.KEYDOWN:
-            if pygame.K_1 <= ev.key <= pygame.K_9 and ev.key - pygame.K_1 < len(self.choices):
-                self.value = self.choices[ev.key - pygame.K_1]
-                return True
+            if pygame.K_0 <= ev.key <= pygame.K_9:
+                digit = ev.key - pygame.K_0
+                hit = [i for i, n in enumerate(self.numbers) if n % 10 == digit]
+                if hit:
+                    self.value = self.choices[hit[0]]
+                    return True
             self.cursor = _moved(ev, self.cursor, len(self.choices))
             if ev.key in (pygame.K_RETURN, pygame.K_KP_ENTER) and self.cursor is not None:
                 self.value = self.choices[self.cursor]
@@ -94,7 +101,8 @@ class ChoiceList:
             pygame.draw.rect(surface, COLORS["panel"], r, border_radius=8)
             if i == self.cursor:
                 pygame.draw.rect(surface, COLORS["setpoint"], r, 3, border_radius=8)
-            text(surface, f"{i + 1}   {c}", (r.left + 20, r.centery), small, anchor="midleft")
+            label = c if self.numbered else f"{self.numbers[i]}   {c}"
+            text(surface, label, (r.left + 20, r.centery), small, anchor="midleft")
         _footer(surface, "click an answer or press its number"
                 + ("  -  S: skip this question" if self.skippable else ""))
 

@@ -106,7 +106,9 @@ class QuestionnaireFlow(_Flow):
             return ChoiceList(f"How did the {self.subject} handle?", question, ["Yes", "No"])
         options = HANDLING_BANDS[band]
         return ChoiceList(f"Rate the {self.subject}'s handling", "Which describes it best?",
-                          [f"{n}: {d}" for n, d in options])
+                          [f"{n}: {d}" for n, d in options], numbers=[n for n, _ in options],
+                          note="press the rating's number (0 for 10)" if 10 in dict(options)
+                          else "press the rating's number")
 
     def _answered(self, widget) -> None:
         v = widget.value
