@@ -54,8 +54,9 @@ def _print_nmea(r: dict) -> None:
     n = r.get("nmea")
     if n:
         print(f"  NMEA to {', '.join(n['targets'])}: {n['sent']} sentences sent, {n['dropped']} "
-              f"dropped (send buffer full), {n['errors']} failed"
-              + (f" (last: {n['last_error']})" if n["errors"] else ""))
+              f"dropped (send buffer full), {n['errors']} failed")
+        for target, message in n.get("failures", {}).items():
+            print(f"    {target}: {message}")
 
 
 def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,

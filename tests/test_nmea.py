@@ -192,11 +192,32 @@ def test_unreachable_targets_never_fail_the_trial(tmp_path):
     r = run_trial(spec, tmp_path, nmea=nmea)
     assert time.monotonic() - t0 < 10
     assert r["status"] == "complete" and r["nmea"]["errors"] > 0
-    assert "cannot resolve" in r["nmea"]["last_error"]
+    failures = r["nmea"]["failures"]
+    assert "cannot resolve" in failures["udp://no-such-host.invalid:10110"]
+    assert "ECONNREFUSED" in failures[f"udp://127.0.0.1:{port}"]      # counted, not "0 failed"
     # the same trial without NMEA writes the same log
     plain = run_trial(single_trial_spec("A10-10", "heavy", 10.0, participant="nmea-2"),
                       tmp_path / "plain")
     assert read_trial(plain["path"]).frame.equals(read_trial(r["path"]).frame)
+
+
+def test_a_closed_port_is_counted_as_failed():
+    """An unconnected UDP socket never hears the ICMP "port unreachable": a closed target
+    port was reported as 0 failed."""
+    from shiphandling.experiments.nmea.output import NmeaTarget, UdpSender
+
+    closed = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    closed.bind(("127.0.0.1", 0))
+    port = closed.getsockname()[1]
+    closed.close()
+    sender = UdpSender([NmeaTarget("127.0.0.1", port)])
+    for _ in range(20):
+        sender.send("$HEHDT,12.3,T*2C\r\n")
+        time.sleep(0.005)
+    report = sender.report()
+    sender.close()
+    assert report["errors"] > 0 and "ECONNREFUSED" in report["last_error"], report
+    assert report["sent"] + report["errors"] + report["dropped"] == 20
 
 
 def test_cli_replay_streams_a_log_and_reports(tmp_path):

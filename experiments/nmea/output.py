@@ -2,9 +2,11 @@
 
 Targets are ``udp://HOST:PORT`` (several allowed); a broadcast address
 (``udp://255.255.255.255:10110``, or any HOST ending in ``.255``) switches
-SO_BROADCAST on. The sockets are non-blocking and unconnected: a full send buffer,
-an unreachable host or a closed port is counted (``dropped``, ``errors``) and
-reported at the end, never raised into the trial.
+SO_BROADCAST on. The sockets are non-blocking; a unicast target's is connected, so
+that the ICMP "port unreachable" of a closed port comes back as an error on a later
+send (an unconnected socket never hears it: a closed port was reported as 0 failed). A
+full send buffer, an unreachable host or a closed port is counted (``dropped``,
+``errors``) and reported at the end, never raised into the trial.
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ class UdpSender:
     dropped: int = 0
     errors: int = 0
     last_error: str = ""
+    failures: dict = field(default_factory=dict)
+    """Per target that failed: its latest error (the report's ``failures``)."""
     _socks: list = field(default_factory=list, repr=False)
 
     def __post_init__(self):
@@ -60,11 +64,16 @@ class UdpSender:
                 addr = (socket.gethostbyname(t.host) if t.host != "<broadcast>" else t.host, t.port)
             except OSError as exc:
                 addr = None
-                self.last_error = f"{t}: cannot resolve the host ({exc})"
+                self._failed(t, f"cannot resolve the host ({exc})")
             s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             s.setblocking(False)
             if t.broadcast:
                 s.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+            elif addr is not None:
+                try:
+                    s.connect(addr)             # a datagram connect sends nothing
+                except OSError as exc:
+                    self._failed(t, exc.strerror or str(exc))
             self._socks.append((s, t, addr))
 
     def send(self, text: str) -> None:
@@ -74,13 +83,20 @@ class UdpSender:
                 self.errors += 1
                 continue
             try:
-                s.sendto(data, addr)
+                if t.broadcast:
+                    s.sendto(data, addr)
+                else:
+                    s.send(data)
                 self.sent += 1
             except BlockingIOError:
                 self.dropped += 1
             except OSError as exc:       # unreachable, refused (ICMP), unknown host
                 self.errors += 1
-                self.last_error = f"{t}: {errno.errorcode.get(exc.errno, '')} {exc.strerror or exc}"
+                self._failed(t, f"{errno.errorcode.get(exc.errno, '')} {exc.strerror or exc}")
+
+    def _failed(self, target: NmeaTarget, message: str) -> None:
+        self.last_error = f"{target}: {message}"
+        self.failures[str(target)] = message
 
     def close(self) -> None:
         for s, _, _ in self._socks:
@@ -89,4 +105,5 @@ class UdpSender:
 
     def report(self) -> dict:
         return {"targets": [str(t) for t in self.targets], "sent": self.sent,
-                "dropped": self.dropped, "errors": self.errors, "last_error": self.last_error}
+                "dropped": self.dropped, "errors": self.errors, "last_error": self.last_error,
+                "failures": dict(self.failures)}
