@@ -182,6 +182,26 @@ def test_losing_the_window_focus_pauses_and_is_logged(tmp_path):
     assert log.frame.helm_cmd_deg.max() < 0.6        # RIGHT was held for an instant only
 
 
+def test_a_key_held_through_the_resume_steers(tmp_path, monkeypatch):
+    """RIGHT pressed during a pause and held through SPACE was ignored until pressed
+    again (the keyboard's state is read at the resume; posted events do not change what
+    the dummy driver says is held, so it is given here)."""
+    frames = {"n": 0}
+
+    class Held:
+        def __getitem__(self, k):
+            return k == pygame.K_RIGHT and 430 <= frames["n"] < 560
+    monkeypatch.setattr(pygame.key, "get_pressed", lambda: Held())
+    st = make(tmp_path, {**START, 400: ["p"], 430: ["RIGHT"], 470: ["SPACE"], 560: ["-RIGHT"]})
+    record_states(st, lambda s: frames.__setitem__("n", s.frame))
+    st.run(max_frames=700)
+    log = log_of(tmp_path)
+    assert tokens(log)[:2] == ["pause", "resume"]
+    resumed = log.meta["pauses"][0]["t_s"]
+    assert log.frame.helm_cmd_deg[log.frame.t_s < resumed].abs().max() < 0.1
+    assert log.frame.helm_cmd_deg[log.frame.t_s > resumed].max() > 5     # it steered
+
+
 def test_a_focus_lost_during_the_countdown_starts_the_trial_paused(tmp_path):
     """SPACE, SPACE, and half a second into the countdown another window takes the
     focus: the trial ran with a dead keyboard (helm 0 in every row, no focus_lost, no

@@ -496,6 +496,7 @@ class Station:
         self._event("resume")
         self._end_pause()
         self.helm.release_all()
+        self.helm.hold_pressed(pygame.key.get_pressed())   # a key held through the pause
         self.fsclock.resume()
         self._go(State.RUNNING)
         self.message = ""

@@ -82,6 +82,13 @@ class DPHumanInput(LiveInput):
         """Forget held keys (pause, dialogs, focus loss); the levers stay where they are."""
         self._held[:] = 0
 
+    def hold_pressed(self, pressed) -> None:
+        """At a resume: the force keys the keyboard holds now count as held."""
+        for k, (axis, sign) in _KEYS.items():
+            if pressed[k]:
+                self._held[axis] = sign
+                self._use("keyboard")
+
     # ---------------------------------------------------------------- sampling
     def _axis(self, i: int, invert: bool) -> float:
         v = float(self.joystick.get_axis(i))

@@ -83,6 +83,14 @@ class HumanHelm(LiveInput):
         self._keys = {"left": False, "right": False}
         self._drag_angle = None
 
+    def hold_pressed(self, pressed) -> None:
+        """At a resume: the helm keys the keyboard holds now (``pygame.key.get_pressed()``)
+        steer again without being pressed anew."""
+        for name, k in (("left", pygame.K_LEFT), ("right", pygame.K_RIGHT)):
+            if pressed[k]:
+                self._keys[name] = True
+                self._use("keyboard")
+
     @staticmethod
     def _angle(pos, rect) -> float:
         dx, dy = pos[0] - rect.centerx, pos[1] - rect.centery
