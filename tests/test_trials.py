@@ -255,3 +255,20 @@ def test_main_job_runs_headless(tmp_path):
     assert len(d["trials"]) == len(d["analyses"]) == 5 and all(t["skipped"] for t in d["trials"])
     assert d["report"].endswith("index.html")
     assert all(a["rms_heading_deg"] > 0 for a in d["analyses"])
+
+
+def test_rms_heading_error_and_rms_heading_angle_are_named_apart(tmp_path):
+    """The station and analyze said "rms heading" for the heading error and replay for the
+    heading angle (six times apart after a course change)."""
+    spec_args = ["--ship", "A10-10", "--sea", "heavy", "--duration", "60", "--seed", "2"]
+    p = run_cli("simulate", *spec_args, "--out", tmp_path / "s")
+    assert p.returncode == 0, p.stderr
+    folder = next((tmp_path / "s").rglob(SAMPLES)).parent
+    r = run_cli("replay", folder, "--json")
+    d = json.loads(r.stdout)
+    log = read_trial(folder)
+    angle = float(np.sqrt(np.mean(log.frame.heading_deg.to_numpy() ** 2)))
+    assert d["rms_heading_angle_deg"] == pytest.approx(angle, rel=1e-9)
+    assert "rms heading angle" in run_cli("replay", folder).stdout
+    a = run_cli("analyze", folder)
+    assert "rms heading error" in a.stdout and "rms heading angle" not in a.stdout

@@ -138,7 +138,7 @@ STUDY_CSV = {"conditions": "study_conditions.csv", "comparisons": "study_compari
              "learning": "study_learning.csv"}
 """The tidy tables the study page writes beside itself."""
 
-_SHOWN = (("rms_heading_deg", "rms heading (deg)"), ("crossover_rad_s", "crossover (rad/s)"),
+_SHOWN = (("rms_heading_deg", "rms heading error (deg)"), ("crossover_rad_s", "crossover (rad/s)"),
           ("phase_margin_deg", "phase margin (deg)"), ("helmsman_lead_deg", "lead (deg)"),
           ("tlx_weighted", "NASA-TLX"), ("handling_rating", "handling"))
 

@@ -18,7 +18,7 @@ from .study_stats import _condition, _counted, _summary
 __all__ = ["ship_summary_rows", "ship_summary_text"]
 
 LOOP = ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg")
-SHOWN = (("rms_heading_deg", "rms heading (deg)", 2), ("crossover_rad_s", "crossover (rad/s)", 3),
+SHOWN = (("rms_heading_deg", "rms heading error (deg)", 2), ("crossover_rad_s", "crossover (rad/s)", 3),
          ("phase_margin_deg", "phase margin (deg)", 1), ("helmsman_lead_deg", "lead (deg)", 1))
 
 

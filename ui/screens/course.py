@@ -59,7 +59,7 @@ class CourseKeepingScreen(TrialScreen):
 
     countdown_hint = "keep the ship on the ordered course"
     feedback_label = "your average heading error: {:.2f}°"
-    result_label = "rms heading {:.2f} deg"
+    result_label = "rms heading error {:.2f} deg"
     screenshot_keys = ((pygame.K_RIGHT, 1.2, 8.0), (pygame.K_LEFT, 0.6, 4.0))
     """(key, seconds held, seconds after) the screenshots press before the trial shot."""
 

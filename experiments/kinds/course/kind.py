@@ -211,7 +211,7 @@ class CourseKind(TrialKind):
                 f"phase margin {f(d['phase_margin_deg'], '.1f')}"
                 f"{ci('phase_margin_ci_deg', '.1f')} deg, helmsman lead "
                 f"{f(d['helmsman_lead_deg'], '.1f')}{ci('helmsman_lead_ci_deg', '.1f')} deg | "
-                f"rms heading {f(d['rms_heading_deg'], '.2f')} deg, rudder "
+                f"rms heading error {f(d['rms_heading_deg'], '.2f')} deg, rudder "
                 f"{f(d['rms_rudder_deg'], '.2f')} deg | coherence {f(d['coherence_mean'], '.2f')}"
                 f"{flags}")
 

@@ -77,20 +77,24 @@ class ReplayResult:
         return f"check passed: headings reproduced within {REPLAY_TOLERANCE_DEG:g} deg"
 
     def to_dict(self) -> dict:
+        """The replay's summary; ``rms_heading_angle_deg`` is the rms of the replayed
+        heading angle (not the heading error a trial's scores give), and
+        ``rms_heading_deg`` the same value under its name before the two were told apart."""
+        rms_angle = (float(np.sqrt(np.mean(self.heading_deg**2))) if self.n_samples
+                     else None)
         return {"log": str(self.log), "ship": self.ship, "recorded_ship": self.recorded_ship,
                 "n_samples": self.n_samples, "status": self.status,
                 "max_abs_diff_deg": self.max_abs_diff_deg,
-                "rms_heading_deg": float(np.sqrt(np.mean(self.heading_deg**2)))
-                if self.n_samples else None,
+                "rms_heading_angle_deg": rms_angle, "rms_heading_deg": rms_angle,
                 "warnings": list(self.warnings)}
 
     def lines(self) -> list[str]:
         d = self.to_dict()
         on = "" if self.ship == self.recorded_ship else f" (recorded on {self.recorded_ship})"
-        rms = "-" if d["rms_heading_deg"] is None else f"{d['rms_heading_deg']:.4f}"
+        rms = "-" if d["rms_heading_angle_deg"] is None else f"{d['rms_heading_angle_deg']:.4f}"
         return [f"replayed {d['n_samples']} samples of {d['log']} (status {d['status']}) on "
                 f"{d['ship']}{on}",
-                f"  rms heading {rms} deg; max |replayed - recorded "
+                f"  rms heading angle {rms} deg; max |replayed - recorded "
                 f"heading| = {d['max_abs_diff_deg']:.3g} deg"]
 
 
