@@ -33,7 +33,8 @@ _SAMPLES = {
     "rudder_deg": "actual rudder angle delta after the steering gear (AII.2)",
     "disturbance_degps": "yaw-rate disturbance i(t) added at the output (4.19)",
     "device_raw": "the helm device's raw value (key direction, joystick axis, wheel angle); empty for virtual helmsmen",
-    "wall_s": "wall-clock time of the sample since the trial started (station only)",
+    "wall_s": "wall-clock time of the sample since the trial started, pauses included: the "
+              "clock of the events' wall_s, so start_utc + wall_s is its UTC time (station only)",
     "event": "events on this row ('|'-separated tokens: pause, resume, input_*, course_change, ...)",
     "heading_rad": "heading psi, exact SI value the simulation used (replay feeds it back)",
     "helm_cmd_rad": "helm command delta*, exact SI value",
@@ -75,7 +76,7 @@ _STUDY = {
     "trial": "trial name from the protocol", "ship": "ship preset (course keeping) or DP vessel",
     "sea": "sea state (course keeping) or DP weather", "practice": "1 for a practice trial",
     "status": "complete, aborted, incomplete or running (trials list also: missing, unreadable)", "path": "trial folder (relative)",
-    "start_utc": "when the trial started", "end_utc": "when the trial ended",
+    "start_utc": "when the trial started (its first step: wall_s = 0; at the station after the countdown)", "opened_utc": "when the station opened the log (before the countdown)", "end_utc": "when the trial ended",
     "n_samples": "rows in samples.csv", "kind": "trial kind (course, dp, ...)",
     "allocator": "DP thrust allocator (empty for course keeping)",
     "scores_json": "every analysis figure of the trial as JSON (the columns below are a subset)",

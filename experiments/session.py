@@ -66,6 +66,20 @@ class LoggedSession:
             self.writer.open()
         return self
 
+    def mark_started(self, offset_s: float = 0.0) -> None:
+        """The trial's time 0 is now (plus ``offset_s``, <= 0, when the caller's clock read
+        it earlier): ``start_utc`` becomes that instant, so that ``start_utc + wall_s`` is
+        the UTC time of any sample or event; the instant the log was opened (before a
+        countdown) is kept as ``opened_utc``. Headless trials start as they open."""
+        if self.writer is None:
+            return
+        from datetime import datetime, timedelta, timezone
+
+        meta = self.writer.meta
+        meta.setdefault("opened_utc", meta.get("start_utc"))
+        start = datetime.now(timezone.utc) + timedelta(seconds=offset_s)
+        meta["start_utc"] = start.isoformat(timespec="microseconds")
+
     def event(self, token: str, wall_s: float | None = None) -> None:
         """Log ``token`` on the next row (and in the sidecar, with ``wall_s``)."""
         if self.writer is not None:

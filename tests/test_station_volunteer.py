@@ -202,6 +202,38 @@ def test_a_key_held_through_the_resume_steers(tmp_path, monkeypatch):
     assert log.frame.helm_cmd_deg[log.frame.t_s > resumed].max() > 5     # it steered
 
 
+def test_start_utc_plus_wall_s_is_the_utc_time_of_samples_and_events(tmp_path):
+    """start_utc was stamped when the countdown began (about 3 s early) and the samples'
+    wall_s left the pauses out while the events' included them, so video or physiology
+    aligned by start_utc + wall_s was off by seconds. Run in real time at 60 frames/s:
+    the UTC instants taken beside the station match within a frame."""
+    import time
+    from datetime import datetime, timezone
+
+    seen = {}
+
+    def stamp(frame, s):
+        if frame in (400, 460, 500):
+            seen[frame] = datetime.now(timezone.utc)
+    st = Station(load_protocol(write_protocol(tmp_path / "p.toml", ONE.format(
+        d=20.0, device="keyboard", feedback="false", extra=""))), tmp_path / "study",
+        participant="P001", size=(800, 600), clock=time.monotonic, fps=60,
+        script=at({**START, 400: ["p"], 460: ["SPACE"]}))
+    record_states(st, lambda s: stamp(s.frame, s))
+    st.run(max_frames=520)
+    log = log_of(tmp_path)
+    start = datetime.fromisoformat(log.meta["start_utc"])
+    assert datetime.fromisoformat(log.meta["opened_utc"]) < start
+    events = {e["event"]: e for e in log.meta["events"]}
+    frame = 1 / 60
+    for token, at_frame in (("pause", 400), ("resume", 460)):
+        when = (start - seen[at_frame]).total_seconds() + events[token]["wall_s"]
+        assert abs(when) < 2.5 * frame, (token, when)
+    last = log.frame.dropna(subset=["wall_s"]).iloc[-1]      # a sample after the pause
+    assert last.wall_s > last.t_s + 0.5                     # the pause is in its wall_s
+    assert abs((start - seen[500]).total_seconds() + last.wall_s) < 0.5
+
+
 def test_a_focus_lost_during_the_countdown_starts_the_trial_paused(tmp_path):
     """SPACE, SPACE, and half a second into the countdown another window takes the
     focus: the trial ran with a dead keyboard (helm 0 in every row, no focus_lost, no

@@ -385,6 +385,7 @@ class Station:
         self._pauses = []
         self._pause_start = None
         self._trial_t0 = self.now
+        self.session.mark_started()          # start_utc: wall_s = 0 is this frame
         self.sounds.play("start")
         self._go(State.RUNNING)
         self._check_focus()       # the focus went during the countdown: start paused
@@ -649,7 +650,7 @@ class Station:
                 break
             lag = self.fsclock.wall - self.session.k * spec.dt
             self._max_lag = max(self._max_lag, lag)
-            obs = self.session.step(wall_s=self.fsclock.wall)
+            obs = self.session.step(wall_s=self._wall())     # the events' clock
             if obs.t >= spec.run_in_s:
                 self._sq_err[0] += kind.error_sample(obs) ** 2
                 self._sq_err[1] += 1
