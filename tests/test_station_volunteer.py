@@ -234,6 +234,31 @@ def test_start_utc_plus_wall_s_is_the_utc_time_of_samples_and_events(tmp_path):
     assert abs((start - seen[500]).total_seconds() + last.wall_s) < 0.5
 
 
+def test_a_dialog_is_a_solid_panel_nothing_shows_through(tmp_path):
+    """The abort dialog was text on a 150-alpha shade: the dial graduations showed
+    through it. Drawn over two different backgrounds, its panel is the same pixels."""
+    from shiphandling.ui.station import alert_panel
+
+    st = make(tmp_path, {**START, 400: ["ESCAPE"]})
+    grabs = []
+
+    def grab(s):
+        if s.frame != 420 or s.state != State.CONFIRM_ABORT:
+            return
+        panel = alert_panel(*s.screen.get_size()).inflate(-24, -24)    # inside the corners
+        own = s.draw_trial
+        rng = np.random.default_rng(1)
+        for background in (own, lambda: pygame.surfarray.blit_array(
+                s.screen, rng.integers(0, 255, (*s.screen.get_size(), 3)))):
+            s.draw_trial = background
+            s._draw_trial_and_overlay()
+            grabs.append(pygame.surfarray.array3d(s.screen.subsurface(panel)).copy())
+        s.draw_trial = own
+    record_states(st, grab)
+    st.run(max_frames=430)
+    assert len(grabs) == 2 and np.array_equal(grabs[0], grabs[1])
+
+
 def test_a_focus_lost_during_the_countdown_starts_the_trial_paused(tmp_path):
     """SPACE, SPACE, and half a second into the countdown another window takes the
     focus: the trial ran with a dead keyboard (helm 0 in every row, no focus_lost, no

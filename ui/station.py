@@ -694,8 +694,12 @@ class Station:
             if self.state == State.PAUSED and self._pause_start and \
                     self._pause_start[2] == "focus_lost":
                 title = "PAUSED: the window lost focus"
-            text(s, title, (w / 2, h * 0.42), big, COLORS["alert"], bold=True)
-            text(s, self.message or line, (w / 2, h * 0.52), mid)
+            panel = alert_panel(w, h)             # solid: no dial shows through the text
+            pygame.draw.rect(s, COLORS["panel"], panel, border_radius=10)
+            pygame.draw.rect(s, COLORS["alert"], panel, 3, border_radius=10)
+            text(s, title, (w / 2, panel.top + panel.height * 0.33), big, COLORS["alert"],
+                 bold=True)
+            text(s, self.message or line, (w / 2, panel.top + panel.height * 0.72), mid)
 
     def _draw_participant(self, s, w, h, big, mid, small) -> None:
         text(s, "Participant ID", (w / 2, h * 0.3), big, bold=True)
@@ -820,6 +824,14 @@ class Station:
         path.parent.mkdir(parents=True, exist_ok=True)
         pygame.image.save(self.screen, str(path))
         return path
+
+
+def alert_panel(w: int, h: int) -> pygame.Rect:
+    """The fixed alert area of a modal dialog over a trial (the OpenBridge convention of
+    one place for alerts): a solid panel across the middle of the screen."""
+    panel = pygame.Rect(0, 0, int(w * 0.8), int(h * 0.22))
+    panel.center = (w // 2, int(h * 0.47))
+    return panel
 
 
 def _keyboard_focus() -> bool:
