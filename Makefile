@@ -18,7 +18,7 @@ run: $(STAMP)
 	$(PY) main.py run
 
 # two pytest workers (pytest-xdist), a file's tests on one worker so module fixtures
-# run once: about 9 min on 2 cores (README, Testing)
+# run once: 7-12 min on 2 cores, idle (README, Testing)
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2 --dist loadfile
 
