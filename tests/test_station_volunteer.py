@@ -643,3 +643,15 @@ def test_a_catalogue_locked_by_another_process_does_not_stall_the_frames(tmp_pat
     assert frames.max() < 0.1, frames.max()             # no frame waited for the lock
     assert time.perf_counter() - t0 > 2.5                # the close() did wait for it
     assert Catalogue(tmp_path / "study").frame().status.tolist() == ["complete"]
+
+
+def test_readouts_use_port_and_starboard_and_trial_lengths_read_naturally():
+    """The rudder readout used signs (+7.3 deg) where the helm and the bridge use P/S,
+    and a 40-s trial was "about 1 minute(s)"."""
+    from shiphandling.ui.drawing.instruments import port_stbd
+    from shiphandling.ui.station import _duration_words
+
+    assert port_stbd(7.3)[0] == "STBD" and port_stbd(-0.2)[0] == "PORT" and port_stbd(0.0)[0] == "MID"
+    assert [_duration_words(s) for s in (40.0, 45.0, 60.0, 120.0, 600.0)] == [
+        "about 40 seconds", "about 40 seconds", "about 60 seconds", "about 2 minutes",
+        "about 10 minutes"]

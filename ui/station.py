@@ -728,7 +728,7 @@ class Station:
     def _draw_ready(self, s, w, h, big, mid, small) -> None:
         spec = self.spec
         text(s, self._label(), (w / 2, h * 0.3), big, bold=True)
-        text(s, f"about {max(1, round(spec.duration_s / 60))} minute(s)", (w / 2, h * 0.42), mid)
+        text(s, _duration_words(spec.duration_s), (w / 2, h * 0.42), mid)
         if self.message:
             text(s, self.message, (w / 2, h * 0.55), small, COLORS["alert"])
         text(s, "press SPACE to start", (w / 2, h * 0.72), mid, COLORS["lubber"], bold=True)
@@ -824,6 +824,15 @@ class Station:
         path.parent.mkdir(parents=True, exist_ok=True)
         pygame.image.save(self.screen, str(path))
         return path
+
+
+def _duration_words(seconds: float) -> str:
+    """How long a trial is, as a volunteer reads it: "about 40 seconds", "about 1 minute",
+    "about 10 minutes"."""
+    if seconds < 90:
+        return f"about {max(10, int(round(seconds / 10.0)) * 10)} seconds"
+    minutes = int(round(seconds / 60.0))
+    return f"about {minutes} minute{'s' if minutes != 1 else ''}"
 
 
 def alert_panel(w: int, h: int) -> pygame.Rect:

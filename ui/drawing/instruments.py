@@ -211,10 +211,20 @@ def draw_wheel(surface, rect: pygame.Rect, helm_deg: float, helm_max_deg: float 
     pygame.draw.circle(surface, COLORS["wheel"], c, int(R * 0.16))
     pygame.draw.circle(surface, COLORS["lubber"], [int(v) for v in _polar(c, R * 1.18, turn)],
                        max(3, int(R * 0.07)))
-    side = "STBD" if helm_deg > 0.05 else ("PORT" if helm_deg < -0.05 else "MID")
-    col = COLORS["stbd"] if helm_deg > 0.05 else (COLORS["port"] if helm_deg < -0.05 else COLORS["white"])
+    side, col = port_stbd(helm_deg)
     text(surface, f"helm {abs(helm_deg):4.1f}° {side}", (c[0], rect.bottom - 4), int(R * 0.2),
          col, anchor="midbottom", bold=True)
+
+
+def port_stbd(deg: float, mid_deg: float = 0.05) -> tuple[str, tuple]:
+    """A bridge readout's side word and colour: STBD (green) for +, PORT (red) for -,
+    MID (white) within +-``mid_deg``; angles are read out as a magnitude and a side,
+    never with a sign."""
+    if deg > mid_deg:
+        return "STBD", COLORS["stbd"]
+    if deg < -mid_deg:
+        return "PORT", COLORS["port"]
+    return "MID", COLORS["white"]
 
 
 def draw_rudder_indicator(surface, rect: pygame.Rect, commanded_deg: float, actual_deg: float,
@@ -247,10 +257,12 @@ def draw_rudder_indicator(surface, rect: pygame.Rect, commanded_deg: float, actu
                                                        at(commanded_deg + 3.0, R * 1.2)])
     pygame.draw.line(surface, COLORS["white"], c, at(actual_deg, R * 0.95), max(3, int(R * 0.035)))
     pygame.draw.circle(surface, COLORS["white"], c, max(4, int(R * 0.05)))
-    text(surface, f"rudder {actual_deg:+5.1f}°", (rect.centerx - rect.w * 0.02, rect.bottom - 2),
-         fs, COLORS["white"], anchor="bottomright")
-    text(surface, f"  ordered {commanded_deg:+5.1f}°", (rect.centerx - rect.w * 0.02, rect.bottom - 2),
-         fs, COLORS["setpoint"], anchor="bottomleft")
+    text(surface, f"rudder {abs(actual_deg):4.1f}° {port_stbd(actual_deg)[0]}",
+         (rect.centerx - rect.w * 0.02, rect.bottom - 2), fs, COLORS["white"],
+         anchor="bottomright")
+    text(surface, f"  ordered {abs(commanded_deg):4.1f}° {port_stbd(commanded_deg)[0]}",
+         (rect.centerx - rect.w * 0.02, rect.bottom - 2), fs, COLORS["setpoint"],
+         anchor="bottomleft")
 
 
 def draw_rot_indicator(surface, rect: pygame.Rect, rate_degpm: float, range_degpm: float = 60.0) -> None:
