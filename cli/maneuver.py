@@ -152,8 +152,6 @@ def _cmd_all(args) -> int:
 def cmd_maneuver(args) -> int:
     from shiphandling.analysis.report.jsonsafe import json_safe
     from shiphandling.shipdata.ships import load_ship
-    from shiphandling.sim.core import gear_note
-    from shiphandling.sim.maneuvers import DT
 
     if args.kind == "all":
         return _cmd_all(args)
@@ -162,19 +160,16 @@ def cmd_maneuver(args) -> int:
     ship = load_ship(args.ship)
     result = _run(args.kind, ship, args)
     rows = _imo_rows(ship, result)
-    note = gear_note(ship, DT)
     if args.json:
         from shiphandling.analysis.maneuvering.imo import verdict
 
         out = result.summary()
         if rows:
             out.update(imo=rows, imo_verdict=verdict(ship, rows))
-        if note:
-            out["gear_note"] = note
         _print_json(json_safe(_with_histories(out, result) if args.histories else out))
     else:
         print(_line(result))
-        for line in _imo_lines(ship, rows) + ([f"note: {note}"] if note else []):
+        for line in _imo_lines(ship, rows):
             print(line)
     if args.csv:
         print(f"histories: {_write_histories(Path(args.csv), ship.name, args.kind, result)}")

@@ -16,9 +16,10 @@ disturbance i(t) is a yaw rate added at the output (the heading is the ship's
 response plus the integral of i), as in the seed's Fig. 2.7 and Fig. 4.1. Helm
 command and disturbance are held constant over a step (zero-order hold) and the
 step is classical fourth-order Runge-Kutta with a fixed dt. With TE = 0 the gear
-is simulated as a lag of one step (TE = dt), i.e. an ideal rate-limited servo; so is
-a gear faster than a step (0 < TE < dt), which the step cannot resolve (RK4 on the
-lag is unstable below TE = dt / 2.785: a rudder that oscillates and grows).
+is simulated as a lag of one step (TE = dt), i.e. an ideal rate-limited servo. A gear
+faster than RK4 can integrate at the step (0 < TE < dt / 2.785, the method's stability
+limit on the lag's real pole: the rudder oscillated and grew) is refused with a message
+(ShipParamError) saying to give TE = 0 or a shorter step.
 
 Two APIs, one set of equations:
 
@@ -42,10 +43,10 @@ from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
-from .ship import ShipParams
+from .ship import ShipParamError, ShipParams
 
 __all__ = ["DEFAULT_DT", "ShipState", "Simulation", "BatchSimulation", "BatchState",
-           "derivatives", "batch_derivatives", "model_params", "gear_note"]
+           "derivatives", "batch_derivatives", "model_params", "RK4_LAG_LIMIT"]
 
 DEFAULT_DT = 0.05
 """Default fixed time step (s)."""
@@ -66,8 +67,20 @@ def _derivatives(x, u, d, p, lo, hi):
     return (r + d, rdot, zdot, ddelta)
 
 
+RK4_LAG_LIMIT = 2.785
+"""RK4 is stable on a real pole -1/TE while dt / TE is under 2.785 (its stability
+region on the negative real axis ends at -2.7853)."""
+
+
 def _params(ship: ShipParams, dt: float) -> tuple:
-    TE = ship.TE_eff if ship.TE_eff >= dt else dt
+    if 0 < ship.TE_eff < dt / RK4_LAG_LIMIT:
+        raise ShipParamError(
+            f"ship {ship.name!r}: steering-gear TE {ship.TE_eff:g} s (with {ship.pumps} pump "
+            f"unit{'s' if ship.pumps > 1 else ''}) is too fast for the time step {dt:g} s: "
+            f"fourth-order Runge-Kutta on the gear's lag is unstable below TE = dt / "
+            f"{RK4_LAG_LIMIT:g} = {dt / RK4_LAG_LIMIT:.3g} s. Give TE = 0 for an ideal "
+            f"rate-limited servo (a lag of one step), or a TE of at least that")
+    TE = ship.TE_eff if ship.TE_eff > 0 else dt
     return (ship.K, ship.T1, ship.T2, ship.T3, ship.alpha, TE, ship.rate_max_eff)
 
 
@@ -79,19 +92,9 @@ def derivatives(x, u: float, d: float, p: tuple) -> tuple:
 
 
 def model_params(ship: ShipParams, dt: float = DEFAULT_DT) -> tuple:
-    """``(K, T1, T2, T3, alpha, TE, rate)`` as the core integrates them (a TE under dt,
-    0 included, becomes dt)."""
+    """``(K, T1, T2, T3, alpha, TE, rate)`` as the core integrates them (TE = 0 becomes
+    dt; a TE RK4 cannot integrate at ``dt`` is refused: module docstring)."""
     return _params(ship, dt)
-
-
-def gear_note(ship: ShipParams, dt: float) -> str | None:
-    """What the core does with a steering gear faster than its step, said in words
-    (None when TE is 0, the ideal servo by definition, or at least dt)."""
-    if 0 < ship.TE_eff < dt:
-        return (f"steering gear TE {ship.TE_eff:g} s is shorter than the time step "
-                f"{dt:g} s: simulated as an ideal rate-limited servo lagging one step "
-                "(as TE = 0)")
-    return None
 
 
 def batch_derivatives(x, u, d, p) -> tuple:

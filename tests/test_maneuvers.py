@@ -297,24 +297,26 @@ def test_the_execute_is_not_late_by_a_step(name):
     assert coarse.initial_turning_time_s == pytest.approx(fine.initial_turning_time_s, abs=0.005)
 
 
-def test_a_steering_gear_faster_than_the_step_is_the_ideal_servo_and_says_so(tmp_path):
+def test_a_steering_gear_too_fast_for_the_step_is_refused_with_the_way_out(tmp_path):
     """TE = 0.01 s at dt = 0.05 s: RK4 on the lag is unstable below dt / 2.785 (the
-    rudder oscillated and grew). It is now simulated as TE = 0 (a lag of one step)."""
+    rudder oscillated and grew). Refused with a message naming TE = 0; a TE just inside
+    the limit still runs, bit for bit as before, and stays bounded."""
     from dataclasses import replace
 
-    from shiphandling.sim.core import Simulation, gear_note
+    from shiphandling.sim.core import RK4_LAG_LIMIT, BatchSimulation, Simulation
+    from shiphandling.sim.ship import ShipParamError
 
     base = load_ship("A10-10")
-    fast, ideal = replace(base, TE=0.01), replace(base, TE=0.0)
-    a, b = maneuvers.zigzag([fast, ideal], 10.0)
-    assert np.max(np.abs(a.delta)) <= base.rudder_max + 1e-12
-    assert a.first_overshoot_deg == b.first_overshoot_deg
-    sim = Simulation(fast)
-    rudder = [sim.step(math.radians(10)).delta for _ in range(100)]
-    assert np.all(np.diff(rudder) >= -1e-15) and max(rudder) <= math.radians(10) + 1e-12
-    assert "ideal rate-limited servo" in gear_note(fast, 0.05) and gear_note(base, 0.05) is None
+    fast = replace(base, TE=0.01)
+    for make in (lambda: Simulation(fast), lambda: BatchSimulation([fast, base])):
+        with pytest.raises(ShipParamError, match="TE = 0 for an ideal"):
+            make()
+    ok = replace(base, TE=1.05 * 0.05 / RK4_LAG_LIMIT)
+    sim = Simulation(ok)
+    rudder = [sim.step(math.radians(10)).delta for _ in range(200)]
+    assert max(abs(r) for r in rudder) <= math.radians(10) * 1.05
     f = tmp_path / "fast.toml"
     f.write_text('[[ship]]\nname = "fast"\nK = -0.104\nT1 = -26.3\nT2 = 3.2\nT3 = 8.0\n'
                  'loop_width_deg = 10.0\nTE = 0.01\nrate_max_degps = 3.0\n')
     p = run_cli("maneuver", "zigzag", "--ship", str(f))
-    assert p.returncode == 0 and "ideal rate-limited servo" in p.stdout, p.stderr
+    assert p.returncode == 2 and "TE = 0 for an ideal" in p.stderr and "Traceback" not in p.stderr
