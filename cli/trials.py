@@ -21,7 +21,8 @@ def _nmea_options(p, speed_help: str | None) -> None:
     """--nmea TARGET (several), rates, reference point, and the pace of the run."""
     p.add_argument("--nmea", action="append", metavar="udp://HOST:PORT", default=[],
                    help="send NMEA 0183 to this UDP target (repeat for several; a .255 "
-                   "address broadcasts); off by default")
+                   "address broadcasts; ?talkers=devices or ?HDT=HE choose the talkers "
+                   "it gets, default: ones gpsd accepts); off by default")
     p.add_argument("--nmea-heading-hz", type=number(above=0, maximum=50, unit="Hz"), default=10.0,
                    help="rate of the heading sentences, simulation clock (default 10)")
     p.add_argument("--nmea-position-hz", type=number(above=0, maximum=50, unit="Hz"), default=1.0,

@@ -4,6 +4,7 @@ loopback socket gets during a trial, checked against the trial's own log."""
 from __future__ import annotations
 
 import math
+import shutil
 import socket
 import threading
 import time
@@ -256,3 +257,104 @@ def test_protocol_station_nmea_settings(tmp_path):
     settings = load_protocol(p).station.nmea_settings()
     assert settings.position_hz == 2.0 and settings.origin == (35.0, 139.7)
     assert [str(t) for t in settings.targets] == ["udp://127.0.0.1:10110"]
+
+
+# --- talkers gpsd and bridge software accept (issue 34 item 4) ---------------------------
+
+GPSD_322_DROPS = {"HE", "AG", "VW"}
+"""Talkers gpsd 3.22's packet layer drops, measured with gpsd 3.22 (see talkers.py)."""
+
+
+def test_a_target_gets_its_own_talkers_and_the_default_is_gpsd_safe():
+    """Two targets of one trial: the default one receives no talker gpsd 3.22 drops (it
+    had HEHDT, AGHTD, VWVHW); ``?talkers=devices&ROT=HC`` gets the per-device talkers with
+    one override; the fields and checksums are the same sentence otherwise."""
+    from shiphandling.experiments.nmea.output import UdpSender
+
+    rx_default, rx_devices = Receiver(), Receiver()
+    plain = parse_target(f"udp://127.0.0.1:{rx_default.port}")
+    devices = parse_target(f"udp://127.0.0.1:{rx_devices.port}?talkers=devices&ROT=HC")
+    assert str(devices).endswith("?talkers=devices&ROT=HC")
+    assert parse_target(str(devices)) == devices                 # the report round-trips
+    sender = UdpSender([plain, devices])
+    for line in ALL:
+        sender.send(line)
+    got_default, got_devices = rx_default.stop(), rx_devices.stop()
+    sender.close()
+    assert len(got_default) == len(got_devices) == len(ALL)
+    assert not {x[1:3] for x in got_default} & GPSD_322_DROPS
+    by_formatter = {x[3:6]: x for x in got_devices}
+    assert by_formatter["HDT"].startswith("$HEHDT") and by_formatter["HTD"].startswith("$AGHTD")
+    assert by_formatter["VHW"].startswith("$VWVHW") and by_formatter["ROT"].startswith("$HCROT")
+    for a, b in zip(sorted(got_default, key=lambda x: x[3:6]),
+                    sorted(got_devices, key=lambda x: x[3:6])):
+        _checked(a.strip()), _checked(b.strip())
+        assert a.split("*")[0][3:] == b.split("*")[0][3:]          # same fields
+
+
+@pytest.mark.parametrize("text, message", [
+    ("udp://h:1?talkers=gyro", "not a profile"),
+    ("udp://h:1?HDX=HE", "neither talkers= nor a sentence"),
+    ("udp://h:1?HDT=he", "two upper-case letters"),
+    ("udp://h:1?HDT=HE&HDT=II", "each key once"),
+    ("udp://h:1?HDT", "KEY=VALUE"),
+])
+def test_bad_talker_options_are_refused_with_the_rule(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_target(text)
+
+
+def test_a_bad_talker_option_on_the_command_line_is_one_line(tmp_path):
+    r = run_cli("simulate", "--ship", "A10-4", "--sea", "heavy", "--duration", "5",
+                "--out", str(tmp_path),
+                "--nmea", "udp://127.0.0.1:10110?talkers=gyro")
+    assert r.returncode == 2 and "not a profile" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.skipif(shutil.which("gpsd") is None or shutil.which("gpspipe") is None,
+                    reason="gpsd is not installed (apt-get install gpsd gpsd-clients)")
+def test_gpsd_reads_the_default_talkers(tmp_path):
+    """A real gpsd reading our UDP output: with the default talkers it reports the heading
+    (ATT) and the position (TPV) of the trial; with per-device talkers HDT is dropped."""
+    import json
+    import subprocess
+
+    def free_port(kind):
+        with socket.socket(socket.AF_INET, kind) as probe:
+            probe.bind(("127.0.0.1", 0))
+            return probe.getsockname()[1]
+
+    def gpsd_sees(options: str) -> list[dict]:
+        udp, ctl = free_port(socket.SOCK_DGRAM), free_port(socket.SOCK_STREAM)
+        daemon = subprocess.Popen(["gpsd", "-N", "-n", "-S", str(ctl),
+                                   f"udp://127.0.0.1:{udp}"], stderr=subprocess.DEVNULL)
+        try:
+            deadline = time.monotonic() + 20
+            while True:                  # poll for the control port, never a fixed sleep
+                try:
+                    socket.create_connection(("127.0.0.1", ctl), timeout=0.5).close()
+                    break
+                except OSError:
+                    assert time.monotonic() < deadline, "gpsd did not start"
+                    time.sleep(0.1)
+            pipe = subprocess.Popen(["gpspipe", "-w", f"127.0.0.1:{ctl}"],
+                                    stdout=subprocess.PIPE, text=True)
+            time.sleep(0.5)
+            spec = single_trial_spec("A10-10", "heavy", 10.0, seed=1, participant="gpsd-1")
+            nmea = settings_from([f"udp://127.0.0.1:{udp}{options}"])
+            run_trial(spec, tmp_path / (options.strip("?") or "default"), nmea=nmea, speed=5.0)
+            time.sleep(1.0)
+            pipe.terminate()
+            out = pipe.communicate(timeout=10)[0]
+        finally:
+            daemon.terminate()
+            daemon.wait(timeout=10)
+        return [json.loads(x) for x in out.splitlines() if x.startswith("{")]
+
+    seen = gpsd_sees("")
+    headings = [m["heading"] for m in seen if m.get("class") == "ATT" and "heading" in m]
+    fixes = [m for m in seen if m.get("class") == "TPV" and "lat" in m]
+    assert len(headings) >= 20 and fixes, seen[:5]
+    assert all(0.0 <= h < 360.0 for h in headings)
+    devices = gpsd_sees("?talkers=devices")
+    assert not [m for m in devices if m.get("class") == "ATT" and "heading" in m]

@@ -26,6 +26,10 @@ from datetime import datetime, timezone
 from . import sentences as s
 from .geo import check_origin, plan_to_latlon
 from .output import NmeaTarget, UdpSender
+from .talkers import DEFAULT_PROFILE, PROFILES
+
+TALK = PROFILES[DEFAULT_PROFILE]
+"""The talkers sentences are built with; each target re-talks them (``talkers.py``)."""
 
 __all__ = ["NmeaSettings", "Feed", "CourseFeed", "DPFeed", "DEFAULT_ORIGIN"]
 
@@ -128,9 +132,11 @@ class CourseFeed(Feed):
         limit = math.degrees(self.spec.ship.rudder_max)
         cmd = max(-limit, min(limit, self.value(row, "helm_cmd_deg")))
         err = self.value(row, "heading_error_deg")
-        return [s.hdt("HE", heading), s.rot("TI", self.value(row, "yaw_rate_degps") * 60.0),
-                s.rsa("II", rudder),
-                s.htd("AG", commanded_rudder_deg=cmd, course_deg=self.value(row, "course_deg"),
+        return [s.hdt(TALK["HDT"], heading),
+                s.rot(TALK["ROT"], self.value(row, "yaw_rate_degps") * 60.0),
+                s.rsa(TALK["RSA"], rudder),
+                s.htd(TALK["HTD"], commanded_rudder_deg=cmd,
+                      course_deg=self.value(row, "course_deg"),
                       heading_deg=heading, rudder_limit_deg=limit,
                       off_heading_limit_deg=OFF_HEADING_LIMIT_DEG,
                       rudder_at_limit=abs(rudder) >= limit - 0.05,
@@ -139,14 +145,14 @@ class CourseFeed(Feed):
     def position_group(self, row, t) -> list[str]:
         lat, lon = plan_to_latlon(*self._here, *self.settings.origin)
         heading, V = self.value(row, "heading_deg"), self.spec.ship.V
-        return [s.gga("GP", self.epoch, t, lat, lon), s.rmc("GP", self.epoch, t, lat, lon, V, heading),
-                s.vhw("VW", heading, V)]
+        return [s.gga(TALK["GGA"], self.epoch, t, lat, lon),
+                s.rmc(TALK["RMC"], self.epoch, t, lat, lon, V, heading), s.vhw(TALK["VHW"], heading, V)]
 
 
 class DPFeed(Feed):
     def heading_group(self, row) -> list[str]:
-        return [s.hdt("HE", self.value(row, "heading_deg")),
-                s.rot("TI", self.value(row, "r_degps") * 60.0)]
+        return [s.hdt(TALK["HDT"], self.value(row, "heading_deg")),
+                s.rot(TALK["ROT"], self.value(row, "r_degps") * 60.0)]
 
     def position_group(self, row, t) -> list[str]:
         lat, lon = plan_to_latlon(self.value(row, "north_m"), self.value(row, "east_m"),
@@ -161,13 +167,13 @@ class DPFeed(Feed):
         wn, we = -w * math.cos(frm) - vn, -w * math.sin(frm) - ve     # apparent, towards
         rel = math.degrees(math.atan2(-we, -wn)) - math.degrees(psi)  # from, off the bow
         heading = self.value(row, "heading_deg")
-        out = [s.gga("GP", self.epoch, t, lat, lon),
-               s.rmc("GP", self.epoch, t, lat, lon, math.hypot(vn, ve),
+        out = [s.gga(TALK["GGA"], self.epoch, t, lat, lon),
+               s.rmc(TALK["RMC"], self.epoch, t, lat, lon, math.hypot(vn, ve),
                      math.degrees(math.atan2(ve, vn))),
-               s.gll("GP", self.epoch, t, lat, lon), s.vhw("VW", heading, surge_water),
-               s.mwv("WI", rel, math.hypot(wn, we))]
+               s.gll(TALK["GLL"], self.epoch, t, lat, lon), s.vhw(TALK["VHW"], heading, surge_water),
+               s.mwv(TALK["MWV"], rel, math.hypot(wn, we))]
         for i, thr in enumerate(self.spec.layout.thrusters, start=1):
             T = abs(self.value(row, f"thr{i}_thrust_N"))
             pct = 100.0 * math.sqrt(T / thr.thrust_max) if math.isfinite(thr.thrust_max) else None
-            out.append(s.trd("II", i, pct, self.value(row, f"thr{i}_azimuth_deg")))
+            out.append(s.trd(TALK["TRD"], i, pct, self.value(row, f"thr{i}_azimuth_deg")))
         return out

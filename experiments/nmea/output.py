@@ -7,6 +7,10 @@ that the ICMP "port unreachable" of a closed port comes back as an error on a la
 send (an unconnected socket never hears it: a closed port was reported as 0 failed). A
 full send buffer, an unreachable host or a closed port is counted (``dropped``,
 ``errors``) and reported at the end, never raised into the trial.
+
+A target's query chooses the talkers it is sent (``talkers.py``):
+``udp://HOST:PORT?talkers=devices`` or ``udp://HOST:PORT?HDT=HE``; without one, the
+``integrated`` profile, which gpsd and bridge software both accept.
 """
 
 from __future__ import annotations
@@ -14,7 +18,9 @@ from __future__ import annotations
 import errno
 import socket
 from dataclasses import dataclass, field
-from urllib.parse import urlsplit
+from urllib.parse import parse_qsl, urlencode, urlsplit
+
+from .talkers import PROFILES, retalk, talker_map
 
 __all__ = ["NmeaTarget", "parse_target", "UdpSender"]
 
@@ -23,26 +29,54 @@ __all__ = ["NmeaTarget", "parse_target", "UdpSender"]
 class NmeaTarget:
     host: str
     port: int
+    options: tuple[tuple[str, str], ...] = ()
+    """The target's query as given (``talkers=...``, ``HDT=HE``), in order."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "_talkers", talker_map(dict(self.options)))
 
     @property
     def broadcast(self) -> bool:
         return self.host == "<broadcast>" or self.host.endswith(".255")
 
+    @property
+    def talkers(self) -> dict[str, str]:
+        """Formatter -> talker for this target."""
+        return dict(self._talkers)
+
+    def as_sent_to(self, text: str) -> str:
+        """``text`` (built with the default profile's talker) with this target's talker."""
+        talker = self._talkers.get(text[3:6])
+        return retalk(text, talker) if talker else text
+
     def __str__(self) -> str:
-        return f"udp://{self.host}:{self.port}"
+        query = f"?{urlencode(self.options)}" if self.options else ""
+        return f"udp://{self.host}:{self.port}{query}"
 
 
 def parse_target(text: str) -> NmeaTarget:
-    """``udp://HOST:PORT`` to a target; anything else is refused with the rule."""
+    """``udp://HOST:PORT[?talkers=PROFILE&FORMATTER=TT...]`` to a target; anything else is
+    refused with the rule."""
     parts = urlsplit(text.strip())
     try:
         port = parts.port
     except ValueError:
         port = None
     if parts.scheme != "udp" or not parts.hostname or port is None or not 0 < port < 65536 \
-            or parts.path not in ("", "/"):
+            or parts.path not in ("", "/") or parts.fragment:
         raise ValueError(f"NMEA target must be udp://HOST:PORT (port 1-65535), got {text!r}")
-    return NmeaTarget(parts.hostname, port)
+    try:
+        options = tuple(parse_qsl(parts.query, keep_blank_values=True, strict_parsing=True))
+    except ValueError:
+        options = None
+    if options is None or len({k for k, _ in options}) != len(options):
+        raise ValueError(f"NMEA target {text!r}: the part after ? must be KEY=VALUE pairs "
+                         f"joined by &, each key once (talkers={'|'.join(PROFILES)}, or a "
+                         f"sentence such as HDT=HE)")
+    try:
+        return NmeaTarget(parts.hostname, port, options)
+    except ValueError as exc:
+        raise ValueError(f"NMEA target {text!r}: {exc}") from None
 
 
 @dataclass
@@ -77,11 +111,12 @@ class UdpSender:
             self._socks.append((s, t, addr))
 
     def send(self, text: str) -> None:
-        data = text.encode("ascii")
+        """Send ``text`` to every target, each with its own talker for the sentence."""
         for s, t, addr in self._socks:
             if addr is None:
                 self.errors += 1
                 continue
+            data = t.as_sent_to(text).encode("ascii")
             try:
                 if t.broadcast:
                     s.sendto(data, addr)
