@@ -655,3 +655,30 @@ def test_readouts_use_port_and_starboard_and_trial_lengths_read_naturally():
     assert [_duration_words(s) for s in (40.0, 45.0, 60.0, 120.0, 600.0)] == [
         "about 40 seconds", "about 40 seconds", "about 60 seconds", "about 2 minutes",
         "about 10 minutes"]
+
+
+# ------------------------------------------------------------------- the window
+def test_the_window_fits_the_work_area_with_its_frame(tmp_path, capsys):
+    """At 1280x800 under a window manager a 1280x800 window lost its bottom 40 px (the
+    status line) to the title bar. The station asks SDL for the work area and the frame
+    (here a 40-px title bar and 2-px sides, injected) and opens a window that fits, its
+    status line inside the screen; the note says why."""
+    from shiphandling.ui.window import fitted
+
+    screen_h, frame = 800, (40, 2, 0, 2)          # top, left, bottom, right
+    probe = lambda display: ((0, 0, 1280, screen_h), frame)  # noqa: E731
+    st = make(tmp_path, {}, window_probe=probe)
+    st.screen = pygame.display.get_surface()
+    assert st.screen.get_size() == (800, 600)     # 800x600 fits: left as asked
+    pygame.display.quit()
+    st = Station(st.study, tmp_path / "study2", participant="P001", size=(1280, 800),
+                 clock=FrameClock(), script=at({}), fps=None, window_probe=probe)
+    w, h = pygame.display.get_surface().get_size()
+    assert (w, h) == (1276, 760)
+    assert frame[0] + h + frame[2] <= screen_h    # the whole window, frame included, shows
+    status = layout((w, h))["status"]
+    assert status.bottom <= h and status.top >= 0.9 * h
+    assert "1276x760 instead of 1280x800" in capsys.readouterr().err
+    assert fitted((1280, 800), (0, 0, 1920, 1080), frame) is None
+    fit = fitted((1280, 800), (0, 30, 1280, 770), (0, 0, 0, 0))      # a 30-px top panel
+    assert fit.size == (1280, 770) and fit.position == (0, 30)

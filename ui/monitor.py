@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import textwrap
 import time
 from pathlib import Path
@@ -24,6 +25,7 @@ from shiphandling.experiments.follow import Followed, StudyFollower
 from shiphandling.experiments.notes import MAX_NOTE_CHARS, add_note
 
 from .drawing.instruments import COLORS, text
+from .window import open_window
 
 __all__ = ["Monitor", "run_monitor", "render_png", "WINDOW_S"]
 
@@ -261,18 +263,11 @@ class Monitor:
 def run_monitor(study_dir: Path, size=(1280, 800), display: int = 0, fullscreen: bool = False,
                 fps: float = 30.0) -> None:
     """Open the monitor window and run it until Esc Esc or the window is closed."""
-    pygame.display.init()
+    screen, note = open_window(size, fullscreen, display,
+                               f"Experimenter monitor - {Path(study_dir).name}")
+    if note:
+        print(note, file=sys.stderr)
     pygame.font.init()
-    n = pygame.display.get_num_displays()
-    if not 0 <= display < n:
-        pygame.display.quit()
-        raise ValueError(f"--display {display}: this machine has {n} display(s), numbered 0 to "
-                         f"{n - 1}")
-    flags = pygame.RESIZABLE | (pygame.FULLSCREEN if fullscreen else 0)
-    if fullscreen:
-        size = pygame.display.get_desktop_sizes()[display]
-    screen = pygame.display.set_mode(size, flags, display=display)
-    pygame.display.set_caption(f"Experimenter monitor - {Path(study_dir).name}")
     pygame.key.set_repeat(400, 40)
     mon = Monitor(study_dir, screen)
     clock = pygame.time.Clock()

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 import zlib
 from concurrent.futures import wait
@@ -67,6 +68,7 @@ from .screens.course import layout
 from .screens.questionnaire import FormFlow, QuestionnaireFlow
 from .sound import Sounds
 from .widgets import font_sizes
+from .window import DisplayError, check_display, open_window
 
 __all__ = ["Station", "State", "KEYS", "layout", "run_session", "DisplayError", "check_display",
            "INPUT_GUARD_S"]
@@ -74,23 +76,6 @@ __all__ = ["Station", "State", "KEYS", "layout", "run_session", "DisplayError", 
 COUNTDOWN_S = 3.0
 INPUT_GUARD_S = 1.0
 """Keys pressed this soon after a between-trial screen appears are ignored."""
-
-
-class DisplayError(ValueError):
-    """The display the station was asked for cannot be opened."""
-
-
-def check_display() -> None:
-    """DisplayError when SDL fell back to a driver without a visible window (a stale
-    DISPLAY with no X server behind it gives the offscreen driver) unless that driver
-    was asked for (SDL_VIDEODRIVER=dummy in tests and screenshots)."""
-    driver = pygame.display.get_driver()
-    if driver in ("offscreen", "dummy") and os.environ.get("SDL_VIDEODRIVER", "") != driver:
-        where = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or "(none)"
-        pygame.display.quit()
-        raise DisplayError(f"cannot open the display {where!r}: SDL fell back to its "
-                           f"{driver!r} driver, so no window would be visible; is the X "
-                           "server running, and is DISPLAY right?")
 
 
 class State(Enum):
@@ -175,7 +160,7 @@ class Station:
                  clock=time.monotonic, script=None, fps: float | None = 60.0,
                  calibration_path: Path | None = None, dp_axes=None,
                  rerun_changed: bool = False, display: int = 0, nmea=None,
-                 focus_probe=None):
+                 focus_probe=None, window_probe=None):
         self.study = study
         self._focus_events = True            # what WINDOWFOCUSLOST/GAINED last said
         self._focus_probe = focus_probe or _keyboard_focus
@@ -190,22 +175,16 @@ class Station:
         self.device_index = device
         self.calibration_path = calibration_path
         self.dp_axes = tuple(dp_axes) if dp_axes is not None else None
-        flags = pygame.RESIZABLE | (pygame.FULLSCREEN if fullscreen else 0)
-        pygame.display.init()
-        check_display()
+        self.screen, self.window_note = open_window(size, fullscreen, display,
+                                                    f"Helm station - {study.name}",
+                                                    **({"probe": window_probe}
+                                                       if window_probe else {}))
+        if self.window_note:
+            print(self.window_note, file=sys.stderr)
         pygame.font.init()
         pygame.joystick.init()
-        n_displays = pygame.display.get_num_displays()
-        if not (isinstance(display, int) and 0 <= display < n_displays):
-            pygame.display.quit()
-            raise DisplayError(f"--display {display!r}: this machine has {n_displays} display(s), "
-                               f"numbered 0 to {n_displays - 1}")
-        if fullscreen:
-            size = pygame.display.get_desktop_sizes()[display]
-        self.screen = pygame.display.set_mode(size, flags, display=display)
         self.nmea = nmea if nmea is not None else self.settings.nmea_settings()
         self._feed = None
-        pygame.display.set_caption(f"Helm station - {study.name}")
         self.sounds = Sounds(self.settings)
         self.state = State.PARTICIPANT
         self._entered = -math.inf
