@@ -682,3 +682,61 @@ def test_the_window_fits_the_work_area_with_its_frame(tmp_path, capsys):
     assert fitted((1280, 800), (0, 0, 1920, 1080), frame) is None
     fit = fitted((1280, 800), (0, 30, 1280, 770), (0, 0, 0, 0))      # a 30-px top panel
     assert fit.size == (1280, 770) and fit.position == (0, 30)
+
+
+def test_the_course_change_cue_is_a_large_solid_alert_clear_of_the_instruments(monkeypatch):
+    """The course-change banner was minimum-size orange text on a shade over the sky:
+    easy to miss without sound. Now a solid alert panel (the same pixels over any
+    background), its text at least 1.8 times the smallest text, and clear of the compass,
+    rudder and heading-error instruments a volunteer needs when the course changes."""
+    import shiphandling.ui.drawing.instruments as ins
+
+    surface = pygame.Surface((1024, 768))
+    set_min_text_for(surface)
+    rects = layout(surface.get_size())
+    panel = ins.cue_panel(rects["view"]).inflate(-24, -24)
+    grabs = []
+    rng = np.random.default_rng(2)
+    for _ in range(2):
+        pygame.surfarray.blit_array(surface, rng.integers(0, 255, (1024, 768, 3)))
+        ins.draw_banner(surface, rects["view"], "NEW COURSE 030.0° IN 4 s")
+        grabs.append(pygame.surfarray.array3d(surface.subsurface(panel)).copy())
+    assert np.array_equal(grabs[0], grabs[1])
+    seen = drawn_texts(monkeypatch)
+    ins._render.cache_clear()
+    ins.draw_banner(surface, rects["view"], "NEW COURSE 030.0° IN 4 s")
+    assert seen and seen[0][1] >= 1.8 * ins.min_text()
+    for name in ("compass", "rudder", "heading_error", "rot", "wheel"):
+        assert not ins.cue_panel(rects["view"]).colliderect(rects[name]), name
+
+
+def set_min_text_for(surface):
+    from shiphandling.ui.drawing.instruments import set_min_text
+
+    set_min_text(round(0.025 * surface.get_height()))
+
+
+def test_the_rate_of_turn_scale_ends_say_port_and_starboard(monkeypatch):
+    import shiphandling.ui.drawing.instruments as ins
+
+    seen = drawn_texts(monkeypatch)
+    ins._render.cache_clear()
+    surface = pygame.Surface((1024, 768))
+    ins.draw_rot_indicator(surface, pygame.Rect(700, 500, 300, 180), 12.0, 60.0)
+    words = [m for m, _ in seen]
+    assert "P 60" in words and "60 S" in words and "30" in words
+
+
+def test_with_no_audio_device_the_screen_says_the_sound_is_off(tmp_path, monkeypatch):
+    """No audio device: the errors went to stderr and nothing on screen said the
+    sound was off (the course-change and end cues are then silent)."""
+    seen = drawn_texts(monkeypatch)
+    st = make(tmp_path, {**START})
+    st.sounds.available, st.sounds.note = False, "no audio device (test): the station runs silently"
+    st.run(max_frames=T0 + 30)
+    assert any("SOUND OFF" in m for m, _ in seen)
+    seen.clear()
+    (tmp_path / "b").mkdir()
+    st2 = make(tmp_path / "b", {**START})
+    st2.run(max_frames=T0 + 30)
+    assert not any("SOUND OFF" in m for m, _ in seen)

@@ -60,7 +60,7 @@ from shiphandling.experiments.participants import read_participant, save_partici
 from shiphandling.specs.identity import normalize_participant
 
 from .clock import FixedStepClock
-from .drawing.instruments import COLORS, set_min_text, text
+from .drawing.instruments import COLORS, draw_alert_panel, set_min_text, text
 from .input.devices import open_joystick
 from .io_thread import IOThread
 from .screens import screen_for
@@ -673,12 +673,8 @@ class Station:
             if self.state == State.PAUSED and self._pause_start and \
                     self._pause_start[2] == "focus_lost":
                 title = "PAUSED: the window lost focus"
-            panel = alert_panel(w, h)             # solid: no dial shows through the text
-            pygame.draw.rect(s, COLORS["panel"], panel, border_radius=10)
-            pygame.draw.rect(s, COLORS["alert"], panel, 3, border_radius=10)
-            text(s, title, (w / 2, panel.top + panel.height * 0.33), big, COLORS["alert"],
-                 bold=True)
-            text(s, self.message or line, (w / 2, panel.top + panel.height * 0.72), mid)
+            # solid: no dial shows through the text
+            draw_alert_panel(s, alert_panel(w, h), title, self.message or line, big, mid)
 
     def _draw_participant(self, s, w, h, big, mid, small) -> None:
         text(s, "Participant ID", (w / 2, h * 0.3), big, bold=True)

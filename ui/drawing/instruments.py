@@ -280,8 +280,11 @@ def draw_rot_indicator(surface, rect: pygame.Rect, rate_degpm: float, range_degp
         for k in range(-2, 3):
             xx = inner.centerx + inner.w / 2 * k / 2
             pygame.draw.line(layer, COLORS["white"], (xx, inner.bottom), (xx, inner.bottom + 6), 2)
-            text(layer, f"{abs(k) * range_degpm / 2:.0f}", (xx, inner.bottom + 6), fs,
-                 COLORS["dim"], anchor="midtop")
+            value = f"{abs(k) * range_degpm / 2:.0f}"
+            label, colour = {-2: (f"P {value}", COLORS["port"]),
+                             2: (f"{value} S", COLORS["stbd"])}.get(k, (value, COLORS["dim"]))
+            text(layer, label, (xx, inner.bottom + 6), fs, colour,
+                 anchor={-2: "topleft", 2: "topright"}.get(k, "midtop"))
 
     static_layer(surface, "rot", rect, paint, range_degpm)
     inner = frame(rect)
@@ -382,14 +385,34 @@ def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: f
                      (rect.centerx, horizon - rect.h * 0.04), 2)
 
 
+def draw_alert_panel(surface, panel: pygame.Rect, title: str, line: str, title_size: float,
+                     line_size: float) -> None:
+    """An alert in a solid panel with an alert-coloured frame (the OpenBridge convention
+    for alerts): nothing underneath shows through the text. ``line`` may be empty."""
+    pygame.draw.rect(surface, COLORS["panel"], panel, border_radius=10)
+    pygame.draw.rect(surface, COLORS["alert"], panel, 3, border_radius=10)
+    if line:
+        text(surface, title, (panel.centerx, panel.top + panel.height * 0.33), title_size,
+             COLORS["alert"], bold=True)
+        text(surface, line, (panel.centerx, panel.top + panel.height * 0.72), line_size)
+    else:
+        text(surface, title, panel.center, title_size, COLORS["alert"], bold=True)
+
+
+def cue_panel(view: pygame.Rect) -> pygame.Rect:
+    """Where a cue over the forward view goes: a solid panel across the sky, under the
+    bearing strip, so that it never covers the compass or the rudder indicator."""
+    panel = pygame.Rect(0, 0, int(view.w * 0.62), int(max(min_text() * 2.6, view.h * 0.26)))
+    panel.midtop = (view.centerx, int(view.top + view.h * 0.17))
+    return panel
+
+
 def draw_banner(surface, rect: pygame.Rect, msg: str, color=None) -> None:
-    """A cue across the top of ``rect`` (under the bearing strip): dark band, bold text."""
-    size = max(min_text() * 1.3, rect.h * 0.09)
-    band = pygame.Rect(rect.left, rect.top + rect.h * 0.13, rect.w, size * 1.5)
-    shade = pygame.Surface(band.size, pygame.SRCALPHA)
-    shade.fill((0, 0, 0, 170))
-    surface.blit(shade, band.topleft)
-    text(surface, msg, band.center, size, color or COLORS["alert"], bold=True)
+    """A cue (a course change) across the forward view ``rect``: a solid alert panel
+    with large bold text, at least 1.8 times the smallest text (it was minimum-size text
+    on a shade over the sky, easy to miss without sound)."""
+    panel = cue_panel(rect)
+    draw_alert_panel(surface, panel, msg, "", max(min_text() * 1.8, panel.h * 0.5), 0)
 
 
 def draw_status(surface, rect: pygame.Rect, left: str, right: str, alert: str = "") -> None:

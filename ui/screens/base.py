@@ -57,6 +57,10 @@ class TrialScreen:
         mins, secs = divmod(int(time_left_s), 60)
         right = f"{device_word}: {DEVICE_NAMES.get(self.helm.device, self.helm.device)}   " \
                 f"time left {mins}:{secs:02d}"
+        sounds = getattr(self.station, "sounds", None)
+        if sounds is not None and not sounds.available and sounds.note and \
+                sounds.note.startswith("no audio device"):
+            label = f"{label}   SOUND OFF: no audio device"
         draw_status(surface, rect, label, right, "PAUSED" if paused else "")
 
     def draw_device_note(self, surface, rect, t: float, top: bool = False) -> None:
