@@ -16,7 +16,7 @@ from shiphandling.specs.identity import folder_part, normalize_participant
 from .trial_log import utc_now, write_json_atomic
 
 __all__ = ["FORM_CHOICES", "participant_file", "save_participant", "read_participant",
-           "PARTICIPANT_FILE", "SKIPPED"]
+           "previous_station_scores", "PARTICIPANT_FILE", "SKIPPED"]
 
 PARTICIPANT_FILE = "participant.json"
 SKIPPED = "skipped"
@@ -68,3 +68,24 @@ def save_participant(study_dir: Path, participant: str, answers: dict) -> Path:
         record["history"] = history
     write_json_atomic(path, record)
     return path
+
+
+def previous_station_scores(folders) -> dict[str, dict]:
+    """The score the station last showed a participant, per kind of trial, from the
+    sidecars of their complete trials (``station_score``), so that the feedback's
+    "your previous trial" survives a restart of the station. ``folders`` are the
+    participant's trial folders in session order; missing or unreadable ones are
+    passed over (they are the trials still to run)."""
+    from .trial_log import read_sidecar
+
+    latest: dict[str, dict] = {}
+    for folder in folders:
+        try:
+            meta = read_sidecar(Path(folder))
+        except (OSError, ValueError):
+            continue
+        score = meta.get("station_score") if meta.get("status") == "complete" else None
+        if isinstance(score, dict) and isinstance(score.get("value"), (int, float)):
+            spec = meta.get("spec") if isinstance(meta.get("spec"), dict) else {}
+            latest[str(spec.get("kind", "course"))] = score
+    return latest

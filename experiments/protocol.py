@@ -8,7 +8,9 @@ Schema (see ``experiments/data/default_protocol.toml`` for a commented example):
                  autopilot, and its parameters in SI (Kp, TD, TL, TI, tau, TN,
                  remnant_rms_deg, remnant_omega); an autopilot may add
                  weather_adjust = deadband | backlash | dualgain, wa_width_deg, wa_low_gain
-    [[block]]    name, practice (bool), order = fixed | random | latin, rest_s
+    [[block]]    name, practice (bool), order = fixed | random | latin, rest_s,
+                 questionnaires (list; default: [station]'s for a main block, none
+                 for a practice block)
     [station]    the volunteer's station: instrument scale, sounds, questionnaires,
                  participant form (experiments.station_settings)
     [virtual_dp] the automatic DP controller for headless DP trials: omega_n
@@ -63,7 +65,7 @@ from shiphandling.specs.identity import (
 
 from . import kinds
 from .checks import ProtocolError, boolean, check_timing, number, require_name, unknown_keys
-from .station_settings import StationSettings, parse_station
+from .station_settings import QUESTIONNAIRES, StationSettings, names_from, parse_station
 
 __all__ = ["ProtocolError", "Study", "load_protocol", "DEFAULT_PROTOCOL", "participant_number",
            "williams_row"]
@@ -77,7 +79,7 @@ def DEFAULT_PROTOCOL() -> Path:  # noqa: N802 - a path, resolved lazily
 STUDY_KEYS = {"name", "description", "instructions", "dt", "order_seed"}
 VALIDATION_PARTICIPANT = "protocol-check"
 """The participant id a protocol is checked with when loaded (every spec is built)."""
-BLOCK_KEYS = {"name", "practice", "order", "rest_s", "trial"}
+BLOCK_KEYS = {"name", "practice", "order", "rest_s", "trial", "questionnaires"}
 
 
 def participant_number(participant: str) -> int:
@@ -105,6 +107,9 @@ class Block:
     order: str
     rest_s: float
     trials: tuple[dict, ...]
+    questionnaires: tuple[str, ...] | None = None
+    """Asked after each of the block's trials; None: ``[station] questionnaires`` for a
+    main block, none for a practice block."""
 
 
 @dataclass(frozen=True)
@@ -121,6 +126,14 @@ class Study:
     virtual: dict
     blocks: tuple[Block, ...]
     station: StationSettings = StationSettings()
+
+    def questionnaires_for(self, spec) -> tuple[str, ...]:
+        """The questionnaires asked after trial ``spec``: its block's ``questionnaires``
+        if given, else the station's for a main block and none for a practice block."""
+        block = next((b for b in self.blocks if b.name == spec.block), None)
+        if block is not None and block.questionnaires is not None:
+            return block.questionnaires
+        return () if spec.practice else self.station.questionnaires
 
     def trials_for(self, participant: str) -> list:
         """The participant's ordered session: practice and main blocks, as typed specs
@@ -203,7 +216,10 @@ def load_protocol(path: Path | str) -> Study:
         names = [t["name"] for t in checked]
         if len(set(names)) != len(names):
             raise ProtocolError(f"{bwhere}: trial names repeat: {names}")
-        parsed.append(Block(b["name"], practice, order, float(rest), tuple(checked)))
+        asked = None
+        if "questionnaires" in b:
+            asked = names_from(bwhere, "questionnaires", b["questionnaires"], QUESTIONNAIRES)
+        parsed.append(Block(b["name"], practice, order, float(rest), tuple(checked), asked))
     out = Study(path, study["name"], str(study.get("description", "")),
                 str(study.get("instructions", "")), float(dt), int(order_seed), virtual,
                 tuple(parsed), station)

@@ -10,8 +10,10 @@ Keys (all optional):
   station announces it;
 - ``sound`` (true) and ``sound_countdown``, ``sound_start_end``, ``sound_course_change``
   (true), ``sound_gear_hum`` (false): the synthesised cues (ui.sound);
-- ``questionnaires`` (``[]``): after every trial, any of ``"tlx"`` (NASA-TLX, six 0-100
-  scales) and ``"handling"`` (a Cooper-Harper-style handling-qualities rating, 1-10);
+- ``questionnaires`` (``[]``): after every trial of a main block, any of ``"tlx"``
+  (NASA-TLX, six 0-100 scales) and ``"handling"`` (a Cooper-Harper-style
+  handling-qualities rating, 1-10); practice blocks ask none, and a ``[[block]]`` can
+  set its own ``questionnaires`` list (``[]`` for none) over this default;
   ``tlx_pairwise`` (false) adds the 15 pairwise comparisons for weighted TLX;
 - ``participant_form`` (``[]``): asked once per participant before the instructions,
   any of ``"age_band"``, ``"sea_experience"``, ``"handedness"``, ``"note"``; every item may
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 
 from .checks import ProtocolError, boolean, number, unknown_keys
 
-__all__ = ["StationSettings", "parse_station", "QUESTIONNAIRES", "FORM_ITEMS"]
+__all__ = ["StationSettings", "parse_station", "names_from", "QUESTIONNAIRES", "FORM_ITEMS"]
 
 QUESTIONNAIRES = ("tlx", "handling")
 FORM_ITEMS = ("age_band", "sea_experience", "handedness", "note")
@@ -64,7 +66,7 @@ class StationSettings:
         return self.sound and getattr(self, f"sound_{cue}")
 
 
-def _names(where: str, key: str, value, allowed) -> tuple[str, ...]:
+def names_from(where: str, key: str, value, allowed) -> tuple[str, ...]:
     if not isinstance(value, list) or not all(v in allowed for v in value) \
             or len(set(value)) != len(value):
         raise ProtocolError(f"{where}: {key} must be a list of distinct names from "
@@ -92,10 +94,10 @@ def parse_station(table: dict | None, where: str) -> StationSettings:
         if k in t:
             out[k] = boolean(where, k, t[k])
     if "questionnaires" in t:
-        out["questionnaires"] = _names(where, "questionnaires", t["questionnaires"],
+        out["questionnaires"] = names_from(where, "questionnaires", t["questionnaires"],
                                        QUESTIONNAIRES)
     if "participant_form" in t:
-        out["participant_form"] = _names(where, "participant_form", t["participant_form"],
+        out["participant_form"] = names_from(where, "participant_form", t["participant_form"],
                                          FORM_ITEMS)
     if "nmea" in t:
         from .nmea.output import parse_target

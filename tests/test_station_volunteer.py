@@ -740,3 +740,85 @@ def test_with_no_audio_device_the_screen_says_the_sound_is_off(tmp_path, monkeyp
     st2 = make(tmp_path / "b", {**START})
     st2.run(max_frames=T0 + 30)
     assert not any("SOUND OFF" in m for m, _ in seen)
+
+
+PRACTICE_THEN_MAIN = '''[study]
+name = "t"
+order_seed = 1
+[station]
+questionnaires = ["tlx", "handling"]
+{station_extra}
+[[block]]
+name = "practice"
+practice = true
+{practice_extra}
+[[block.trial]]
+name = "warm-up"
+ship = "A10-10"
+duration_s = 5.0
+run_in_s = 2.0
+device = "keyboard"
+[[block]]
+name = "main"
+{main_extra}
+[[block.trial]]
+name = "one"
+ship = "A10-10"
+duration_s = 5.0
+run_in_s = 2.0
+device = "keyboard"
+'''
+
+
+def _study(tmp_path, practice_extra="", main_extra="", station_extra=""):
+    path = tmp_path / "p.toml"
+    path.write_text(PRACTICE_THEN_MAIN.format(practice_extra=practice_extra,
+                                              main_extra=main_extra,
+                                              station_extra=station_extra))
+    return load_protocol(path)
+
+
+def test_questionnaires_are_per_block_and_practice_asks_none(tmp_path):
+    """Practice trials got the full TLX, its 15 pairs and the handling rating (the
+    questionnaires were study-wide only)."""
+    study = _study(tmp_path)
+    practice, main = study.trials_for("P001")
+    assert study.questionnaires_for(practice) == ()
+    assert study.questionnaires_for(main) == ("tlx", "handling")
+    study = _study(tmp_path, practice_extra='questionnaires = ["handling"]',
+                   main_extra="questionnaires = []")
+    practice, main = study.trials_for("P001")
+    assert study.questionnaires_for(practice) == ("handling",)
+    assert study.questionnaires_for(main) == ()
+    from shiphandling.experiments.protocol import ProtocolError
+    with pytest.raises(ProtocolError, match=r"block\[2\] 'main': questionnaires must be"):
+        _study(tmp_path, main_extra='questionnaires = ["nasa"]')
+
+
+def test_the_station_asks_nothing_after_a_practice_trial(tmp_path):
+    study = _study(tmp_path)
+    st = Station(study, tmp_path / "study", participant="P001", size=(800, 600),
+                 clock=FrameClock(), script=at({**START}), fps=None)
+    states = record_states(st)
+    st.run(max_frames=T0 + 5 * 60 + 200)
+    after = [s for f, s in sorted(states.items()) if f > T0 + 5 * 60]
+    assert State.QUESTIONNAIRE not in after and State.RUNNING not in after[:1]
+    assert "questionnaires" not in log_of(tmp_path, "01-practice-warm-up").meta
+
+
+def test_the_previous_trial_s_score_has_its_unit_and_survives_a_restart(tmp_path, monkeypatch):
+    """The feedback's "(your previous trial: 1.50)" had no unit, and a restart of the
+    station (to rerun a trial, or the next day) lost it."""
+    one = ONE.format(d=5.0, device="keyboard", feedback="true", extra="")
+    first = make(tmp_path, {**START}, trials=one)
+    first.run(max_frames=T0 + 5 * 60 + 150)
+    shown = first.results[0]["rms_heading_deg"]
+    assert np.isfinite(shown)
+    assert log_of(tmp_path).meta["station_score"] == {"name": "rms_heading_deg", "value": shown}
+    two = one + '[[block.trial]]\nname = "two"\nship = "A10-10"\nsea = "heavy"\n' \
+                'duration_s = 5.0\nrun_in_s = 2.0\ndevice = "keyboard"\nfeedback = true\n'
+    seen = drawn_texts(monkeypatch)
+    second = make(tmp_path, {**START}, trials=two)
+    second.run(max_frames=T0 + 5 * 60 + 150)
+    assert [r["trial"] for r in second.results] == ["two"]
+    assert f"(your previous trial: {shown:.2f}°)" in [m for m, _ in seen]

@@ -46,7 +46,9 @@ def key(k, unicode=""):
 def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
     out_dir = Path(out_dir)
     study = replace(study, station=replace(study.station, questionnaires=QUESTIONNAIRES,
-                                           tlx_pairwise=True, participant_form=FORM_ITEMS))
+                                           tlx_pairwise=True, participant_form=FORM_ITEMS),
+                    blocks=tuple(replace(b, questionnaires=QUESTIONNAIRES)
+                                 for b in study.blocks))
     saved = []
     for w, h in sizes:
         clock = FakeClock()

@@ -56,7 +56,11 @@ import pygame
 from shiphandling.experiments import kinds
 from shiphandling.experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
 from shiphandling.experiments.nmea import attach as attach_nmea
-from shiphandling.experiments.participants import read_participant, save_participant
+from shiphandling.experiments.participants import (
+    previous_station_scores,
+    read_participant,
+    save_participant,
+)
 from shiphandling.specs.identity import normalize_participant
 
 from .clock import FixedStepClock
@@ -252,6 +256,9 @@ class Station:
         pid = normalize_participant(pid)          # one person, however the id was typed
         self.participant = pid
         self.specs = self.study.trials_for(pid)
+        self.previous_feedback = {kind: score["value"] for kind, score in
+                                  previous_station_scores(map(self.life.folder,
+                                                              self.specs)).items()}
         stored = read_participant(self.out_dir, pid) if self.settings.participant_form else None
         self._form_on_file = None if stored is None else str(stored.get("saved_utc", ""))[:10]
         if self.settings.participant_form and stored is None:
@@ -376,9 +383,12 @@ class Station:
             self._end_pause()
         pause_total = sum(p["duration_s"] for p in self._pauses)
         spec, session, claim = self.spec, self.session, self.claim
-        future = self.io.submit(self.life.finish, claim, session, status, realtime=stats,
-                                pauses=list(self._pauses), pause_total_s=pause_total)
         rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else float("nan")
+        shown = {"name": kinds.kind_of(spec).score_name,
+                 "value": rms if math.isfinite(rms) else None}
+        future = self.io.submit(self.life.finish, claim, session, status, realtime=stats,
+                                pauses=list(self._pauses), pause_total_s=pause_total,
+                                station_score=shown)
         self.last_feedback = rms
         self.results.append({"trial": spec.trial, "kind": spec.kind, "status": status,
                              kinds.kind_of(spec).score_name: rms,
@@ -395,10 +405,10 @@ class Station:
         self._finished = (spec, session.folder, future, status)
         self._last_finished = spec if status == "complete" else None
         self.index += 1
-        if status == "complete" and self.settings.questionnaires:
+        asked = self.study.questionnaires_for(spec)
+        if status == "complete" and asked:
             subject = "vessel" if spec.kind != "course" else "ship"
-            self.flow = QuestionnaireFlow(self.settings.questionnaires,
-                                          self.settings.tlx_pairwise, subject)
+            self.flow = QuestionnaireFlow(asked, self.settings.tlx_pairwise, subject)
             self._go(State.QUESTIONNAIRE)
         else:
             self._after_questions()
@@ -737,7 +747,9 @@ class Station:
         text(s, label, (w / 2, h * 0.45), mid, COLORS["lubber"])
         prev = self.previous_feedback.get(self._finished[0].kind)
         if prev is not None and math.isfinite(prev):
-            text(s, f"(your previous trial: {prev:.2f})", (w / 2, h * 0.53), small, COLORS["dim"])
+            shown = (self.view.score_format if self.view else "{:.2f}").format(prev)
+            text(s, f"(your previous trial: {shown})",
+                 (w / 2, h * 0.53), small, COLORS["dim"])
         text(s, "press SPACE to continue", (w / 2, h * 0.75), mid)
 
     def _draw_rest(self, s, w, h, big, mid, small) -> None:

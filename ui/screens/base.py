@@ -18,6 +18,8 @@ class TrialScreen:
 
     interface = "pygame station"
     countdown_hint = ""
+    score_format = "{:.2f}"
+    """A score as the volunteer reads it, with its unit."""
     feedback_label = "{:.2f}"
     result_label = "{:.2f}"
     screenshot_keys: tuple = ()

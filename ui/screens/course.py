@@ -58,6 +58,7 @@ class CourseKeepingScreen(TrialScreen):
     """One course-keeping trial at the station."""
 
     countdown_hint = "keep the ship on the ordered course"
+    score_format = "{:.2f}°"
     feedback_label = "your average heading error: {:.2f}°"
     result_label = "rms heading error {:.2f} deg"
     screenshot_keys = ((pygame.K_RIGHT, 1.2, 8.0), (pygame.K_LEFT, 0.6, 4.0))

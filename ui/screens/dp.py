@@ -37,6 +37,7 @@ class DPScreen(TrialScreen):
     interface = "pygame DP station"
     covers_screen = True
     countdown_hint = "keep the vessel on the target"
+    score_format = "{:.2f} m"
     feedback_label = "your average distance from the target: {:.2f} m"
     result_label = "rms position offset {:.2f} m"
     screenshot_keys = ((pygame.K_w, 0.6, 0.0), (pygame.K_d, 0.4, 0.0), (pygame.K_e, 0.3, 14.0))
