@@ -17,10 +17,10 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(PY) main.py run
 
-# two pytest workers (pytest-xdist), a file's tests on one worker so module fixtures
-# run once: 7-12 min on 2 cores, idle (README, Testing)
+# two pytest workers (pytest-xdist); a file with module fixtures stays on one worker
+# (tests/conftest.py), every other test is dealt out alone (README, Testing)
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadfile
+	$(PY) -m pytest -q -n 2 --dist loadgroup
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[bench]'

@@ -40,6 +40,24 @@ def _script(keys):
     return script
 
 
+class FastUntilRunning:
+    """A clock that advances one frame per call (FrameClock) until ``go_real()``, then
+    follows the wall clock from there: a paced measurement spends no real time on the
+    instructions, ready screen and countdown."""
+
+    def __init__(self, fps: float = 60.0):
+        self.frames, self._real_from = FrameClock(fps), None
+
+    def go_real(self) -> None:
+        self._real_from = (time.monotonic(), self.frames.t)
+
+    def __call__(self) -> float:
+        if self._real_from is None:
+            return self.frames()
+        wall0, t0 = self._real_from
+        return t0 + time.monotonic() - wall0
+
+
 def measure(size=(1920, 1080), blank=False, paced=False, trial_s=60.0, kind="course",
             frames=3000) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
@@ -48,9 +66,9 @@ def measure(size=(1920, 1080), blank=False, paced=False, trial_s=60.0, kind="cou
         (Path(tmp) / "p.toml").write_text(text)
         study = load_protocol(Path(tmp) / "p.toml")
         keys = (pygame.K_a, pygame.K_d) if kind == "dp" else (pygame.K_LEFT, pygame.K_RIGHT)
-        st = Station(study, Path(tmp) / "s", participant="B1", size=size,
-                     clock=time.monotonic if paced else FrameClock(), script=_script(keys),
-                     fps=60.0 if paced else None)
+        clock = FastUntilRunning() if paced else FrameClock()
+        st = Station(study, Path(tmp) / "s", participant="B1", size=size, clock=clock,
+                     script=_script(keys), fps=None)
         if blank:
             st.draw_trial = lambda: None
         stamps, states = [], []
@@ -58,6 +76,9 @@ def measure(size=(1920, 1080), blank=False, paced=False, trial_s=60.0, kind="cou
 
         def script(frame, s):
             inner(frame, s)
+            if paced and s.state == State.RUNNING and s.fps is None:
+                clock.go_real()               # from the trial's first frame: 60 fps, real
+                s.fps = 60.0
             stamps.append(time.perf_counter())
             states.append(s.state)
             if s.state == State.RUNNING and (paced and s.fsclock.wall >= trial_s
@@ -92,8 +113,19 @@ def measure(size=(1920, 1080), blank=False, paced=False, trial_s=60.0, kind="cou
                 "physics_steps": clock.steps if clock else 0}
 
 
-if __name__ == "__main__":      # the child of bench_xvfb: python -m benchmarks.station_frames W H MODE KIND
-    w, h, mode, kind = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
-    res = measure((w, h), blank=mode.startswith("blank"), paced=mode.endswith("paced"),
-                  kind=kind, trial_s=float(sys.argv[5]) if len(sys.argv) > 5 else 30.0)
-    print(json.dumps(res))
+MODES = {"blank": dict(blank=True), "course": dict(kind="course"), "dp": dict(kind="dp")}
+
+
+def measure_all(size, frames: int, paced_s: float) -> dict:
+    """Every measurement of one window size in one process: blank, course and DP, each
+    as fast as frames draw (``frames`` frames) and paced at 60 fps (``paced_s`` s)."""
+    out = {}
+    for name, kw in MODES.items():
+        out[name] = measure(size, frames=frames, trial_s=paced_s, **kw)
+        out[f"{name}-paced"] = measure(size, paced=True, trial_s=paced_s, **kw)
+    return out
+
+
+if __name__ == "__main__":      # the child of bench_xvfb: python -m benchmarks.station_frames W H FRAMES PACED_S
+    w, h, n, paced_s = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
+    print(json.dumps(measure_all((w, h), n, paced_s)))
