@@ -17,10 +17,11 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(PY) main.py run
 
-# two pytest workers (pytest-xdist); a file with module fixtures stays on one worker
-# (tests/conftest.py), every other test is dealt out alone (README, Testing)
+# two pytest workers (pytest-xdist), a file's tests on one worker so module fixtures
+# run once (--dist loadgroup, tests dealt out alone, took 15.5 min against 9.7 on a
+# fresh clone and let pygame state of one file reach another's tests: README, Testing)
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadgroup
+	$(PY) -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[bench]'

@@ -691,8 +691,10 @@ def test_the_course_change_cue_is_a_large_solid_alert_clear_of_the_instruments(m
     rudder and heading-error instruments a volunteer needs when the course changes."""
     import shiphandling.ui.drawing.instruments as ins
 
+    pygame.font.init()
+    monkeypatch.setattr(ins, "_MIN_TEXT", [ins.min_text()])     # restored after the test
     surface = pygame.Surface((1024, 768))
-    set_min_text_for(surface)
+    ins.set_min_text(surface.get_height())
     rects = layout(surface.get_size())
     panel = ins.cue_panel(rects["view"]).inflate(-24, -24)
     grabs = []
@@ -710,17 +712,13 @@ def test_the_course_change_cue_is_a_large_solid_alert_clear_of_the_instruments(m
         assert not ins.cue_panel(rects["view"]).colliderect(rects[name]), name
 
 
-def set_min_text_for(surface):
-    from shiphandling.ui.drawing.instruments import set_min_text
-
-    set_min_text(round(0.025 * surface.get_height()))
-
-
 def test_the_rate_of_turn_scale_ends_say_port_and_starboard(monkeypatch):
     import shiphandling.ui.drawing.instruments as ins
 
+    pygame.font.init()
     seen = drawn_texts(monkeypatch)
     ins._render.cache_clear()
+    ins._LAYERS.clear()                  # the scale is a cached layer: draw it afresh
     surface = pygame.Surface((1024, 768))
     ins.draw_rot_indicator(surface, pygame.Rect(700, 500, 300, 180), 12.0, 60.0)
     words = [m for m, _ in seen]
@@ -733,13 +731,28 @@ def test_with_no_audio_device_the_screen_says_the_sound_is_off(tmp_path, monkeyp
     seen = drawn_texts(monkeypatch)
     st = make(tmp_path, {**START})
     st.sounds.available, st.sounds.note = False, "no audio device (test): the station runs silently"
-    st.run(max_frames=T0 + 30)
+    run_until_running(st, frames=10)
     assert any("SOUND OFF" in m for m, _ in seen)
     seen.clear()
     (tmp_path / "b").mkdir()
     st2 = make(tmp_path / "b", {**START})
-    st2.run(max_frames=T0 + 30)
-    assert not any("SOUND OFF" in m for m, _ in seen)
+    run_until_running(st2, frames=10)
+    assert any("SOUND OFF" in m for m, _ in seen) == (not st2.sounds.available)
+
+
+def run_until_running(st, frames: int, cap: int = T0 + 6000) -> None:
+    """Run the station until its trial has drawn ``frames`` frames (the log is opened on
+    the I/O thread: on a busy machine the trial starts later than frame T0)."""
+    inner, running = st.script, [0]
+
+    def script(frame, s):
+        inner(frame, s)
+        running[0] += s.state == State.RUNNING
+        if running[0] > frames:
+            s.running = False
+    st.script = script
+    st.run(max_frames=cap)
+    assert running[0] > frames, "the trial never started"
 
 
 PRACTICE_THEN_MAIN = '''[study]

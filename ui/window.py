@@ -86,7 +86,10 @@ def _sdl():
 
 
 def _work_area_and_borders(display: int):
-    """((x, y, w, h), (top, left, bottom, right)) from SDL, or None where it cannot say."""
+    """((x, y, w, h), (top, left, bottom, right)) from SDL, or None where it cannot say
+    (the dummy and offscreen drivers have no screen or frame: nothing is asked)."""
+    if pygame.display.get_driver() in ("dummy", "offscreen"):
+        return None
     try:
         from pygame._sdl2.video import Window
 
