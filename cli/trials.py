@@ -174,10 +174,16 @@ def cmd_replay(args) -> int:
 
     nmea = _nmea_settings(args)
     if nmea is not None:
+        from shiphandling.experiments import kinds
         from shiphandling.experiments.nmea import stream_log
         from shiphandling.experiments.trial_log import read_trial
 
-        report = stream_log(read_trial(args.logdir), nmea, args.speed)
+        log = read_trial(args.logdir)
+        spec = kinds.spec_from_meta(log.meta)
+        feed = kinds.nmea_feed(spec, log.frame.columns, nmea)
+        if feed is None:
+            raise ValueError(f"trials of kind {spec.kind!r} send no NMEA")
+        report = stream_log(log.frame, feed, args.speed)
         _print_nmea({"nmea": report})
         if not (args.check or args.out or args.ship or args.allocator):
             return 0

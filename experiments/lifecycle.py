@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from shiphandling.sim.ship import ShipParams, with_recorded_speeds
+from shiphandling.specs.identity import trial_folder
 
 from . import kinds
 from .attempts import attempts_of, next_attempt_folder
@@ -52,11 +53,6 @@ __all__ = ["trial_folder", "is_complete", "TrialLifecycle", "Claim", "run_trial"
 
 class SpecChanged(ValueError):
     """A complete log was made from another spec than the one given (message names both)."""
-
-
-def trial_folder(study_dir: Path, spec) -> Path:
-    """Where ``spec``'s log lives in a study folder."""
-    return Path(study_dir) / spec.key
 
 
 def is_complete(folder: Path) -> bool:
@@ -356,7 +352,7 @@ def run_trial(spec, study_dir: Path, helm=None, rerun_changed: bool = False,
     except BaseException:
         claim.release()
         raise
-    feed = attach(session, nmea)
+    feed = attach(session, kinds.nmea_feed(spec, session.columns, nmea))
     t0 = time.monotonic()
     try:
         while not session.done:

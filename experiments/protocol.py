@@ -45,7 +45,6 @@ participant meets the same disturbance in the same trial.
 
 from __future__ import annotations
 
-import re
 import zlib
 from dataclasses import dataclass
 from importlib import resources
@@ -61,6 +60,7 @@ from shiphandling.specs.identity import (
     SpecError,
     check_participant,
     normalize_participant,
+    participant_number,
 )
 
 from . import kinds
@@ -80,12 +80,6 @@ STUDY_KEYS = {"name", "description", "instructions", "dt", "order_seed"}
 VALIDATION_PARTICIPANT = "protocol-check"
 """The participant id a protocol is checked with when loaded (every spec is built)."""
 BLOCK_KEYS = {"name", "practice", "order", "rest_s", "trial", "questionnaires"}
-
-
-def participant_number(participant: str) -> int:
-    """Integer in the id (P007 -> 7), or CRC32 of the id when it has no digits."""
-    digits = re.findall(r"\d+", participant)
-    return int(digits[-1]) if digits else zlib.crc32(participant.encode())
 
 
 def williams_row(n: int, row: int) -> list[int]:

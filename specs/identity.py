@@ -23,12 +23,14 @@ import json
 import math
 import re
 import unicodedata
+import zlib
+from pathlib import Path
 from urllib.parse import quote
 
 __all__ = ["TrialIdentity", "safe_name", "folder_part", "fingerprint", "SpecError",
            "MAX_DURATION_S", "MAX_STEPS", "MIN_DT", "MAX_DT", "MAX_NAME_CHARS", "MAX_PARTICIPANTS",
            "check_participant", "normalize_participant", "check_path_lengths", "NAME_MAX_BYTES",
-           "trial_key"]
+           "trial_key", "trial_folder", "participant_number"]
 
 MAX_DURATION_S = 6 * 3600.0
 """Longest trial (s): six hours."""
@@ -64,6 +66,18 @@ def trial_key(participant: str, sequence: int, block: str, trial: str) -> str:
     """A trial's key in its study (``TrialSpec.key``): participant folder / trial folder,
     from the identity fields alone (a failed trial's row joins the catalogue by it)."""
     return f"{folder_part(participant)}/{int(sequence):02d}-{folder_part(block)}-{folder_part(trial)}"
+
+
+def trial_folder(study_dir, spec) -> Path:
+    """Where ``spec``'s log lives in a study folder (its key below the folder)."""
+    return Path(study_dir) / spec.key
+
+
+def participant_number(participant: str) -> int:
+    """Integer in the id (P007 -> 7), or CRC32 of the id when it has no digits: what
+    per-participant orders, seeds and virtual helmsmen are drawn by."""
+    digits = re.findall(r"\d+", participant)
+    return int(digits[-1]) if digits else zlib.crc32(participant.encode())
 
 
 def normalize_participant(participant):

@@ -104,3 +104,90 @@ def test_one_definition_of_deg_and_wrap_angle():
                 if isinstance(node, ast.FunctionDef) and node.name == "wrap_angle":
                     found["wrap_angle"].append(str(f.relative_to(ROOT)))
     assert found == {"DEG": ["sim/units.py"], "wrap_angle": ["sim/units.py"]}
+
+
+# --- no import circle (issue 30 item 1) ----------------------------------------------
+
+PACKAGES = ("analysis", "cli", "experiments", "shipdata", "sim", "specs", "ui")
+
+
+def _module_files() -> dict[str, Path]:
+    """Every project module by its installed name (``shiphandling.experiments.lifecycle``)."""
+    out = {"shiphandling.main": ROOT / "main.py"}
+    for pkg in PACKAGES:
+        for f in (ROOT / pkg).rglob("*.py"):
+            parts = list(f.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(["shiphandling", *parts])] = f
+    return out
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the project modules it imports, deferred imports (inside functions)
+    included. ``from pkg import name`` is an edge to the submodule ``pkg.name`` when that
+    is a module, else to ``pkg`` itself (its ``__init__`` defines the name)."""
+    files = _module_files()
+    graph = {}
+    for name, path in files.items():
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        edges = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                edges |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")
+                    base = base[:len(base) - (node.level - 1)]
+                    module = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    module = node.module or ""
+                for a in node.names:
+                    edges.add(f"{module}.{a.name}" if f"{module}.{a.name}" in files else module)
+        graph[name] = {e for e in edges if e in files and e != name}
+    return graph
+
+
+def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            part = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                part.append(w)
+                if w == v:
+                    break
+            if len(part) > 1:
+                out.append(sorted(part))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_circle_anywhere_deferred_imports_included():
+    """Ten modules of experiments/ imported each other in a circle through deferred
+    imports (catalogue -> kinds -> kinds/course/kind -> lifecycle -> catalogue;
+    kinds -> protocol; lifecycle -> nmea -> kinds)."""
+    circles = import_circles(import_graph())
+    assert not circles, "import circles: " + "; ".join(" <-> ".join(c) for c in circles)
+
+
+def test_the_circle_finder_finds_a_circle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert import_circles(graph) == [["a", "b", "c"]]

@@ -364,7 +364,8 @@ class Station:
             self._next_screen()
             return
         self.view.on_open(self.session)
-        self._feed = attach_nmea(self.session, self.nmea)
+        self._feed = attach_nmea(self.session, kinds.nmea_feed(self.spec, self.session.columns,
+                                                             self.nmea))
         self.fsclock = FixedStepClock(self.spec.dt, target_fps=self.fps or 60.0)
         self._sq_err = [0.0, 0]
         self._max_lag = 0.0

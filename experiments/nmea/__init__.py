@@ -1,5 +1,6 @@
 """NMEA 0183 output over UDP (IEC 61162-1): sentences, targets, the per-kind feeds, and
-attaching a feed to a session or streaming a recorded log."""
+attaching a feed to a session or streaming a recorded log. Which feed a trial gets is its
+kind's (``kinds.nmea_feed``), chosen by the caller: nothing here imports the kinds."""
 
 from __future__ import annotations
 
@@ -21,29 +22,17 @@ def settings_from(targets, heading_hz: float = 10.0, position_hz: float = 1.0,
                         float(position_hz), tuple(float(v) for v in origin))
 
 
-def attach(session, settings: NmeaSettings | None):
-    """Send ``session``'s rows as NMEA while it runs; returns the feed (or None)."""
-    if settings is None:
-        return None
-    from shiphandling.experiments import kinds
-
-    feed = kinds.kind_of(session.spec).nmea_feed(session.spec, session.columns, settings)
+def attach(session, feed):
+    """Send ``session``'s rows as NMEA while it runs through ``feed`` (the trial kind's,
+    made by the caller: ``kinds.nmea_feed``; None: no NMEA); returns the feed."""
     if feed is not None:
         session.listeners.append(feed)
     return feed
 
 
-def stream_log(log, settings: NmeaSettings, speed: float = 1.0) -> dict:
-    """Send a recorded trial's rows as NMEA, ``speed`` times real time (0 = as fast as
-    possible); returns the sender's report."""
-    from shiphandling.experiments import kinds
-    from shiphandling.experiments.kinds import spec_from_meta
-
-    spec = spec_from_meta(log.meta)
-    frame = log.frame
-    feed = kinds.kind_of(spec).nmea_feed(spec, tuple(frame.columns), settings)
-    if feed is None:
-        raise ValueError(f"trials of kind {spec.kind!r} send no NMEA")
+def stream_log(frame, feed, speed: float = 1.0) -> dict:
+    """Send a recorded trial's rows (``frame``) through ``feed``, ``speed`` times real
+    time (0 = as fast as possible); returns the sender's report."""
     t0 = time.monotonic()
     try:
         for row in frame.itertuples(index=False, name=None):

@@ -1,6 +1,6 @@
 """The course-keeping kind of trial (registered on import)."""
 
-from .. import register
+from ..registry import register
 from .kind import COURSE, CourseKind
 
 __all__ = ["COURSE", "CourseKind"]

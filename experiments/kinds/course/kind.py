@@ -31,7 +31,7 @@ HELMSMAN_SEED_TAG = 0x48454C4D
 def helmsman_rng(spec: TrialSpec) -> np.random.Generator:
     """The virtual helmsman's generator of a trial: ``default_rng([seed, participant
     number, HELMSMAN_SEED_TAG])`` (its remnant)."""
-    from ...protocol import participant_number
+    from shiphandling.specs.identity import participant_number
 
     return np.random.default_rng([spec.seed, participant_number(spec.participant),
                                   HELMSMAN_SEED_TAG])
@@ -183,7 +183,7 @@ class CourseKind(TrialKind):
     def replay(self, log, spec, out_dir=None, ship=None):
         folder = None
         if out_dir is not None:
-            from ...lifecycle import trial_folder
+            from shiphandling.specs.identity import trial_folder
 
             folder = trial_folder(out_dir, spec.with_ship(ship) if ship else spec)
         return replay_course(log, spec, folder, ship=ship)
@@ -246,7 +246,7 @@ def _for_participant(ctx):
     """The spec's helmsman: a population's (sim.population.HumanPopulation) is the
     participant's own draw, numbered by their id (P007 -> 7; an id without digits by its
     CRC32)."""
-    from ...protocol import participant_number
+    from shiphandling.specs.identity import participant_number
 
     operator = ctx.virtual
     if not hasattr(operator, "for_participant"):

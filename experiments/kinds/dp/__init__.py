@@ -1,6 +1,6 @@
 """The dynamic-positioning kind of trial (registered on import)."""
 
-from .. import register
+from ..registry import register
 from .kind import DP, DPKind
 
 __all__ = ["DP", "DPKind"]

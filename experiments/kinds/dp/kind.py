@@ -123,7 +123,7 @@ class DPKind(TrialKind):
         new = with_allocator(spec, allocator, sector)
         folder = None
         if out_dir is not None:
-            from ...lifecycle import trial_folder
+            from shiphandling.specs.identity import trial_folder
 
             folder = trial_folder(out_dir, new)
         return replay_dp(log, spec, new, folder)
