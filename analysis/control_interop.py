@@ -8,7 +8,8 @@
   states ``psi``, ``r``, ``z``, ``delta``; outputs ``psi``, ``r``, ``delta``);
 - :func:`describing_function_frd` and :func:`measured_loop_frd`: a measured describing
   function G_H (2.6), and the loop G_H G_G G_S it closes, as
-  ``control.FrequencyResponseData`` (so ``control.margin`` and ``bode_plot`` apply).
+  ``control.FrequencyResponseData`` on the analysed band (so ``control.margin`` and
+  ``bode_plot`` apply and agree with the project; ``all_bins=True`` for every bin).
 """
 
 from __future__ import annotations
@@ -46,14 +47,29 @@ def nonlinear_ship(ship: ShipParams, dt_for_TE0: float = 0.05) -> control.Nonlin
                          name=f"nonlinear {ship.name}")
 
 
-def describing_function_frd(df: DescribingFunction) -> control.FrequencyResponseData:
-    """The measured G_H (heading error ``e`` -> helm ``delta_cmd``) on its frequencies."""
-    return control.frd(np.asarray(df.G, complex), np.asarray(df.omega, float), inputs="e",
-                       outputs="delta_cmd", name="helmsman G_H")
+def _bins(df: DescribingFunction, all_bins: bool) -> np.ndarray:
+    """The bins handed to python-control: the analysed band (``df.in_band()``, the bins
+    every figure and loop measure of the project uses) unless ``all_bins``."""
+    return np.ones(df.omega.shape, bool) if all_bins else df.in_band()
 
 
-def measured_loop_frd(df: DescribingFunction, ship: ShipParams) -> control.FrequencyResponseData:
-    """The loop G_H G_G G_S on the measured frequencies (``e`` -> ``psi``)."""
-    w = np.asarray(df.omega, float)
-    return control.frd(np.asarray(df.G, complex) * plant_response(ship, w), w, inputs="e",
+def describing_function_frd(df: DescribingFunction,
+                            all_bins: bool = False) -> control.FrequencyResponseData:
+    """The measured G_H (heading error ``e`` -> helm ``delta_cmd``) on the analysed band
+    (``df.band``). ``all_bins=True`` gives every Welch bin up to Nyquist, where, outside
+    the band, the estimate is noise (|G| of 1e7 was seen) and ``control.margin`` finds
+    crossings of it at 11-53 rad/s."""
+    m = _bins(df, all_bins)
+    return control.frd(np.asarray(df.G, complex)[m], np.asarray(df.omega, float)[m],
+                       inputs="e", outputs="delta_cmd", name="helmsman G_H")
+
+
+def measured_loop_frd(df: DescribingFunction, ship: ShipParams,
+                      all_bins: bool = False) -> control.FrequencyResponseData:
+    """The loop G_H G_G G_S (``e`` -> ``psi``) on the analysed band, or every bin with
+    ``all_bins`` (see :func:`describing_function_frd`). ``control.margin`` of it agrees
+    with the project's crossover and phase margin within their intervals."""
+    m = _bins(df, all_bins)
+    w = np.asarray(df.omega, float)[m]
+    return control.frd(np.asarray(df.G, complex)[m] * plant_response(ship, w), w, inputs="e",
                        outputs="psi", name="loop G_H G_G G_S")

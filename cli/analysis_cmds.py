@@ -83,7 +83,8 @@ def cmd_analyze(args) -> int:
 
     set_figure_output(args.figure_format, args.dpi)
     options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
-                              overlap=args.overlap, prewhiten=args.prewhiten)
+                              overlap=args.overlap, prewhiten=args.prewhiten,
+                              include_flagged=tuple(args.include_flagged))
     return analyze_and_print(args.logdir, args.report, args.json, options, args.quiet)
 
 
@@ -115,6 +116,13 @@ def register(sub) -> None:
                    help="resolution of the report figures (default: each figure's, 100-110)")
     a.add_argument("--quiet", action="store_true",
                    help="no progress bars (they are drawn only on a terminal anyway)")
+    from shiphandling.analysis.helmsman.inclusion import INCLUDABLE_FLAGS
+
+    a.add_argument("--include-flagged", action="append", default=[], metavar="FLAG",
+                   choices=INCLUDABLE_FLAGS,
+                   help="let trials with this flag into the study's crossover, margin and "
+                   "lead statistics (repeat for several; default: flagged trials are left "
+                   f"out of them): {', '.join(INCLUDABLE_FLAGS)}")
     est = a.add_argument_group("estimator of the describing function (course keeping)")
     est.add_argument("--method", choices=("auto", "welch", "multitaper", "fc"), default="auto",
                      help="auto (default): fc on a multisine trial, else welch; welch: "

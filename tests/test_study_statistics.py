@@ -154,3 +154,83 @@ def test_default_study_spans_the_lead_ships_need():
     assert all(s.duration_s >= 600 for s in main)
     firsts = {study.trials_for(f"P00{k}")[1].trial for k in range(1, 5)}
     assert len(firsts) == 4                       # each participant starts with another ship
+
+
+def _four_participants(last_operator: str):
+    """A10-10, heavy sea, 10 min: participants P1-P3 steer as a linear McRuer operator
+    with remnant, P4 as ``last_operator`` (test operators of tests/synthetic_operators)."""
+    from dataclasses import replace
+
+    from synthetic_operators import simulate_many
+
+    linear = simulate_many("mcruer", "A10-10", 600.0, [1, 2, 3], 1.25, "heavy")
+    last = simulate_many(last_operator, "A10-10", 600.0, [4], 1.0 if last_operator != "mcruer"
+                         else 1.25, "heavy")
+    analyses = []
+    for i, r in enumerate(linear + last, start=1):
+        a = r["analysis"]
+        a.spec = replace(a.spec, participant=f"P{i}", trial="A10-10")
+        analyses.append(a)
+    return analyses
+
+
+def test_a_relay_helmsman_is_left_out_of_the_loop_statistics_and_said_so(tmp_path):
+    """One of four participants' trials replaced by a relay helmsman moved the condition's
+    mean phase margin and lead with n_participants still 4, and the page showed no flag.
+    Now the relay trial (flagged nonlinear) is left out of crossover, margin and lead,
+    with the count and the reason; its rms heading error still counts."""
+    from shiphandling.analysis.helmsman.report import study_statistics_section
+    from shiphandling.analysis.helmsman.study_stats import inclusion_table, trial_rows
+
+    relay = _four_participants("relay")
+    assert "nonlinear" in relay[3].flags
+    rows = trial_rows(relay)
+    table = condition_table(participant_means(rows)).set_index("measure")
+    three = rows[rows.participant != "P4"]
+    for m in ("phase_margin_deg", "helmsman_lead_deg", "crossover_rad_s"):
+        assert table.loc[m, "n_participants"] == 3
+        assert table.loc[m, "mean"] == pytest.approx(three[m].mean())
+    assert table.loc["rms_heading_deg", "n_participants"] == 4
+    inclusion = inclusion_table(rows).iloc[0]
+    assert (inclusion.trials, inclusion.used, inclusion.excluded_nonlinear) == (4, 3, 1)
+    assert rows.set_index("participant").loc["P4", "excluded"] == "nonlinear"
+    assert relay[3].to_dict(arrays=False)["excluded_from_study"] == "nonlinear"
+    html = study_statistics_section(relay, tmp_path)
+    assert "3 of 4" in html and "1 nonlinear left out" in html
+    csv = pd.read_csv(tmp_path / "study_inclusion.csv")
+    assert csv.loc[0, "excluded_nonlinear"] == 1 and csv.loc[0, "used"] == 3
+    # let the flag in: the relay's margin as measured enters (four participants again)
+    from shiphandling.analysis.helmsman.trial import AnalysisOptions
+
+    for a in relay:
+        a.options = AnalysisOptions(include_flagged=("nonlinear",))
+    rows = trial_rows(relay)        # the relay has no bounded interval either: still out
+    assert rows.set_index("participant").loc["P4", "excluded"] == "interval_unbounded"
+    for a in relay:
+        a.options = AnalysisOptions(include_flagged=("nonlinear", "interval_unbounded"))
+    rows = trial_rows(relay)
+    table = condition_table(participant_means(rows)).set_index("measure")
+    assert table.loc["phase_margin_deg", "n_participants"] == 4
+    as_measured = relay[3].loop_as_measured.phase_margin_deg
+    assert rows.set_index("participant").loc["P4", "phase_margin_deg"] == \
+        pytest.approx(as_measured)
+    with pytest.raises(ValueError, match="--include-flagged implausible_loop: not a flag"):
+        AnalysisOptions(include_flagged=("implausible_loop",))
+
+
+def test_a_trial_without_a_crossover_is_counted_as_left_out_not_dropped_silently():
+    from shiphandling.analysis.helmsman.study_stats import (
+        exclusion_reason,
+        excluded_text,
+        inclusion_table,
+    )
+
+    d = {"flags": [], "crossover_rad_s": float("nan"), "withheld": {}}
+    assert exclusion_reason(d) == "no_crossover"
+    assert exclusion_reason({**d, "flags": ["trial_too_short", "crossover_below_band"]}) \
+        == "trial_too_short"
+    rows = pd.DataFrame({"participant": ["P1", "P2"], "ship": "A", "sea": "s",
+                         "instruments": "all", "required_lead_deg": 10.0,
+                         "excluded": ["", "no_crossover"]})
+    row = inclusion_table(rows).iloc[0]
+    assert (row.trials, row.used) == (2, 1) and excluded_text(row) == "1 no crossover"

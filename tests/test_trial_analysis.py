@@ -294,3 +294,37 @@ def test_page_figures_are_rounded_to_what_they_carry(study):
             half = (float(hi) - float(lo)) / 2
             assert 10 ** -places <= half < 10 ** (2 - places) + 1e-12, (mean, lo, hi)
         assert len(mean.replace("-", "").replace(".", "").lstrip("0")) <= 4, mean
+
+
+def test_python_control_margins_agree_with_the_project_on_the_default_study(study):
+    """describing_function_frd / measured_loop_frd passed every Welch bin up to Nyquist:
+    control.margin found margins of -0.9 to +0.5 deg at 11-53 rad/s on every main trial
+    of the default study (the noise outside the band crossing |L| = 1). On the analysed
+    band it finds the project's crossover and margin, within the project's intervals."""
+    import control
+
+    from shiphandling.analysis.control_interop import measured_loop_frd
+    from shiphandling.experiments.kinds import spec_from_meta
+    from shiphandling.experiments.trial_log import read_trial
+
+    compared = resolved = 0
+    for folder in sorted(study.glob("*/0*-main-*")):
+        log = read_trial(folder)
+        spec = spec_from_meta(log.meta)
+        a = analyze_trial(log.frame, spec, log.meta)
+        loop = a.loop
+        if loop.phase_margin_ci_deg is None or loop.crossover_ci_rad_s is None:
+            continue
+        _, pm, _, wcp = control.margin(measured_loop_frd(a.df, spec.ship))
+        lo, hi = loop.phase_margin_ci_deg
+        assert lo - 1e-6 <= pm <= hi + 1e-6, (folder.name, pm, loop.phase_margin_deg, lo, hi)
+        lo, hi = loop.crossover_ci_rad_s
+        assert lo - 1e-9 <= wcp <= hi + 1e-9, (folder.name, wcp, loop.crossover_rad_s, lo, hi)
+        if loop.crossover_resolved:          # +-1 dB around the crossing: the same reading
+            assert abs(pm - loop.phase_margin_deg) < 1.5, (folder.name, pm, loop)
+            resolved += 1
+        compared += 1
+        if compared == 1:                          # every bin: the noise's crossing
+            _, _, _, w_all = control.margin(measured_loop_frd(a.df, spec.ship, all_bins=True))
+            assert w_all > 2 * a.df.band[1]
+    assert compared >= 12 and resolved >= 2

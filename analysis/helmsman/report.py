@@ -116,7 +116,7 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
         learning = plot_learning_curves(curves, folder / "learning.png")
         extra = f"<h2>learning curves</h2><img src='{learning.name}' alt='learning curves'>"
     cols = ("sequence", "trial", "ship", "theta_c_deg", "crossover_rad_s", "phase_margin_deg",
-            "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg", "coherence_mean")
+            "helmsman_lead_deg", "rms_heading_deg", "rms_rudder_deg", "coherence_mean", "flags")
     rated = [r for r in rows if r.get("tlx_raw") is not None or r.get("handling_rating") is not None]
     if rated:
         cols += ("tlx_raw", "handling_rating")
@@ -126,7 +126,8 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
     cells = []
     for r, page in zip(rows, trial_pages):
         link = f"<a href='{html.escape(os.path.relpath(page, folder))}'>{_fmt(r['participant'])}</a>"
-        cells.append([link] + [r.get(c) for c in cols])
+        cells.append([link] + [", ".join(r.get(c) or ()) or "-" if c == "flags" else r.get(c)
+                               for c in cols])
     return (f"<h2>scores against theta_c (Fig. 2.16)</h2><img src='{scores_png.name}' alt='scores'>"
             + study_statistics_section(analyses, folder) + extra
             + f"<h2>course-keeping trials ({len(rows)})</h2>"
@@ -135,7 +136,7 @@ def course_study_section(analyses: list[TrialAnalysis], trial_pages: list[Path],
 
 STUDY_CSV = {"conditions": "study_conditions.csv", "comparisons": "study_comparisons.csv",
              "describing_function": "study_describing_function.csv",
-             "learning": "study_learning.csv"}
+             "learning": "study_learning.csv", "inclusion": "study_inclusion.csv"}
 """The tidy tables the study page writes beside itself."""
 
 _SHOWN = (("rms_heading_deg", "rms heading error (deg)"), ("crossover_rad_s", "crossover (rad/s)"),
@@ -172,9 +173,12 @@ def study_statistics_section(analyses, folder: Path) -> str:
     HTML tables and figures, and the tidy CSVs of STUDY_CSV in ``folder``."""
     from .study_figures import plot_condition_bode, plot_lead_against_need
     from .study_stats import (
+        CONDITION,
         compare_conditions,
         condition_table,
         describing_function_by_condition,
+        excluded_text,
+        inclusion_table,
         learning_table,
         participant_means,
         trial_rows,
@@ -188,10 +192,13 @@ def study_statistics_section(analyses, folder: Path) -> str:
     tests = compare_conditions(means)
     dfc = describing_function_by_condition(analyses)
     learning, slope = learning_table(rows)
+    inclusion = inclusion_table(rows)
     for key, frame in (("conditions", table_),
                        ("comparisons", pd.concat([tests, pd.DataFrame([slope])])),
-                       ("describing_function", dfc), ("learning", learning)):
+                       ("describing_function", dfc), ("learning", learning),
+                       ("inclusion", inclusion)):
         frame.to_csv(folder / STUDY_CSV[key], index=False)
+    used = {tuple(r[k] for k in CONDITION): r for r in inclusion.to_dict("records")}
     conds = (table_[["ship", "sea", "instruments", "required_lead_deg"]].drop_duplicates()
              .itertuples(index=False))
     cells, order = [], []
@@ -203,13 +210,23 @@ def study_statistics_section(analyses, folder: Path) -> str:
                      & (table_["instruments"] == c.instruments)]
         by = {r["measure"]: r for _, r in sel.iterrows()}
         n = int(max(r["n_participants"] for r in by.values()))
+        counts = used[(c.ship, c.sea, c.instruments)]
+        left_out = excluded_text(counts)
         cells.append([html.escape(c.ship), html.escape(c.sea),
                       html.escape(c.instruments.replace("+", " + ")),
-                      f"{c.required_lead_deg:.1f}", n]
+                      f"{c.required_lead_deg:.1f}", n,
+                      f"{counts['used']} of {counts['trials']}"
+                      + (f" <small>({html.escape(left_out)} left out)</small>" if left_out else "")]
                      + [_mean_ci(by.get(m)) for m, _ in shown_measures])
     html_ = ("<h2>per condition, across participants (mean [95 % CI])</h2>"
              + table(["ship", "sea", "instruments", "required lead (deg)", "participants",
-                      *(label for _, label in shown_measures)], cells, raw=True))
+                      "trials in the loop measures",
+                      *(label for _, label in shown_measures)], cells, raw=True)
+             + "<p>Crossover, phase margin and lead are from the trials the analysis could "
+               "identify: trials flagged nonlinear, time-varying, too short, with the "
+               "crossover outside the band or without a bounded interval are left out of "
+               "them (their scores still count); <code>analyze --include-flagged FLAG</code> "
+               "lets a flag in.</p>")
     shown = tests[tests["test"].notna()]
     if not shown.empty:
         html_ += ("<p>Conditions compared within participants (Friedman test; Wilcoxon "

@@ -4,7 +4,12 @@ change as the ship needs more lead, -theta_c, and is ~30 deg the most a helmsman
 supplies (conclusion (2) of ch. 2.6)?).
 
 A condition is (ship, sea state, instrument set; ``all`` for every instrument). Practice trials and trials that did
-not complete are left out. Each participant's trials of a condition are averaged
+not complete are left out.
+
+The loop measures (crossover, phase margin, lead) use only the trials the analysis could
+identify (analysis.helmsman.inclusion: flagged trials are left out of them, with the
+reason, while their scores count); ``inclusion_table`` says per condition how many trials
+there were, how many the loop measures use, and why the others were left out. Each participant's trials of a condition are averaged
 first, so every participant counts once; then per condition the mean, standard
 deviation and the 95 % confidence interval of the mean (Student t, n - 1 degrees of
 freedom; none with one participant). Conditions are compared within participants by
@@ -25,9 +30,20 @@ from scipy import stats
 
 from shiphandling.specs.course import INSTRUMENTS
 
-__all__ = ["MEASURES", "CONDITION", "trial_rows", "participant_means", "condition_table",
-           "compare_conditions", "describing_function_by_condition", "learning_table",
-           "HUMAN_LEAD_LIMIT_DEG"]
+from .inclusion import (
+    EXCLUDING_FLAGS,
+    INCLUDABLE_FLAGS,
+    LOOP_MEASURES,
+    NO_CROSSOVER,
+    exclusion_reason,
+    loop_values,
+)
+
+__all__ = ["MEASURES", "CONDITION", "LOOP_MEASURES", "EXCLUDING_FLAGS", "trial_rows",
+           "participant_means", "condition_table", "compare_conditions",
+           "describing_function_by_condition", "learning_table", "inclusion_table",
+           "exclusion_reason", "excluded_text", "counted", "condition_of", "summary",
+           "INCLUDABLE_FLAGS", "HUMAN_LEAD_LIMIT_DEG"]
 
 MEASURES = ("rms_heading_deg", "rms_rudder_deg", "crossover_rad_s", "phase_margin_deg",
             "helmsman_lead_deg", "tlx_weighted", "handling_rating")
@@ -45,26 +61,40 @@ def instrument_set(instruments) -> str:
     return "all" if set(instruments) == set(INSTRUMENTS) else "+".join(instruments)
 
 
-def _counted(a) -> bool:
+def counted(a) -> bool:
     """Whether a trial enters the study statistics: complete and not practice."""
     return not a.spec.practice and a.meta.get("status") in (None, "complete")
 
 
-def _condition(a) -> tuple[str, str, str]:
+def condition_of(a) -> tuple[str, str, str]:
+    """A trial's condition: (ship, sea, instrument set)."""
     return (a.ship.name, a.spec.sea.name, instrument_set(a.spec.instruments))
+
+
+def _include_flagged(a) -> tuple[str, ...]:
+    return tuple(getattr(a.options, "include_flagged", ()) or ()) if a.options else ()
 
 
 def trial_rows(analyses) -> pd.DataFrame:
     """One row per complete, non-practice trial: participant, condition, -theta_c,
-    position in the session, and the measures."""
+    position in the session, the measures (the loop measures NaN where the inclusion
+    rule leaves them out), the trial's ``flags`` (``;``-joined) and ``excluded`` (the
+    reason, or empty)."""
     rows = []
-    for a in filter(_counted, analyses):
+    for a in filter(counted, analyses):
         d = a.to_dict(arrays=False)
-        rows.append({"participant": d["participant"], **dict(zip(CONDITION, _condition(a))),
+        include = _include_flagged(a)
+        why = exclusion_reason(d, include)
+        loop = loop_values(d, include)
+        values = {m: (None if why else loop[m]) if m in LOOP_MEASURES else d.get(m)
+                  for m in MEASURES}
+        rows.append({"participant": d["participant"], **dict(zip(CONDITION, condition_of(a))),
                      "required_lead_deg": -d["theta_c_deg"], "sequence": d["sequence"],
-                     **{m: d.get(m) for m in MEASURES}})
+                     **values, "flags": ";".join(d.get("flags") or ()), "excluded": why or "",
+                     "lost_control": bool((d.get("scores") or {}).get("lost_control"))})
     frame = pd.DataFrame(rows, columns=["participant", *CONDITION, "required_lead_deg",
-                                        "sequence", *MEASURES])
+                                        "sequence", *MEASURES, "flags", "excluded",
+                                        "lost_control"])
     if not frame.empty:
         frame["position"] = (frame.groupby("participant")["sequence"].rank(method="first")
                              .astype(int))
@@ -77,7 +107,28 @@ def participant_means(rows: pd.DataFrame) -> pd.DataFrame:
     return rows.groupby(keys, as_index=False)[list(MEASURES)].mean()
 
 
-def _summary(values: np.ndarray) -> dict:
+def inclusion_table(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per condition: trials, trials the loop measures use, and the trials left out by
+    each reason (columns ``excluded_<reason>``, 0 when none)."""
+    if rows.empty:
+        return pd.DataFrame(columns=[*CONDITION, "required_lead_deg", "trials", "used"])
+    reasons = [r for r in (*EXCLUDING_FLAGS, NO_CROSSOVER) if (rows["excluded"] == r).any()]
+    out = []
+    for cond, g in rows.groupby([*CONDITION, "required_lead_deg"], sort=False):
+        out.append({**dict(zip([*CONDITION, "required_lead_deg"], cond)), "trials": len(g),
+                    "used": int((g["excluded"] == "").sum()),
+                    **{f"excluded_{r}": int((g["excluded"] == r).sum()) for r in reasons}})
+    return pd.DataFrame(out).sort_values("required_lead_deg", kind="stable", ignore_index=True)
+
+
+def excluded_text(row) -> str:
+    """``2 nonlinear, 1 no crossover`` from an inclusion_table row ('' when none)."""
+    return ", ".join(f"{int(n)} {k[len('excluded_'):].replace('_', ' ')}"
+                     for k, n in row.items() if k.startswith("excluded_") and n)
+
+
+def summary(values: np.ndarray) -> dict:
+    """n, mean, sd and the 95 % CI of the mean (Student t) of the finite values."""
     v = values[np.isfinite(values)]
     n = int(v.size)
     mean = float(v.mean()) if n else float("nan")
@@ -91,7 +142,7 @@ def condition_table(means: pd.DataFrame) -> pd.DataFrame:
     out = []
     for cond, g in means.groupby([*CONDITION, "required_lead_deg"], sort=False):
         for m in MEASURES:
-            s = _summary(g[m].to_numpy(float))
+            s = summary(g[m].to_numpy(float))
             if s["n_participants"]:
                 out.append(dict(zip([*CONDITION, "required_lead_deg"], cond), measure=m, **s))
     table = pd.DataFrame(out, columns=[*CONDITION, "required_lead_deg", "measure",
@@ -128,10 +179,10 @@ def describing_function_by_condition(analyses, n_omega: int = 30) -> pd.DataFram
     mean gain (dB) and phase (deg) of G_H across participants with their 95 % CI (each
     participant's trials averaged first)."""
     per = {}
-    for a in filter(_counted, analyses):
+    for a in filter(counted, analyses):
         m = a.df.in_band() if a.df is not None else np.zeros(0, bool)
         if m.sum() >= 2:
-            per.setdefault(_condition(a), []).append((a.spec.participant, a.df.omega[m],
+            per.setdefault(condition_of(a), []).append((a.spec.participant, a.df.omega[m],
                                              a.df.gain_db[m], np.degrees(a.df.phase[m])))
     out = []
     for cond, trials in per.items():
@@ -147,7 +198,7 @@ def describing_function_by_condition(analyses, n_omega: int = 30) -> pd.DataFram
         gains = np.array([np.mean([t[0] for t in v], axis=0) for v in by_person.values()])
         phases = np.array([np.mean([t[1] for t in v], axis=0) for v in by_person.values()])
         for j, w in enumerate(grid):
-            g, p = _summary(gains[:, j]), _summary(phases[:, j])
+            g, p = summary(gains[:, j]), summary(phases[:, j])
             out.append(dict(zip(CONDITION, cond), omega=float(w), n_participants=g["n_participants"],
                             gain_db=g["mean"], gain_ci_lo=g["ci_lo"], gain_ci_hi=g["ci_hi"],
                             phase_deg=p["mean"], phase_ci_lo=p["ci_lo"], phase_ci_hi=p["ci_hi"]))
@@ -161,7 +212,7 @@ def learning_table(rows: pd.DataFrame, score: str = "rms_heading_deg") -> tuple[
     its least-squares slope per position with the slope's p-value (a row in the shape
     of compare_conditions')."""
     table = pd.DataFrame(
-        [dict(position=int(pos), measure=score, **_summary(g[score].to_numpy(float)))
+        [dict(position=int(pos), measure=score, **summary(g[score].to_numpy(float)))
          for pos, g in rows.groupby("position")] if not rows.empty else [],
         columns=["position", "measure", "n_participants", "mean", "sd", "ci_lo", "ci_hi"])
     ok = rows[["position", score]].dropna() if not rows.empty else rows

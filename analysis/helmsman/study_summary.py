@@ -8,51 +8,37 @@ are rounded to their intervals (analysis.report.rounding)."""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from ..report.rounding import rounded, with_interval
-from .study_stats import _condition, _counted, _summary
+from .study_stats import CONDITION, excluded_text, inclusion_table, summary, trial_rows
 
 __all__ = ["ship_summary_rows", "ship_summary_text"]
 
-LOOP = ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg")
 SHOWN = (("rms_heading_deg", "rms heading error (deg)", 2), ("crossover_rad_s", "crossover (rad/s)", 3),
          ("phase_margin_deg", "phase margin (deg)", 1), ("helmsman_lead_deg", "lead (deg)", 1))
 
 
-def _excluded_because(d: dict) -> str | None:
-    if d.get("withheld"):
-        return "withheld"
-    if d.get("crossover_rad_s") is None or not math.isfinite(d["crossover_rad_s"]):
-        return "no crossover"
-    return None
-
-
 def ship_summary_rows(analyses) -> list[dict]:
-    """One dict per condition, in order of the ship's required lead."""
-    per: dict[tuple, list[dict]] = {}
-    for a in filter(_counted, analyses):
-        per.setdefault(_condition(a), []).append(a.to_dict(arrays=False))
-    rows = []
-    for (ship, sea, instruments), trials in per.items():
-        why = [_excluded_because(d) for d in trials]
-        row = {"ship": ship, "sea": sea, "instruments": instruments,
-               "required_lead_deg": -trials[0]["theta_c_deg"], "trials": len(trials),
-               "loop_used": sum(w is None for w in why),
-               "withheld": why.count("withheld"), "no_crossover": why.count("no crossover"),
-               "lost_control": sum(bool(d["scores"].get("lost_control")) for d in trials),
-               "participants": len({d["participant"] for d in trials})}
+    """One dict per condition, in order of the ship's required lead: trials, ``loop_used``
+    and the reasons the others were left out (``excluded``, analysis.helmsman.study_stats'
+    inclusion rule), losses of control, participants, and per measure its summary."""
+    rows = trial_rows(analyses)
+    if rows.empty:
+        return []
+    keys = [*CONDITION, "required_lead_deg"]
+    inclusion = {tuple(r[k] for k in keys): r for r in inclusion_table(rows).to_dict("records")}
+    out = []
+    for cond, g in rows.groupby(keys, sort=False):
+        counts = inclusion[cond]
+        row = {**dict(zip(keys, cond)), "trials": len(g), "loop_used": counts["used"],
+               "excluded": {k[len("excluded_"):]: n for k, n in counts.items()
+                            if k.startswith("excluded_") and n},
+               "excluded_text": excluded_text(counts),
+               "lost_control": int(g["lost_control"].sum()),
+               "participants": int(g["participant"].nunique())}
         for m, _, _ in SHOWN:
-            by_person: dict[str, list[float]] = {}
-            for d, w in zip(trials, why):
-                v = d.get(m)
-                if v is not None and (m not in LOOP or w is None) and math.isfinite(v):
-                    by_person.setdefault(d["participant"], []).append(v)
-            row[m] = _summary(np.array([np.mean(v) for v in by_person.values()], float))
-        rows.append(row)
-    return sorted(rows, key=lambda r: r["required_lead_deg"])
+            row[m] = summary(g.groupby("participant")[m].mean().to_numpy(float))
+        out.append(row)
+    return sorted(out, key=lambda r: r["required_lead_deg"])
 
 
 def _cell(s: dict, decimals: int) -> str:
@@ -70,9 +56,7 @@ def ship_summary_text(analyses) -> str:
     head = ["ship", "sea", "need deg", "trials", "loop used", *(h for _, h, _ in SHOWN), "lost"]
     body = []
     for r in rows:
-        out = [r["withheld"] and f"{r['withheld']} withheld",
-               r["no_crossover"] and f"{r['no_crossover']} no crossover"]
-        used = f"{r['loop_used']}" + (f" ({', '.join(o for o in out if o)})" if any(out) else "")
+        used = f"{r['loop_used']}" + (f" ({r['excluded_text']})" if r["excluded_text"] else "")
         body.append([r["ship"], r["sea"], rounded(r["required_lead_deg"], 0), str(r["trials"]),
                      used, *(_cell(r[m], d) for m, _, d in SHOWN),
                      f"{r['lost_control']} of {r['trials']}"])

@@ -41,6 +41,7 @@ from shiphandling.specs.course import TrialSpec
 
 from ..report.jsonsafe import json_safe
 from .cross_spectra import CrossSpectra
+from .inclusion import INCLUDABLE_FLAGS, exclusion_reason
 from .describing_function import (
     DescribingFunction,
     IdentificationError,
@@ -82,6 +83,15 @@ class AnalysisOptions:
     fit: bool = True
     prewhiten: bool = False
     segment_s: float | None = None
+    include_flagged: tuple[str, ...] = ()
+    """Flags whose trials still enter the study's loop measures (analysis.helmsman.
+    inclusion; not an estimator setting: the trial's own analysis is the same)."""
+
+    def __post_init__(self):
+        unknown = [f for f in self.include_flagged if f not in INCLUDABLE_FLAGS]
+        if unknown:
+            raise ValueError(f"--include-flagged {', '.join(unknown)}: not a flag that can be "
+                             f"let in; choose from {', '.join(INCLUDABLE_FLAGS)}")
 
     def to_dict(self) -> dict:
         return {"method": self.method, "segment_s": self.segment_s, "overlap": self.overlap,
@@ -175,6 +185,9 @@ class TrialAnalysis:
                  lowest_resolvable_rad_s=df.get("lowest_resolvable_rad_s"),
                  confidence=df.get("confidence"),
                  estimator_options=self.options.to_dict() if self.options else None)
+        include = self.options.include_flagged if self.options else ()
+        d["excluded_from_study"] = (None if self.spec.practice else
+                                    exclusion_reason(d, include))
         if arrays:
             d.update({k: df.get(k, []) for k in _BIN_FIELDS})
         return json_safe(d)
