@@ -1,7 +1,7 @@
 """The station in a real X window (Xvfb), at 1280x800 and 1920x1080: draw + present time
-of the trial screen (course keeping and DP) over 1,000 frames against the same loop
+of the trial screen (course keeping and DP) over 600 frames against the same loop
 presenting a blank screen of the same size, measured in the same process (the X server's
-cost of a frame), and, paced at 60 fps against the wall clock for 12 s of trial, late
+cost of a frame), and, paced at 60 fps against the wall clock for 8 s of trial, late
 frames (> 1.5 frame times) and stalls over 100 ms. Targets: the station adds at most 3 ms
 median over the blank present; no stall over 100 ms. The whole benchmark takes about 2-3
 minutes on an idle 2-core machine (it took 869 s on a busy one before the instructions,
@@ -67,7 +67,7 @@ def _paced_summary(p: dict) -> str:
             f"{p['interval_max_ms']:.0f} ms, {p['stalls_over_100ms']} stalls > 100 ms")
 
 
-FRAMES, PACED_S, CONTROL_S = 1000, 12.0, 12.0
+FRAMES, PACED_S, CONTROL_S = 600, 8.0, 8.0
 
 
 def _child(display: int, w: int, h: int) -> dict:

@@ -85,31 +85,49 @@ def _sdl():
     return None
 
 
+def _display_window(lib):
+    """pygame's display window as an SDL_Window pointer (the window with the highest id:
+    SDL numbers windows as they are made, and pygame has one), or None. Found through
+    the C library only: a ``pygame._sdl2.video.Window`` wrapper freed after the display
+    is closed segfaulted the next session's garbage collection."""
+    lib.SDL_GetWindowFromID.restype = ctypes.c_void_p
+    lib.SDL_GetWindowFromID.argtypes = [ctypes.c_uint32]
+    for window_id in range(4096, 0, -1):
+        window = lib.SDL_GetWindowFromID(window_id)
+        if window:
+            return ctypes.c_void_p(window)
+    return None
+
+
 def _work_area_and_borders(display: int):
     """((x, y, w, h), (top, left, bottom, right)) from SDL, or None where it cannot say
     (the dummy and offscreen drivers have no screen or frame: nothing is asked)."""
     if pygame.display.get_driver() in ("dummy", "offscreen"):
         return None
     try:
-        from pygame._sdl2.video import Window
-
         lib = _sdl()
         if lib is None:
             return None
         area = _Rect()
         if lib.SDL_GetDisplayUsableBounds(display, ctypes.byref(area)) != 0:
             return None
-        lib.SDL_GetWindowFromID.restype = ctypes.c_void_p
-        window = lib.SDL_GetWindowFromID(Window.from_display_module().id)
-        if not window:
+        window = _display_window(lib)
+        if window is None:
             return None
         sides = [ctypes.c_int() for _ in range(4)]
-        if lib.SDL_GetWindowBordersSize(ctypes.c_void_p(window),
-                                        *(ctypes.byref(v) for v in sides)) != 0:
+        if lib.SDL_GetWindowBordersSize(window, *(ctypes.byref(v) for v in sides)) != 0:
             return None
         return (area.x, area.y, area.w, area.h), tuple(v.value for v in sides)
     except Exception:                   # noqa: BLE001 - a window as asked is still fine
         return None
+
+
+def _move_window(position: tuple[int, int]) -> None:
+    """Put the display window's top-left at ``position`` (where SDL can)."""
+    lib = _sdl()
+    window = _display_window(lib) if lib is not None else None
+    if window is not None:
+        lib.SDL_SetWindowPosition(window, int(position[0]), int(position[1]))
 
 
 def open_window(size: tuple[int, int], fullscreen: bool, display: int, caption: str,
@@ -138,9 +156,7 @@ def open_window(size: tuple[int, int], fullscreen: bool, display: int, caption: 
         if fit is not None:
             screen = pygame.display.set_mode(fit.size, flags, display=display)
             try:
-                from pygame._sdl2.video import Window
-
-                Window.from_display_module().position = fit.position
+                _move_window(fit.position)
             except Exception:               # noqa: BLE001 - the size is what matters
                 pass
             note = fit.note
