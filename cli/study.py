@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 from .common import _floats, _print_json, number
 
 __all__ = ["register"]
@@ -58,20 +56,21 @@ def cmd_limits(args) -> int:
         raise ValueError(f"{n} trials asked for; at most {MAX_CELLS} per run")
     res = run_limits(spec, args.out, workers=args.workers, scheduler=args.scheduler,
                      log_sample=args.log_sample, progress=not (args.json or args.quiet))
+    from shiphandling.analysis.helmsman.limits_checks import loss_by_sea_and_style
+
+    losses = loss_by_sea_and_style(res.ships)
     if args.json:
-        _print_json({"spec": spec.to_dict(), "checks": res.checks, "logged": res.logged,
-                     "figures": [str(p) for p in res.figures]})
+        from shiphandling.analysis.report.jsonsafe import json_safe
+
+        _print_json(json_safe({"spec": spec.to_dict(), "checks": res.checks, "loss": losses,
+                               "logged": res.logged, "figures": [str(p) for p in res.figures]}))
         return 0
     print(f"{len(res.trials)} virtual trials ({len(res.ships)} ship x sea x style) in {args.out}")
-    for sea in dict.fromkeys(res.ships["sea"]):
-        for style in dict.fromkeys(res.ships["style"]):
-            s = res.ships[(res.ships["sea"] == sea) & (res.ships["style"] == style)]
-            lost = s[s["lost_fraction"] >= 0.5]
-            first = lost["required_lead_deg"].min() if len(lost) else math.nan
-            print(f"  {sea}, {style}: control lost in {s['lost_fraction'].mean() * 100:.0f} % of "
-                  f"trials; half or more lost from {first:.1f} deg of required lead"
-                  if len(lost) else f"  {sea}, {style}: control lost in "
-                  f"{s['lost_fraction'].mean() * 100:.0f} % of trials; no ship lost by half")
+    for s in losses:
+        half = s["required_lead_at_half_loss_deg"]
+        print(f"  {s['sea']}, {s['style']}: control lost in {s['lost_fraction'] * 100:.0f} % of "
+              "trials; " + (f"half lost at {half:.1f} deg of required lead (interpolated "
+                            "between ships)" if half is not None else "no ship lost by half"))
     for c in res.checks:
         verdict = {True: "holds", False: "does not hold", None: "not enough data"}[c["holds"]]
         print(f"  [{verdict}] {c['claim']} ({c['figure']})")

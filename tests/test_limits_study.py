@@ -197,3 +197,31 @@ def test_dask_and_local_runs_give_the_same_grid(tmp_path):
     for name in ("limits_grid.csv", "limits_identified.csv", "limits_checks.json"):
         assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "dask" / name).read_bytes()
     assert len(local.trials) == len(dask.trials) == 8
+
+
+def test_the_printed_and_the_json_half_loss_figures_are_the_same(tmp_path):
+    """One run printed "half or more lost from 34.0 deg" (the first ship lost by half)
+    while its JSON said 32.0 deg (interpolated): one figure now, in both. (And ``--json``
+    of a run with one style exited 2 on a NaN in the checks, after writing its files.)"""
+    import re
+
+    args = ["study", "limits", "--L-over-V", "5,20", "--widths", "5,30", "--participants", "2",
+            "--duration", "180", "--styles", "linear"]
+    text = run_cli(*args, "--out", str(tmp_path / "a"))
+    data = run_cli(*args, "--out", str(tmp_path / "b"), "--json")
+    assert text.returncode == 0 and data.returncode == 0, text.stderr + data.stderr
+    loss = json.loads(data.stdout)["loss"]
+    assert loss and {(x["sea"], x["style"]) for x in loss}
+    for x in loss:
+        line = next(l for l in text.stdout.splitlines() if f"{x['sea']}, {x['style']}:" in l)
+        half = x["required_lead_at_half_loss_deg"]
+        if half is None:
+            assert "no ship lost by half" in line
+        else:
+            assert re.search(r"half lost at ([\d.]+) deg", line).group(1) == f"{half:.1f}"
+        assert f"{x['lost_fraction'] * 100:.0f} %" in line
+    checks = {c["claim"][:30]: c for c in json.loads(data.stdout)["checks"]}
+    past_30 = next(c for k, c in checks.items() if k.startswith("loss of control (linear"))
+    pooled = past_30["evidence"]["required_lead_at_half_loss_deg"]
+    if len(loss) == 1:                              # one sea: the check's figure is the line's
+        assert pooled == loss[0]["required_lead_at_half_loss_deg"]

@@ -18,7 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import spearmanr
 
-__all__ = ["check_claims", "CROSSOVER_TOLERANCE", "UNTRUSTED_FLAGS"]
+__all__ = ["check_claims", "loss_by_sea_and_style", "lead_at_half_loss", "CROSSOVER_TOLERANCE",
+           "UNTRUSTED_FLAGS"]
 
 CROSSOVER_TOLERANCE = 0.30
 """Claim 3 holds when the median |identified / omega_theta_c - 1| is at most this."""
@@ -65,6 +66,25 @@ def lead_at_half_loss(ships: pd.DataFrame) -> float:
     if k == 0:
         return float(x[0])
     return float(np.interp(0.5, [y[k - 1], y[k]], [x[k - 1], x[k]]))
+
+
+def loss_by_sea_and_style(ships: pd.DataFrame) -> list[dict]:
+    """Per sea and steering style: the share of trials lost and the required lead at
+    which half are lost (:func:`lead_at_half_loss`, None if never). The one source of
+    the figures ``study limits`` prints and writes to its JSON (they differed: the
+    printed line took the first ship lost by half, 34.0 deg, the check interpolated,
+    32.0 deg)."""
+    out = []
+    for sea in dict.fromkeys(ships["sea"]):
+        for style in dict.fromkeys(ships["style"]):
+            s = ships[(ships["sea"] == sea) & (ships["style"] == style)]
+            if s.empty:
+                continue
+            half = lead_at_half_loss(s)
+            out.append({"sea": sea, "style": style,
+                        "lost_fraction": float(s["lost_fraction"].mean()),
+                        "required_lead_at_half_loss_deg": None if math.isnan(half) else half})
+    return out
 
 
 def loss_past_30(ships: pd.DataFrame, style: str = "linear") -> dict:
