@@ -44,8 +44,17 @@ _CUE_SETTING = {"countdown": "countdown", "start": "start_end", "end": "start_en
                 "course_change": "course_change"}
 
 
+NO_DEVICE = "no audio device"
+"""How the note of a station without an audio device begins (the status line shows it)."""
+
+
 class Sounds:
     """The cues of one station session; every method is a no-op when silent."""
+
+    @property
+    def no_device(self) -> bool:
+        """Silent because no audio device opened (not because the protocol said so)."""
+        return not self.available and bool(self.note) and self.note.startswith(NO_DEVICE)
 
     def __init__(self, settings):
         self.settings = settings
@@ -60,7 +69,7 @@ class Sounds:
                 pygame.mixer.init(frequency=RATE, size=-16, channels=1, buffer=512)
             rate, _, channels = pygame.mixer.get_init()
         except pygame.error as exc:
-            self.note = f"no audio device ({exc}): the station runs silently"
+            self.note = f"{NO_DEVICE} ({exc}): the station runs silently"
             return
         self.available = True
         for name, parts in CUES.items():

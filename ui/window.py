@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import glob
 import os
 from dataclasses import dataclass
@@ -72,6 +73,7 @@ class _Rect(ctypes.Structure):
                 ("h", ctypes.c_int)]
 
 
+@functools.lru_cache(maxsize=1)
 def _sdl():
     """The SDL2 library pygame loaded (its bundled copy, else the system's), or None."""
     here = os.path.dirname(pygame.__file__)

@@ -83,9 +83,8 @@ def trial_rows(analyses) -> pd.DataFrame:
     rows = []
     for a in filter(counted, analyses):
         d = a.to_dict(arrays=False)
-        include = _include_flagged(a)
-        why = exclusion_reason(d, include)
-        loop = loop_values(d, include)
+        why = d["excluded_from_study"]          # the rule, applied by the trial's to_dict
+        loop = loop_values(d, _include_flagged(a))
         values = {m: (None if why else loop[m]) if m in LOOP_MEASURES else d.get(m)
                   for m in MEASURES}
         rows.append({"participant": d["participant"], **dict(zip(CONDITION, condition_of(a))),

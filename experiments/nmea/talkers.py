@@ -27,8 +27,6 @@ from .sentences import checksum
 
 __all__ = ["PROFILES", "DEFAULT_PROFILE", "FORMATTERS", "talker_map", "retalk"]
 
-FORMATTERS = ("HDT", "ROT", "RSA", "HTD", "GGA", "RMC", "GLL", "VHW", "MWV", "TRD")
-
 PROFILES: dict[str, dict[str, str]] = {
     "integrated": {"HDT": "II", "ROT": "TI", "RSA": "II", "HTD": "II", "GGA": "GP",
                    "RMC": "GP", "GLL": "GP", "VHW": "II", "MWV": "WI", "TRD": "II"},
@@ -36,6 +34,8 @@ PROFILES: dict[str, dict[str, str]] = {
                 "RMC": "GP", "GLL": "GP", "VHW": "VW", "MWV": "WI", "TRD": "II"},
 }
 DEFAULT_PROFILE = "integrated"
+FORMATTERS = tuple(PROFILES[DEFAULT_PROFILE])
+"""The sentences sent (each profile names a talker for every one)."""
 
 
 def talker_map(query: dict[str, str]) -> dict[str, str]:

@@ -60,8 +60,7 @@ class TrialScreen:
         right = f"{device_word}: {DEVICE_NAMES.get(self.helm.device, self.helm.device)}   " \
                 f"time left {mins}:{secs:02d}"
         sounds = getattr(self.station, "sounds", None)
-        if sounds is not None and not sounds.available and sounds.note and \
-                sounds.note.startswith("no audio device"):
+        if sounds is not None and sounds.no_device:
             label = f"{label}   SOUND OFF: no audio device"
         draw_status(surface, rect, label, right, "PAUSED" if paused else "")
 
