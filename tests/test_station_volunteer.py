@@ -835,3 +835,17 @@ def test_the_previous_trial_s_score_has_its_unit_and_survives_a_restart(tmp_path
     second.run(max_frames=T0 + 5 * 60 + 150)
     assert [r["trial"] for r in second.results] == ["two"]
     assert f"(your previous trial: {shown:.2f}°)" in [m for m, _ in seen]
+
+
+def test_the_predictor_s_legend_says_what_the_circle_means(monkeypatch):
+    """"circle: in 10 s" under the heading-error scale was cryptic: the legend is now the
+    circle itself and "10 s ahead"."""
+    import shiphandling.ui.drawing.instruments as ins
+
+    pygame.font.init()
+    seen = drawn_texts(monkeypatch)
+    ins._render.cache_clear()
+    ins._LAYERS.clear()
+    ins.draw_heading_error(pygame.Surface((1024, 768)), pygame.Rect(700, 300, 320, 200), -5.9, 0.1)
+    words = [m for m, _ in seen]
+    assert "10 s ahead" in words and not any(w.startswith("circle") for w in words)

@@ -170,8 +170,13 @@ def draw_heading_error(surface, rect: pygame.Rect, error_deg: float, rate_degps:
                 text(layer, f"{abs(d)}", (xx, bar.bottom + 2), fs, COLORS["dim"], anchor="midtop")
         text(layer, "PORT", (bar.left, r.bottom - 3), fs, COLORS["port"], anchor="bottomleft",
              bold=True)
-        text(layer, f"circle: in {predict_s:.0f} s", (r.centerx, r.bottom - 3), fs,
-             COLORS["dim"], anchor="midbottom")
+        # the legend of the predictor: the marker itself, then what it means (the words
+        # "circle: in 10 s" alone were cryptic)
+        radius = max(4, int(fs * 0.3))
+        label = text(layer, f"{predict_s:.0f} s ahead", (r.centerx + radius + 3, r.bottom - 3),
+                     fs, COLORS["dim"], anchor="midbottom")
+        pygame.draw.circle(layer, COLORS["setpoint"], (label.left - radius - 4, label.centery),
+                           radius, 2)
         text(layer, "STBD", (bar.right, r.bottom - 3), fs, COLORS["stbd"], anchor="bottomright",
              bold=True)
 
