@@ -1,15 +1,7 @@
 """``main.py disturbance`` as a user runs it."""
 import json
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def run(*args):
-    return subprocess.run([sys.executable, "main.py", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+from helpers import run_cli as run
 
 
 def test_disturbance_json_and_plot(tmp_path):
