@@ -73,7 +73,8 @@ def plot_spectra(a: TrialAnalysis, path: Path | None = None):
     ax.set_ylabel("one-sided spectral density\n(unit of the signal squared x s)")
     ax.set_title(_title(a) + ": Welch spectra of the analysed part", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
+    if cs is not None:
+        ax.legend(fontsize=8, loc="lower left")
     return _save(fig, path)
 
 
