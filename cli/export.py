@@ -27,10 +27,14 @@ def register(sub) -> None:
     e = sub.add_parser(
         "export", help="tidy tables of a study for R, MATLAB and pandas",
         description="Write the study's one-row-per-trial table (its catalogue: identity, "
-        "condition, scores, loop measures, questionnaire answers) as CSV and, as asked, "
-        "Parquet and MATLAB .mat; the per-sample logs of the trials named with --samples; and "
-        "a Frictionless datapackage.json (name, type, unit and description of every column) "
-        "into the export and into the study folder.")
+        "condition, scores, loop measures, questionnaire answers; then every figure of each "
+        "trial's analysis: quality flags, interval bounds, the McRuer fit with standard "
+        "errors, the estimator's settings, the ship's numbers, the software and environment) "
+        "as CSV and, as asked, Parquet (units in the field metadata) and MATLAB .mat (one "
+        "struct `trials`, with `trials_units`); the per-sample logs of the trials named with "
+        "--samples; and a Frictionless datapackage.json (name, type, unit and description of "
+        "every column, every file written) into the export and into the study folder. Types "
+        "are the data dictionary's: a number absent from every trial is still NaN.")
     e.add_argument("study", help="study folder (analysed, or indexed with `trials reindex`)")
     e.add_argument("--format", default="csv", help="csv, parquet, mat, comma-separated "
                    "(default csv; CSV is always written: the data package describes it)")

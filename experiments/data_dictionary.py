@@ -3,8 +3,10 @@ logs (the kinds' own column tuples: experiments.kinds.course.session.COLUMNS,
 experiments.kinds.dp.session.dp_columns) and of the study table (the catalogue's
 columns), as Frictionless Table Schemas.
 
-The column names come from the code that writes them; this module only adds the words.
-The unit is read from the name's suffix (``_deg``, ``_radps``, ...). A column without a
+The column names come from the code that writes them; this module only adds the words,
+and for the study table the types and units (``_STUDY_TYPES``, ``_STUDY_UNITS``; the
+export's added columns carry theirs in experiments.export_fields). A unit agrees with
+the name's suffix (``_deg``, ``_radps``, ``_rad_s``, ...: :func:`unit_of`; tested). A column without a
 description raises (tests/test_export.py checks every kind's columns), so a new column
 cannot ship undocumented.
 """
@@ -14,11 +16,13 @@ from __future__ import annotations
 import re
 
 __all__ = ["UNIT_SUFFIXES", "unit_of", "describe", "field", "table_schema", "MISSING_VALUES",
-           "dictionary_markdown"]
+           "dictionary_markdown", "study_type", "declared_unit", "study_schema"]
 
 UNIT_SUFFIXES = (("_radps", "rad/s"), ("_degps", "deg/s"), ("_degpm", "deg/min"),
-                 ("_deg", "deg"), ("_rad_s", "rad/s"), ("_rad", "rad"), ("_mps", "m/s"), ("_Nm", "N m"), ("_N", "N"),
-                 ("_m", "m"), ("_s", "s"), ("_utc", "ISO 8601 UTC"), ("_percent", "%"))
+                 ("_deg", "deg"), ("_rad_s", "rad/s"), ("_s2_per_rad2", "s^2/rad^2"),
+                 ("_per_s", "1/s"), ("_per_min", "1/min"), ("_rad", "rad"), ("_mps", "m/s"),
+                 ("_Nm", "N m"), ("_N", "N"), ("_dB", "dB"), ("_m", "m"), ("_s", "s"),
+                 ("_utc", "ISO 8601 UTC"), ("_percent", "%"))
 MISSING_VALUES = ["", "nan", "NaN"]
 """How a missing number is written (Python's repr of NaN is ``nan``)."""
 
@@ -106,8 +110,32 @@ _STUDY = {
     "env_git_commit": "git commit of the code, when run from a checkout",
     "env_git_dirty": "True when that checkout had uncommitted changes",
 }
-_SQL_TYPES = {"TEXT": "string", "INTEGER": "integer", "REAL": "number"}
+_STUDY_TYPES = {
+    **dict.fromkeys(("sequence", "attempt"), "integer"),
+    **dict.fromkeys(("practice", "env_git_dirty"), "boolean"),
+    **dict.fromkeys(("start_utc", "opened_utc", "end_utc", "updated_utc"), "datetime"),
+    **dict.fromkeys(("n_samples", "tlx_raw", "tlx_weighted", "handling_rating", "rms_heading_deg",
+                     "rms_rudder_deg", "theta_c_deg", "crossover_rad_s", "phase_margin_deg",
+                     "helmsman_lead_deg", "coherence_mean", "rms_position_m", "thrust_cost",
+                     "slew_limit_s", "azimuth_reversals"), "number"),
+}
+"""Table Schema types of the study table's columns that are not text: fixed here, never
+inferred from a study's values (an all-empty column is still a number)."""
+_STUDY_UNITS = {
+    **dict.fromkeys(("rms_heading_deg", "rms_rudder_deg", "theta_c_deg", "phase_margin_deg",
+                     "helmsman_lead_deg"), "deg"),
+    "crossover_rad_s": "rad/s", "rms_position_m": "m", "slew_limit_s": "s",
+    **dict.fromkeys(("start_utc", "opened_utc", "end_utc", "updated_utc"), "ISO 8601 UTC"),
+}
+"""The unit of each study-table column that has one (tests check it against the suffix
+rule, :func:`unit_of`)."""
 _THR = re.compile(r"thr(\d+)_(.+)")
+
+
+def _export_field(name: str):
+    from .export_fields import export_columns
+
+    return {f.name: f for f in export_columns()}.get(name)
 
 
 def unit_of(name: str) -> str:
@@ -129,6 +157,8 @@ def describe(name: str) -> str:
         return _SAMPLES[name]
     if name in _STUDY:
         return _STUDY[name]
+    if _export_field(name):
+        return _export_field(name).description
     raise KeyError(f"column {name!r} has no description in experiments/data_dictionary.py")
 
 
@@ -152,14 +182,30 @@ def sample_types(columns) -> dict[str, str]:
     return {c: "string" for c in columns if c == "event"}
 
 
-def study_types(frame_dtypes: dict[str, str]) -> dict[str, str]:
-    """Table Schema types of the study table's columns from their SQL/pandas types."""
-    out = {}
-    for c, t in frame_dtypes.items():
-        t = str(t)
-        out[c] = _SQL_TYPES.get(t, "integer" if t.startswith("int") else
-                                "number" if t.startswith("float") else "string")
-    return out
+def study_type(name: str) -> str:
+    """The Table Schema type of a study-table or export column (KeyError for a column
+    with no description)."""
+    describe(name)
+    f = _export_field(name)
+    return f.type if f else _STUDY_TYPES.get(name, "string")
+
+
+def declared_unit(name: str) -> str:
+    """The unit the column tables give a study-table or export column ('' for none)."""
+    f = _export_field(name)
+    return f.unit if f else _STUDY_UNITS.get(name, "")
+
+
+def study_schema(columns) -> dict:
+    """The Table Schema of the study table (or its export): types and units as the
+    column tables fix them."""
+    fields = []
+    for c in columns:
+        out = {"name": c, "type": study_type(c), "description": describe(c)}
+        if declared_unit(c):
+            out["unit"] = declared_unit(c)
+        fields.append(out)
+    return {"fields": fields, "missingValues": MISSING_VALUES}
 
 
 def _md_rows(names) -> list[str]:
@@ -171,7 +217,10 @@ def dictionary_markdown() -> str:
     """The data dictionary as a Markdown page (the docs build writes it as
     ``reference/data-dictionary.md``): every log column and every study-table column,
     with the unit its name carries and its description."""
+    from .export_fields import export_columns
+
     head = ["| column | unit | description |", "| --- | --- | --- |"]
+    typed_head = ["| column | type | unit | description |", "| --- | --- | --- | --- |"]
     thr = [f"thr1_{k}" for k in _THRUSTER]
     return "\n".join([
         "# Data dictionary", "",
@@ -185,4 +234,15 @@ def dictionary_markdown() -> str:
         "DP logs have one group of columns per thruster, `thr<i>_...` (shown for thruster 1):",
         "", *head, *_md_rows(thr), "",
         "## Study table (`trials.csv`, the catalogue, the export)", "",
-        *head, *_md_rows(_STUDY), ""])
+        *typed_head, *_typed_rows(_STUDY), "",
+        "## Added by `export` (every figure of the trial's analysis)", "",
+        "Flattened from each trial's analysis JSON (`experiments/export_fields.py`), after the "
+        "catalogue's columns and before the `env_*` columns. Types are fixed, never inferred: "
+        "a number absent from every trial of a study is still a number (NaN). A DP trial "
+        "has no quality flags: its `flags` and `flag_*` are empty.", "",
+        *typed_head, *_typed_rows(f.name for f in export_columns()), ""])
+
+
+def _typed_rows(names) -> list[str]:
+    return [f"| `{n}` | {study_type(n)} | {declared_unit(n) or '-'} | "
+            f"{describe(n).replace('|', chr(92) + '|')} |" for n in names]

@@ -41,6 +41,7 @@ from shiphandling.specs.course import TrialSpec
 
 from ..report.jsonsafe import json_safe
 from .cross_spectra import CrossSpectra
+from .flags import QUALITY_FLAGS
 from .inclusion import INCLUDABLE_FLAGS, exclusion_reason
 from .describing_function import (
     DescribingFunction,
@@ -128,7 +129,10 @@ class TrialAnalysis:
     kind = "course"
 
     def flag(self, code: str, message: str) -> None:
-        """Raise quality flag ``code`` with its sentence in the notes."""
+        """Raise quality flag ``code`` (a key of analysis.helmsman.flags.QUALITY_FLAGS)
+        with its sentence in the notes."""
+        if code not in QUALITY_FLAGS:
+            raise KeyError(f"quality flag {code!r} is not in analysis/helmsman/flags.py")
         if code not in self.flags:
             self.flags.append(code)
             self.notes.append(f"{code}: {message}")
