@@ -27,7 +27,8 @@ def main():
     spec = LimitsSpec(seas=(load_sea("standard"),),
                       L_over_V=tuple(np.round(np.geomspace(4, 60, g), 2)),
                       widths_deg=tuple(np.round(np.linspace(1, 28, g), 2)),
-                      participants=p, styles=("linear",))
+                      participants=p, styles=("linear",),
+                      sensitivity_lead_limits_deg=())    # the trials of one population
     cells = build_cells(spec)
     n = len(cells)
     with tempfile.TemporaryDirectory() as tmp:

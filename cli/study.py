@@ -26,6 +26,29 @@ def _positive_list(text: str, name: str) -> tuple[float, ...]:
     return tuple(sorted(set(vals)))
 
 
+def _sensitivity(text: str) -> tuple[float, ...]:
+    if text.strip().lower() in ("", "none"):
+        return ()
+    vals = _floats(text, "--sensitivity")
+    if any(not 10 <= v <= 60 for v in vals):
+        raise ValueError(f"--sensitivity must be lead-limit means within 10-60 deg, got {text!r}")
+    return tuple(sorted(set(vals)))
+
+
+def _sweep_line(sweep: list[dict]) -> str:
+    """One line of a claim's sensitivity sweep: its result at each lead-limit mean."""
+    from shiphandling.analysis.helmsman.limits_checks import SWEEP_FIGURES
+
+    key = next((k for k in sweep[0] if k in SWEEP_FIGURES), None)
+    parts = []
+    for x in sweep:
+        word = {True: "holds", False: "does not hold", None: "not enough data"}[x["holds"]]
+        fig = x.get(key) if key else None
+        extra = f" ({SWEEP_FIGURES[key].format(fig)})" if isinstance(fig, (int, float)) else ""
+        parts.append(f"{x['lead_limit_mean_deg']:g} deg: {word}{extra}")
+    return "lead-limit mean " + "; ".join(parts)
+
+
 def cmd_limits(args) -> int:
     from pathlib import Path
 
@@ -44,7 +67,9 @@ def cmd_limits(args) -> int:
                       widths_deg=_positive_list(args.widths, "--widths"), ships=ships,
                       participants=args.participants, styles=_styles(args.styles),
                       duration_s=args.duration, run_in_s=args.run_in, seed=args.seed,
-                      loss=LossCriterion(args.lost_deg, args.lost_window))
+                      loss=LossCriterion(args.lost_deg, args.lost_window),
+                      lead_limit_mean_deg=args.lead_limit,
+                      sensitivity_lead_limits_deg=_sensitivity(args.sensitivity))
     if spec.run_in_s >= spec.duration_s:
         raise ValueError(f"--run-in ({spec.run_in_s:g} s) must be shorter than --duration "
                          f"({spec.duration_s:g} s)")
@@ -72,8 +97,14 @@ def cmd_limits(args) -> int:
               "trials; " + (f"half lost at {half:.1f} deg of required lead (interpolated "
                             "between ships)" if half is not None else "no ship lost by half"))
     for c in res.checks:
-        verdict = {True: "holds", False: "does not hold", None: "not enough data"}[c["holds"]]
-        print(f"  [{verdict}] {c['claim']} ({c['figure']})")
+        print(f"  [{c['verdict']}] {c['claim']} ({c['figure']})")
+        if c.get("sweep"):
+            print("      " + _sweep_line(c["sweep"]))
+        if c["verdict"] == "contradicts" and c["evidence"].get("ships_under_25_deg_lost_by_half"):
+            lost = c["evidence"]["ships_under_25_deg_lost_by_half"]
+            print("      lost by half under 25 deg: " + ", ".join(
+                f"{x['ship']} {x['required_lead_deg']:.1f} deg {x['lost_fraction'] * 100:.0f} %"
+                for x in lost))
     for r in res.logged:
         print(f"  logged: {r['key']} {r['status']} ({r['path']})")
     for p in res.figures:
@@ -116,6 +147,12 @@ def register(sub) -> None:
                    help="control lost when the running rms heading error exceeds this (default 15)")
     q.add_argument("--lost-window", type=number(above=0, unit="s"), default=60.0,
                    help="window of that running rms (s, default 60)")
+    q.add_argument("--lead-limit", type=number(minimum=10, maximum=60, unit="deg"), default=30.0,
+                   help="mean of the population's largest lead (deg, default 30: ch. 2.3.2)")
+    q.add_argument("--sensitivity", default="20,45", metavar="LIST",
+                   help="other lead-limit means the linear population is also run with, to "
+                   "judge the claims resting on it ('none' for none; default 20,45): a claim "
+                   "that holds at every one is reported 'by construction'")
     q.add_argument("--workers", type=number(int, minimum=1, maximum=256), default=1,
                    help="local worker processes (default 1)")
     q.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")

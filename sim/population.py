@@ -30,7 +30,7 @@ from .human_operators import STYLES, HumanTraits
 from .units import DEG
 
 __all__ = ["POPULATION_TAG", "Participant", "HumanPopulation", "draw_traits", "population",
-           "participant_id"]
+           "participant_id", "LEAD_LIMIT_MEAN_DEG"]
 
 POPULATION_TAG = 0x504F50
 """Third word of a virtual participant's trait seed, after the seed and their number."""
@@ -59,10 +59,17 @@ def _truncated_lognormal(rng, median, sd_log, lo, hi) -> float:
     return math.exp(_truncated_normal(rng, math.log(median), sd_log, math.log(lo), math.log(hi)))
 
 
-def draw_traits(seed: int, number: int, style: str = "linear") -> HumanTraits:
+LEAD_LIMIT_MEAN_DEG = 30.0
+"""Mean of the population's largest lead (the table above): "about 30 deg" (ch. 2.3.2)."""
+
+
+def draw_traits(seed: int, number: int, style: str = "linear",
+                lead_limit_mean_deg: float = LEAD_LIMIT_MEAN_DEG) -> HumanTraits:
     """The traits of participant ``number`` (>= 1) of population ``seed``; every trait is
     drawn in a fixed order whatever the style, so a person's linear and bang-bang
-    selves share their lead, delay and lag."""
+    selves share their lead, delay and lag. ``lead_limit_mean_deg`` moves the mean of
+    the largest lead (the premise a sensitivity sweep of ``study limits`` varies; the
+    truncation [10, 60] deg stays)."""
     if style not in STYLES:
         raise ValueError(f"style must be one of {list(STYLES)}, got {style!r}")
     if not (isinstance(number, int) and number >= 1):
@@ -70,7 +77,7 @@ def draw_traits(seed: int, number: int, style: str = "linear") -> HumanTraits:
     rng = np.random.default_rng([int(seed), number, POPULATION_TAG])
     return HumanTraits(
         style=style,
-        lead_max_rad=_truncated_normal(rng, 30.0, 10.0, 10.0, 60.0) * DEG,
+        lead_max_rad=_truncated_normal(rng, float(lead_limit_mean_deg), 10.0, 10.0, 60.0) * DEG,
         margin_rad=_truncated_normal(rng, 30.0, 8.0, 10.0, 45.0) * DEG,
         tau_s=_truncated_lognormal(rng, 0.33, 0.2, 0.2, 0.6),
         TN_s=float(rng.uniform(0.10, 0.20)),
@@ -81,11 +88,13 @@ def draw_traits(seed: int, number: int, style: str = "linear") -> HumanTraits:
     )
 
 
-def population(n: int, seed: int = 1, style: str = "linear") -> list[Participant]:
+def population(n: int, seed: int = 1, style: str = "linear",
+               lead_limit_mean_deg: float = LEAD_LIMIT_MEAN_DEG) -> list[Participant]:
     """``n`` participants P001.. of population ``seed`` steering in ``style``."""
     if not (isinstance(n, int) and n >= 1):
         raise ValueError(f"population size must be an integer >= 1, got {n!r}")
-    return [Participant(participant_id(k), k, draw_traits(seed, k, style)) for k in range(1, n + 1)]
+    return [Participant(participant_id(k), k, draw_traits(seed, k, style, lead_limit_mean_deg))
+            for k in range(1, n + 1)]
 
 
 @dataclass(frozen=True)

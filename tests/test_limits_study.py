@@ -9,9 +9,17 @@ from dataclasses import replace
 
 import control
 import numpy as np
+import pandas as pd
 import pytest
 from helpers import run_cli
 
+from shiphandling.analysis.helmsman.limits_checks import (
+    VERDICTS,
+    bangbang_same_ordering,
+    judge,
+    lag_past_40,
+    loss_past_30,
+)
 from shiphandling.experiments.lifecycle import run_trial
 from shiphandling.experiments.limits.grid import chart_ship
 from shiphandling.experiments.limits.runner import Cell, LossCriterion, cell_spec, run_cells
@@ -157,7 +165,9 @@ def test_study_limits_writes_charts_tables_and_checks(tmp_path):
     assert set(grid["loop_width_deg"].round(6)) == {2.0, 20.0}
     checks = json.loads((out / "limits_checks.json").read_text())
     assert {c["holds"] for c in checks} <= {True, False, None}
-    assert "[holds]" in r.stdout or "[does not hold]" in r.stdout
+    assert {c["verdict"] for c in checks} <= set(VERDICTS)
+    for c in checks:                          # the terminal says what the JSON says
+        assert f"[{c['verdict']}] {c['claim']}" in r.stdout
     assert "logged: P001/" in r.stdout
     assert run_cli("analyze", str(out / "trials")).returncode == 0
 
@@ -169,6 +179,8 @@ def test_study_limits_writes_charts_tables_and_checks(tmp_path):
     (["--widths", "0,5"], "--widths must be numbers > 0"),
     (["--duration", "100", "--lost-window", "90"], "--lost-window"),
     (["--ships", "NOPE"], "unknown ship 'NOPE'"),
+    (["--sensitivity", "5,45"], "--sensitivity must be lead-limit means within 10-60 deg"),
+    (["--lead-limit", "90"], "--lead-limit"),
 ])
 def test_study_limits_refuses_bad_input(tmp_path, args, message):
     r = run_cli("study", "limits", "--out", str(tmp_path / "x"), *args)
@@ -225,3 +237,92 @@ def test_the_printed_and_the_json_half_loss_figures_are_the_same(tmp_path):
     pooled = past_30["evidence"]["required_lead_at_half_loss_deg"]
     if len(loss) == 1:                              # one sea: the check's figure is the line's
         assert pooled == loss[0]["required_lead_at_half_loss_deg"]
+
+
+# ------------------------------------------------- verdicts that can fail (issue 33 item 5)
+def _ships(leads, lost, style="linear", rudder=None, heading=None, widths=None, lv=10.0):
+    """A limits_ships table of crafted ships: required lead, lost fraction, scores."""
+    n = len(leads)
+    rudder = rudder if rudder is not None else [2 + 20 * f for f in lost]
+    heading = heading if heading is not None else [1 + 15 * f for f in lost]
+    return pd.DataFrame({
+        "ship": [f"S{i}" for i in range(n)], "sea": "standard", "style": style,
+        "L_over_V_s": lv, "L_over_V_group_s": lv,
+        "loop_width_deg": widths if widths is not None else np.linspace(2, 25, n),
+        "theta_c_deg": [-x for x in leads], "required_lead_deg": leads,
+        "rms_heading_deg_median": heading, "rms_rudder_deg_median": rudder,
+        "lost_fraction": lost})
+
+
+LEADS = [10, 18, 24, 30, 37, 42, 48]
+
+
+def test_a_claim_that_holds_whatever_its_premise_is_by_construction():
+    """With the lead-limit mean at 20 and 45 deg the half-lost point moved to 25.8 and
+    32.0 deg and "loss rises past 30 deg" still said holds: a check that cannot fail."""
+    at = {20.0: [0, 0, 0.2, 0.6, 0.9, 1, 1], 30.0: [0, 0, 0.1, 0.5, 0.8, 1, 1],
+          45.0: [0, 0, 0, 0.4, 0.6, 0.9, 1]}
+    tables = {v: _ships(LEADS, lost) for v, lost in at.items()}
+    here = loss_past_30(tables[30.0])
+    sweep = [(v, loss_past_30(t)) for v, t in tables.items()]
+    assert all(c["holds"] for _, c in sweep)
+    judged = judge(here, sweep)
+    assert judged["verdict"] == "by construction" and judged["premise"]
+    assert [x["required_lead_at_half_loss_deg"] for x in judged["sweep"]] == [
+        c["evidence"]["required_lead_at_half_loss_deg"] for _, c in sweep]
+    # the premise moves the finding: at 45 deg the ships are kept well past 35 deg
+    tables[45.0] = _ships(LEADS, [0, 0, 0, 0, 0.1, 0.2, 0.4])
+    sweep = [(v, loss_past_30(t)) for v, t in tables.items()]
+    assert judge(here, sweep)["verdict"] == "holds"
+    assert judge(loss_past_30(tables[45.0]), sweep)["verdict"] == "does not hold"
+    assert judge(here)["verdict"] == "holds"                     # no sweep: as measured
+
+
+def test_the_40_deg_line_is_tested():
+    hard = _ships(LEADS, [0, 0, 0.1, 0.3, 0.7, 0.9, 1.0])
+    assert lag_past_40(hard)["holds"] is True
+    kept = _ships(LEADS, [0, 0, 0, 0, 0.1, 0.3, 0.5])          # kept past 40 deg
+    assert lag_past_40(kept)["holds"] is False
+    calm = _ships(LEADS, [0, 0, 0.1, 0.3, 0.7, 0.9, 1.0], rudder=[5] * 7, heading=[2] * 7)
+    assert lag_past_40(calm)["holds"] is False                 # lost, but no rise in the scores
+    assert lag_past_40(_ships(LEADS[:4], [0, 0, 0, 0.2]))["holds"] is None
+    sweep = [(20.0, lag_past_40(hard)), (30.0, lag_past_40(hard)), (45.0, lag_past_40(kept))]
+    assert judge(lag_past_40(hard), sweep)["verdict"] == "holds"
+
+
+def test_bang_bang_loss_on_easy_ships_contradicts_the_seed():
+    """The simulated bang-bang helmsmen lost half or more of their trials on ships
+    needing 11.6-20.7 deg where the seed's held to about 30 deg, and the verdict said
+    holds (rho 0.82): it now says contradicts, with the ships."""
+    linear = _ships(LEADS, [0, 0, 0.1, 0.5, 0.8, 1, 1])
+    bad = _ships(LEADS, [0, 0.6, 0.5, 0.8, 1, 1, 1], style="bangbang")
+    c = judge(bangbang_same_ordering(pd.concat([linear, bad])))
+    assert c["verdict"] == "contradicts" and c["holds"] is False
+    assert [x["ship"] for x in c["evidence"]["ships_under_25_deg_lost_by_half"]] == ["S1", "S2"]
+    good = _ships(LEADS, [0, 0, 0.2, 0.5, 0.9, 1, 1], style="bangbang")
+    assert judge(bangbang_same_ordering(pd.concat([linear, good])))["verdict"] == "holds"
+
+
+def test_study_limits_judges_each_claim_on_its_premise(tmp_path):
+    """A run of the grid: the claims resting on the lead limit carry the sweep (20, 30
+    and 45 deg), the crossover claim is by construction (the virtual helmsmen are built
+    to cross over at omega_theta_c), and the terminal prints what the JSON says."""
+    r = run_cli("study", "limits", "--out", tmp_path / "l", "--L-over-V", "10,20", "--widths",
+                "6,15,25", "--participants", "4", "--duration", "300", "--json")
+    assert r.returncode == 0, r.stderr
+    checks = {c["claim"][:25]: c for c in json.loads(r.stdout)["checks"]}
+    for c in checks.values():
+        assert c["verdict"] in VERDICTS and "premise" in c
+    past_30 = next(c for k, c in checks.items() if k.startswith("loss of control"))
+    assert [x["lead_limit_mean_deg"] for x in past_30["sweep"]] == [20.0, 30.0, 45.0]
+    assert past_30["verdict"] == ("by construction" if all(x["holds"] for x in past_30["sweep"])
+                                  else {True: "holds", False: "does not hold", None:
+                                        "not enough data"}[past_30["holds"]])
+    cross = next(c for k, c in checks.items() if k.startswith("the identified crossover"))
+    assert cross["verdict"] in ("by construction", "does not hold", "not enough data")
+    assert "crossover_scale" in cross["premise"]
+    none = run_cli("study", "limits", "--out", tmp_path / "n", "--L-over-V", "10", "--widths",
+                   "6,25", "--participants", "2", "--duration", "300", "--sensitivity", "none",
+                   "--json")
+    assert all("sweep" not in c for c in json.loads(none.stdout)["checks"])
+

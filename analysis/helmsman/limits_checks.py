@@ -1,13 +1,27 @@
 """The seed's claims about the allowable limits, checked on the limits study's tables.
 
-Each check returns ``{"claim", "holds", "evidence", "figure"}``; ``holds`` is True, False
-or None (not enough data to say). The claims (Hasegawa 1982):
+Each check returns ``{"claim", "holds", "evidence", "figure", "premise", "verdict"}``;
+``holds`` is True, False or None (not enough data) at the study's own inputs. The claims
+(Hasegawa 1982):
 
 1. performance worsens with the required lead within each L/V (ch. 2.4.1, Fig. 2.16);
 2. loss of control rises steeply past about 30 deg of required lead (ch. 2.4.1,
    Figs. 2.17-2.18; ch. 2.6 (2));
-3. the crossover sits near the ship's frequency of least lag (ch. 2.3.2, Figs. 2.10-2.15);
-4. bang-bang steering orders the ships as linear steering does (ch. 2.4.1, last paragraph).
+3. course keeping becomes hard past the 40-deg line of Fig. 2.19: ships needing more than
+   40 deg of lead are lost, with rudder and yaw rising sharply (ch. 2.6 (1));
+4. the crossover sits near the ship's frequency of least lag (ch. 2.3.2, Figs. 2.10-2.15);
+5. the evaluation by the required lead holds for bang-bang steering too: the SR151
+   helmsmen steered bang-bang and held course up to about 30 deg (ch. 2.4.1, last
+   paragraph).
+
+A claim's ``premise`` names the input of the virtual population it rests on. The
+verdict (:func:`judge`) says what the simulation can show: ``by construction`` when the
+claim is planted in the virtual helmsmen (claim 4: they are built to cross over at
+crossover_scale x omega_theta_c), or when it holds at every value of its premise in the
+sensitivity sweep (the lead limit at 20, 30 and 45 deg: a check that cannot fail when
+its premise moves tests nothing); ``contradicts`` when the simulation shows the opposite
+of the seed's finding (with the figures); else ``holds``, ``does not hold`` or ``not
+enough data``.
 """
 
 from __future__ import annotations
@@ -19,7 +33,15 @@ import pandas as pd
 from scipy.stats import spearmanr
 
 __all__ = ["check_claims", "loss_by_sea_and_style", "lead_at_half_loss", "CROSSOVER_TOLERANCE",
-           "UNTRUSTED_FLAGS"]
+           "UNTRUSTED_FLAGS", "judge", "premise_checks", "LEAD_LIMIT_PREMISE", "VERDICTS",
+           "SWEEP_FIGURES"]
+
+LEAD_LIMIT_PREMISE = ("the population's lead limit: the mean of each virtual helmsman's "
+                      "largest lead (sim.population, 30 deg)")
+VERDICTS = ("holds", "does not hold", "not enough data", "by construction", "contradicts")
+SWEEP_FIGURES = {"required_lead_at_half_loss_deg": "half lost at {:.1f} deg",
+                 "lost_fraction_past_40_deg": "{:.0%} lost past 40 deg"}
+"""How a sweep's key figure is printed, by its evidence key."""
 
 CROSSOVER_TOLERANCE = 0.30
 """Claim 3 holds when the median |identified / omega_theta_c - 1| is at most this."""
@@ -105,7 +127,38 @@ def loss_past_30(ships: pd.DataFrame, style: str = "linear") -> dict:
     return {"claim": f"loss of control ({style} steering) rises steeply past about 30 deg of "
                      "required lead (lost fraction <= 0.2 below 25 deg, >= 0.5 above 35 deg, "
                      "half the trials lost at 20-40 deg)",
-            "holds": holds, "evidence": ev, "figure": "limits_scores.png"}
+            "holds": holds, "evidence": ev, "figure": "limits_scores.png",
+            "premise": LEAD_LIMIT_PREMISE, "key_figure": "required_lead_at_half_loss_deg"}
+
+
+def lag_past_40(ships: pd.DataFrame, style: str = "linear") -> dict:
+    """Claim 3: past the 40-deg line (required lead over 40 deg) course keeping is hard:
+    at least 80 % of those ships' trials lost, and their median rms rudder and heading
+    error at least twice those of the ships needing under 30 deg."""
+    s = ships[ships["style"] == style]
+    lead = s["required_lead_deg"]
+    past, easy = s[lead > 40], s[lead < 30]
+
+    def med(g, col):
+        return float(g[col].median()) if len(g) else None
+
+    ev = {"n_ships_past_40_deg": len(past), "n_ships_under_30_deg": len(easy),
+          "lost_fraction_past_40_deg": float(past["lost_fraction"].mean()) if len(past) else None,
+          "rms_rudder_deg_past_40": med(past, "rms_rudder_deg_median"),
+          "rms_rudder_deg_under_30": med(easy, "rms_rudder_deg_median"),
+          "rms_heading_deg_past_40": med(past, "rms_heading_deg_median"),
+          "rms_heading_deg_under_30": med(easy, "rms_heading_deg_median")}
+    if not len(past) or not len(easy):
+        holds = None
+    else:
+        holds = bool(ev["lost_fraction_past_40_deg"] >= 0.8
+                     and ev["rms_rudder_deg_past_40"] >= 2 * ev["rms_rudder_deg_under_30"]
+                     and ev["rms_heading_deg_past_40"] >= 2 * ev["rms_heading_deg_under_30"])
+    return {"claim": f"course keeping ({style} steering) is hard past the 40-deg line of Fig. "
+                     "2.19 (ships needing over 40 deg of lead: >= 80 % lost, median rms rudder "
+                     "and heading error >= 2 x those of ships needing under 30 deg)",
+            "holds": holds, "evidence": ev, "figure": "limits_chart.png",
+            "premise": LEAD_LIMIT_PREMISE, "key_figure": "lost_fraction_past_40_deg"}
 
 
 def crossover_near_least_lag(identified: pd.DataFrame, trials: pd.DataFrame) -> dict:
@@ -131,35 +184,102 @@ def crossover_near_least_lag(identified: pd.DataFrame, trials: pd.DataFrame) -> 
             "holds": holds, "evidence": {"n_identified": len(ratios),
                                          "median_abs_deviation": None if math.isnan(med) else med,
                                          "trials": rows},
-            "figure": "limits_crossover.png"}
+            "figure": "limits_crossover.png",
+            "premise": "the virtual helmsmen's crossover placement: they are built to cross over "
+                       "at crossover_scale x omega_theta_c (sim.human_operators); the check "
+                       "tests the identification, not the seed's finding",
+            "planted": True}
 
 
 def bangbang_same_ordering(ships: pd.DataFrame, other: str = "bangbang") -> dict:
+    """Claim 5, as the seed makes it: the SR151 helmsmen steered bang-bang and the
+    evaluation by the required lead held for them, with course kept up to about 30 deg.
+    ``contradicts`` when the simulated bang-bang helmsmen lose half their trials on a ship
+    needing under 25 deg (with those ships, and what their loss follows instead)."""
     lin = ships[ships["style"] == "linear"].set_index(["ship", "sea"])
     bb = ships[ships["style"] == other].set_index(["ship", "sea"])
     common = lin.index.intersection(bb.index)
+    claim = (f"{other} steering is judged by the required lead as linear steering is, with "
+             "course kept up to about 30 deg (ch. 2.4.1: the SR151 helmsmen steered bang-bang); "
+             "Spearman rho of the ships' median rms heading error, linear against "
+             f"{other}, >= 0.7, and no ship needing under 25 deg lost by half")
+    premise = (f"the {other} helmsman: rudder beyond half the loop width 2-8 deg and a dead "
+               "zone of 0.5-2 deg (sim.population: assumptions, the seed gives no amplitudes)")
     if len(common) < 3:
-        return {"claim": f"{other} steering orders the ships as linear steering does",
-                "holds": None, "evidence": {"n_ships": len(common)}, "figure": "limits_scores.png"}
+        return {"claim": claim, "holds": None, "evidence": {"n_ships": len(common)},
+                "figure": "limits_scores.png", "premise": premise}
     rho_rms = _rho(lin.loc[common, "rms_heading_deg_median"], bb.loc[common, "rms_heading_deg_median"])
-    rho_lead = _rho(bb.loc[common, "required_lead_deg"], bb.loc[common, "rms_heading_deg_median"])
-    rho_lost = _rho(lin.loc[common, "lost_fraction"], bb.loc[common, "lost_fraction"])
-    return {"claim": f"{other} steering orders the ships as linear steering does (Spearman rho "
-                     "of the ships' median rms heading error, linear against "
-                     f"{other}, >= 0.7)",
-            "holds": bool(rho_rms >= 0.7), "figure": "limits_scores.png",
-            "evidence": {"n_ships": len(common), "rho_rms_heading_linear_vs_other": rho_rms,
-                         "rho_required_lead_vs_other_rms": rho_lead,
-                         "rho_lost_fraction_linear_vs_other": rho_lost}}
+    b = bb.loc[common].reset_index()
+    early = b[(b["required_lead_deg"] < 25) & (b["lost_fraction"] >= 0.5)]
+    half = lead_at_half_loss(b)
+    ev = {"n_ships": len(common), "rho_rms_heading_linear_vs_other": rho_rms,
+          "rho_required_lead_vs_other_rms": _rho(b["required_lead_deg"], b["rms_heading_deg_median"]),
+          "rho_lost_fraction_linear_vs_other": _rho(lin.loc[common, "lost_fraction"],
+                                                     bb.loc[common, "lost_fraction"]),
+          "required_lead_at_half_loss_deg": None if math.isnan(half) else half,
+          "ships_under_25_deg_lost_by_half": [
+              {"ship": r.ship, "sea": r.sea, "required_lead_deg": float(r.required_lead_deg),
+               "lost_fraction": float(r.lost_fraction), "L_over_V_s": float(r.L_over_V_s),
+               "loop_width_deg": float(r.loop_width_deg)} for r in early.itertuples()],
+          # what the bang-bang loss follows: the required lead, or the loop width and L/V
+          "rho_lost_fraction_vs_required_lead": _rho(b["required_lead_deg"], b["lost_fraction"]),
+          "rho_lost_fraction_vs_loop_width": _rho(b["loop_width_deg"], b["lost_fraction"]),
+          "rho_lost_fraction_vs_L_over_V": _rho(b["L_over_V_s"], b["lost_fraction"])}
+    ordered = bool(rho_rms >= 0.7) if not math.isnan(rho_rms) else None
+    return {"claim": claim, "holds": None if ordered is None else bool(ordered and early.empty),
+            "contradicts": not early.empty, "figure": "limits_scores.png", "evidence": ev,
+            "premise": premise}
 
 
-def check_claims(trials: pd.DataFrame, ships: pd.DataFrame, identified: pd.DataFrame) -> list[dict]:
-    """Every claim that the study's styles allow, in the order of the module docstring."""
+def judge(check: dict, sweep: list[tuple[float, dict]] = ()) -> dict:
+    """``check`` with its ``verdict`` (module docstring) and, for a claim resting on the
+    lead limit, the ``sweep``: its result at each lead-limit mean (the study's own value
+    included, as ``sweep`` pairs (mean deg, check))."""
+    holds = check["holds"]
+    out = dict(check)
+    if sweep:
+        key = check.get("key_figure")
+        out["sweep"] = [{"lead_limit_mean_deg": v, "holds": c["holds"],
+                         **({key: c["evidence"].get(key)} if key else {})} for v, c in sweep]
+    if check.get("contradicts"):
+        verdict = "contradicts"
+    elif holds is None:
+        verdict = "not enough data"
+    elif holds and check.get("planted"):
+        verdict = "by construction"
+    elif holds and sweep and all(c["holds"] for _, c in sweep):
+        verdict = "by construction"
+    else:
+        verdict = "holds" if holds else "does not hold"
+    out["verdict"] = verdict
+    out.pop("planted", None)
+    out.pop("contradicts", None)
+    out.pop("key_figure", None)
+    out.setdefault("premise", None)
+    return out
+
+
+def premise_checks(ships: pd.DataFrame) -> list[dict]:
+    """The checks that rest on the lead limit, in check_claims's order: what a
+    sensitivity run recomputes (linear steering only)."""
+    return [loss_past_30(ships), lag_past_40(ships)]
+
+
+def check_claims(trials: pd.DataFrame, ships: pd.DataFrame, identified: pd.DataFrame,
+                 sweep: dict[float, pd.DataFrame] | None = None,
+                 lead_limit_mean_deg: float = 30.0) -> list[dict]:
+    """Every claim that the study's styles allow, in the order of the module docstring,
+    judged (:func:`judge`); ``sweep`` maps other lead-limit means to the ship tables of
+    linear steering run with them (the sensitivity runs)."""
     out = []
     if (ships["style"] == "linear").any():
-        out += [worsens_with_lead(ships), loss_past_30(ships),
-                crossover_near_least_lag(identified, trials)]
+        here = premise_checks(ships)
+        there = {v: premise_checks(t) for v, t in sorted((sweep or {}).items())}
+        swept = [sorted([(lead_limit_mean_deg, here[i]), *[(v, c[i]) for v, c in there.items()]],
+                        key=lambda p: p[0]) if there else [] for i in range(len(here))]
+        out += [judge(worsens_with_lead(ships)), judge(here[0], swept[0]),
+                judge(here[1], swept[1]), judge(crossover_near_least_lag(identified, trials))]
     for other in ("bangbang", "bangbang_deadzone"):
         if (ships["style"] == other).any() and (ships["style"] == "linear").any():
-            out.append(bangbang_same_ordering(ships, other))
+            out.append(judge(bangbang_same_ordering(ships, other)))
     return out

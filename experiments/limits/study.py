@@ -18,7 +18,7 @@ import json
 import math
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +27,7 @@ import pandas as pd
 from shiphandling.analysis.helmsman.limits_checks import check_claims
 from shiphandling.analysis.report.jsonsafe import json_safe
 from shiphandling.sim.core import DEFAULT_DT
-from shiphandling.sim.population import population, with_style
+from shiphandling.sim.population import LEAD_LIMIT_MEAN_DEG, population, with_style
 from shiphandling.sim.sea import SeaState
 from shiphandling.sim.ship import ShipParams
 from shiphandling.sim.units import DEG
@@ -58,6 +58,10 @@ class LimitsSpec:
     dt: float = DEFAULT_DT
     seed: int = 1
     loss: LossCriterion = field(default_factory=LossCriterion)
+    lead_limit_mean_deg: float = LEAD_LIMIT_MEAN_DEG
+    sensitivity_lead_limits_deg: tuple[float, ...] = (20.0, 45.0)
+    """Other lead-limit means the linear population is run with, to judge the claims
+    resting on it (analysis.helmsman.limits_checks.judge); () runs none."""
 
     @property
     def grid(self) -> bool:
@@ -72,6 +76,8 @@ class LimitsSpec:
                 "widths_deg": list(self.widths_deg), "participants": self.participants,
                 "styles": list(self.styles), "duration_s": self.duration_s,
                 "run_in_s": self.run_in_s, "dt": self.dt, "seed": self.seed,
+                "lead_limit_mean_deg": self.lead_limit_mean_deg,
+                "sensitivity_lead_limits_deg": list(self.sensitivity_lead_limits_deg),
                 "loss": {"lost_deg": self.loss.lost_deg, "window_s": self.loss.window_s}}
 
 
@@ -88,7 +94,7 @@ class LimitsResult:
 
 def build_cells(spec: LimitsSpec) -> list[Cell]:
     """Every trial of ``spec``: ship x sea x style x participant, in that order."""
-    people = population(spec.participants, spec.seed)
+    people = population(spec.participants, spec.seed, lead_limit_mean_deg=spec.lead_limit_mean_deg)
     return [Cell(ship, sea, p.id, p.number, with_style(p, style).traits, spec.duration_s,
                  spec.run_in_s, spec.dt, spec.seed)
             for ship in spec.ship_list() for sea in spec.seas for style in spec.styles
@@ -226,7 +232,8 @@ def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None
     trials = pd.DataFrame([rows[j] for j in range(len(cells))])
     ships = summarise_ships(trials)
     identified = pd.DataFrame([ident[j] for j in sorted(ident)])
-    checks = check_claims(trials, ships, identified)
+    sweep = _sensitivity(spec, workers, scheduler)
+    checks = check_claims(trials, ships, identified, sweep, spec.lead_limit_mean_deg)
     logged = _log_sample(cells, log_sample, out_dir / "trials")
     trials.to_csv(out_dir / "limits_grid.csv", index=False)
     ships.to_csv(out_dir / "limits_ships.csv", index=False)
@@ -235,6 +242,22 @@ def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None
     (out_dir / "limits_checks.json").write_text(json.dumps(json_safe(checks), indent=2) + "\n")
     figures = _figures(ships, checks, out_dir, [s.name for s in spec.seas], spec.grid)
     return LimitsResult(spec, trials, ships, identified, logged, checks, figures)
+
+
+def _sensitivity(spec: LimitsSpec, workers: int, scheduler) -> dict[float, pd.DataFrame]:
+    """The ship tables of linear steering at the other lead-limit means of the sweep."""
+    if "linear" not in spec.styles:
+        return {}
+    out = {}
+    for mean in spec.sensitivity_lead_limits_deg:
+        if mean == spec.lead_limit_mean_deg:
+            continue
+        other = replace(spec, styles=("linear",), lead_limit_mean_deg=mean)
+        cells = build_cells(other)
+        rows, _ = _execute(cells, _chunks(cells, workers), lambda idx: (), other.loss, workers,
+                           scheduler, None)
+        out[mean] = summarise_ships(pd.DataFrame([rows[j] for j in range(len(cells))]))
+    return out
 
 
 def _figures(ships, checks, out_dir: Path, seas: list[str], grid: bool) -> list[Path]:
