@@ -35,8 +35,8 @@ def _sensitivity(text: str) -> tuple[float, ...]:
     return tuple(sorted(set(vals)))
 
 
-def _sweep_line(sweep: list[dict]) -> str:
-    """One line of a claim's sensitivity sweep: its result at each lead-limit mean."""
+def _sweep_line(sweep: list[dict], name: str, label: str) -> str:
+    """One line of a claim's sensitivity sweep: its result at each value of ``name``."""
     from shiphandling.analysis.helmsman.limits_checks import SWEEP_FIGURES
 
     key = next((k for k in sweep[0] if k in SWEEP_FIGURES), None)
@@ -45,8 +45,8 @@ def _sweep_line(sweep: list[dict]) -> str:
         word = {True: "holds", False: "does not hold", None: "not enough data"}[x["holds"]]
         fig = x.get(key) if key else None
         extra = f" ({SWEEP_FIGURES[key].format(fig)})" if isinstance(fig, (int, float)) else ""
-        parts.append(f"{x['lead_limit_mean_deg']:g} deg: {word}{extra}")
-    return "lead-limit mean " + "; ".join(parts)
+        parts.append(f"{x[name]:g} deg: {word}{extra}")
+    return f"{label} " + "; ".join(parts)
 
 
 def cmd_limits(args) -> int:
@@ -99,7 +99,10 @@ def cmd_limits(args) -> int:
     for c in res.checks:
         print(f"  [{c['verdict']}] {c['claim']} ({c['figure']})")
         if c.get("sweep"):
-            print("      " + _sweep_line(c["sweep"]))
+            print("      " + _sweep_line(c["sweep"], "lead_limit_mean_deg", "lead-limit mean"))
+        if c.get("loss_criterion_sweep"):
+            print("      " + _sweep_line(c["loss_criterion_sweep"], "lost_deg",
+                                         "lost when the running rms exceeds"))
         if c["verdict"] == "contradicts" and c["evidence"].get("ships_under_25_deg_lost_by_half"):
             lost = c["evidence"]["ships_under_25_deg_lost_by_half"]
             print("      lost by half under 25 deg: " + ", ".join(

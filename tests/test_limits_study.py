@@ -18,6 +18,7 @@ from shiphandling.analysis.helmsman.limits_checks import (
     bangbang_same_ordering,
     judge,
     lag_past_40,
+    lead_at_half_loss,
     loss_past_30,
 )
 from shiphandling.experiments.lifecycle import run_trial
@@ -318,6 +319,17 @@ def test_study_limits_judges_each_claim_on_its_premise(tmp_path):
     assert past_30["verdict"] == ("by construction" if all(x["holds"] for x in past_30["sweep"])
                                   else {True: "holds", False: "does not hold", None:
                                         "not enough data"}[past_30["holds"]])
+    by_loss = {x["lost_deg"]: x for x in past_30["loss_criterion_sweep"]}
+    assert list(by_loss) == [10.0, 15.0, 20.0]                  # the same trials, judged again
+    grid = pd.read_csv(tmp_path / "l" / "limits_grid.csv")
+    grid = grid[grid["style"] == "linear"]
+    for x in (10.0, 20.0):                  # each trial's largest running rms, thresholded here
+        ships = (grid.assign(lost_fraction=grid["max_window_rms_deg"] > x)
+                 .groupby("ship").agg(required_lead_deg=("required_lead_deg", "first"),
+                                      lost_fraction=("lost_fraction", "mean")).reset_index())
+        half = lead_at_half_loss(ships)
+        got = by_loss[x]["required_lead_at_half_loss_deg"]
+        assert (got is None and math.isnan(half)) or got == pytest.approx(half), x
     cross = next(c for k, c in checks.items() if k.startswith("the identified crossover"))
     assert cross["verdict"] in ("by construction", "does not hold", "not enough data")
     assert "crossover_scale" in cross["premise"]

@@ -231,16 +231,25 @@ def bangbang_same_ordering(ships: pd.DataFrame, other: str = "bangbang") -> dict
             "premise": premise}
 
 
-def judge(check: dict, sweep: list[tuple[float, dict]] = ()) -> dict:
+def _swept(check: dict, name: str, pairs) -> list[dict]:
+    key = check.get("key_figure")
+    return [{name: v, "holds": c["holds"], **({key: c["evidence"].get(key)} if key else {})}
+            for v, c in pairs]
+
+
+def judge(check: dict, sweep: list[tuple[float, dict]] = (),
+          criterion: list[tuple[float, dict]] = ()) -> dict:
     """``check`` with its ``verdict`` (module docstring) and, for a claim resting on the
     lead limit, the ``sweep``: its result at each lead-limit mean (the study's own value
-    included, as ``sweep`` pairs (mean deg, check))."""
+    included, as pairs (mean deg, check)). ``criterion`` pairs (lost_deg, check) give
+    its result under other loss criteria, from the same trials (``loss_criterion_sweep``:
+    how far the verdict depends on the definition of a loss; it does not set it)."""
     holds = check["holds"]
     out = dict(check)
     if sweep:
-        key = check.get("key_figure")
-        out["sweep"] = [{"lead_limit_mean_deg": v, "holds": c["holds"],
-                         **({key: c["evidence"].get(key)} if key else {})} for v, c in sweep]
+        out["sweep"] = _swept(check, "lead_limit_mean_deg", sweep)
+    if criterion:
+        out["loss_criterion_sweep"] = _swept(check, "lost_deg", criterion)
     if check.get("contradicts"):
         verdict = "contradicts"
     elif holds is None:
@@ -265,20 +274,32 @@ def premise_checks(ships: pd.DataFrame) -> list[dict]:
     return [loss_past_30(ships), lag_past_40(ships)]
 
 
+def _pairs(here: list[dict], value: float, others: dict[float, pd.DataFrame]) -> list[list]:
+    """Per premise check, (value, check) pairs over ``value`` and the ``others`` tables."""
+    there = {v: premise_checks(t) for v, t in others.items()}
+    if not there:
+        return [[] for _ in here]
+    return [sorted([(value, c), *[(v, cs[i]) for v, cs in there.items()]], key=lambda p: p[0])
+            for i, c in enumerate(here)]
+
+
 def check_claims(trials: pd.DataFrame, ships: pd.DataFrame, identified: pd.DataFrame,
                  sweep: dict[float, pd.DataFrame] | None = None,
-                 lead_limit_mean_deg: float = 30.0) -> list[dict]:
+                 lead_limit_mean_deg: float = 30.0,
+                 criterion: dict[float, pd.DataFrame] | None = None,
+                 lost_deg: float = 15.0) -> list[dict]:
     """Every claim that the study's styles allow, in the order of the module docstring,
     judged (:func:`judge`); ``sweep`` maps other lead-limit means to the ship tables of
-    linear steering run with them (the sensitivity runs)."""
+    linear steering run with them (the sensitivity runs), ``criterion`` other loss
+    thresholds to the ship tables of the same trials judged by them."""
     out = []
     if (ships["style"] == "linear").any():
         here = premise_checks(ships)
-        there = {v: premise_checks(t) for v, t in sorted((sweep or {}).items())}
-        swept = [sorted([(lead_limit_mean_deg, here[i]), *[(v, c[i]) for v, c in there.items()]],
-                        key=lambda p: p[0]) if there else [] for i in range(len(here))]
-        out += [judge(worsens_with_lead(ships)), judge(here[0], swept[0]),
-                judge(here[1], swept[1]), judge(crossover_near_least_lag(identified, trials))]
+        swept = _pairs(here, lead_limit_mean_deg, sweep or {})
+        judged = _pairs(here, lost_deg, criterion or {})
+        out += [judge(worsens_with_lead(ships)), judge(here[0], swept[0], judged[0]),
+                judge(here[1], swept[1], judged[1]),
+                judge(crossover_near_least_lag(identified, trials))]
     for other in ("bangbang", "bangbang_deadzone"):
         if (ships["style"] == other).any() and (ships["style"] == "linear").any():
             out.append(judge(bangbang_same_ordering(ships, other)))

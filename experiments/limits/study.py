@@ -233,7 +233,8 @@ def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None
     ships = summarise_ships(trials)
     identified = pd.DataFrame([ident[j] for j in sorted(ident)])
     sweep = _sensitivity(spec, workers, scheduler)
-    checks = check_claims(trials, ships, identified, sweep, spec.lead_limit_mean_deg)
+    checks = check_claims(trials, ships, identified, sweep, spec.lead_limit_mean_deg,
+                          _by_loss_criterion(spec, trials), spec.loss.lost_deg)
     logged = _log_sample(cells, log_sample, out_dir / "trials")
     trials.to_csv(out_dir / "limits_grid.csv", index=False)
     ships.to_csv(out_dir / "limits_ships.csv", index=False)
@@ -258,6 +259,21 @@ def _sensitivity(spec: LimitsSpec, workers: int, scheduler) -> dict[float, pd.Da
                            scheduler, None)
         out[mean] = summarise_ships(pd.DataFrame([rows[j] for j in range(len(cells))]))
     return out
+
+
+LOSS_CRITERIA_DEG = (10.0, 20.0)
+"""Other loss thresholds (running rms heading error, deg) the claims are judged by."""
+
+
+def _by_loss_criterion(spec: LimitsSpec, trials: pd.DataFrame) -> dict[float, pd.DataFrame]:
+    """The linear ship tables of the same trials judged lost at other thresholds: lost
+    is "the largest running rms over the threshold" (analysis.helmsman.loss_of_control),
+    exact from the trial's ``max_window_rms_deg``."""
+    linear = trials[trials["style"] == "linear"]
+    if linear.empty or not spec.sensitivity_lead_limits_deg:
+        return {}
+    return {x: summarise_ships(linear.assign(lost=linear["max_window_rms_deg"] > x))
+            for x in LOSS_CRITERIA_DEG if x != spec.loss.lost_deg}
 
 
 def _figures(ships, checks, out_dir: Path, seas: list[str], grid: bool) -> list[Path]:
