@@ -36,7 +36,7 @@ def _print_condensed(analyses, describe) -> None:
 
 
 def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
-                      quiet: bool = False, verbose: bool = True) -> int:
+                      quiet: bool = False, verbose: bool = True, redraw: bool = False) -> int:
     """Analyse trial or study folders, print a line per trial (or JSON) and each kind's
     study summary; not ``verbose``: practice trials in one line and each distinct note
     once with a count. Exit 1 when a trial was skipped or its rows contradict its
@@ -46,7 +46,7 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
     from shiphandling.experiments.analyze import analyze_paths
 
     res = analyze_paths(paths, report_dir=report, options=options or AnalysisOptions(),
-                        quiet=quiet or as_json)
+                        quiet=quiet or as_json, redraw=redraw)
     for f in res.failures:
         print(f"skipped: {f}", file=sys.stderr)
     for f in res.flagged:
@@ -71,7 +71,9 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
             if summary:
                 print(summary)
         if res.report:
-            print(f"report: {res.report}")
+            kept = (f" ({res.reused} trial pages unchanged, {len(res.trial_reports) - res.reused}"
+                    " drawn)" if res.reused else "")
+            print(f"report: {res.report}{kept}")
     if res.catalogue_errors:
         return 2
     return 1 if res.failures or res.flagged else 0
@@ -85,7 +87,8 @@ def cmd_analyze(args) -> int:
     options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
                               overlap=args.overlap, prewhiten=args.prewhiten,
                               include_flagged=tuple(args.include_flagged))
-    return analyze_and_print(args.logdir, args.report, args.json, options, args.quiet)
+    return analyze_and_print(args.logdir, args.report, args.json, options, args.quiet,
+                             redraw=args.redraw)
 
 
 def cmd_chart(args) -> int:
@@ -108,7 +111,11 @@ def register(sub) -> None:
                        "margin, helmsman lead, theta_c and course-keeping scores. Scores go "
                        "into the study catalogue; --report writes HTML pages with figures.")
     a.add_argument("logdir", nargs="+", help="trial or study folders")
-    a.add_argument("--report", metavar="DIR", help="write HTML reports here")
+    a.add_argument("--report", metavar="DIR", help="write HTML reports here (a trial page "
+                   "drawn before from the same files, options and code is kept, not drawn "
+                   "again; the study page is always drawn)")
+    a.add_argument("--redraw", action="store_true",
+                   help="with --report: draw every trial page anew")
     a.add_argument("--json", action="store_true", help="print JSON (one object per trial)")
     a.add_argument("--figure-format", choices=("png", "svg", "pdf"), default=None,
                    help="report figures as PNG (default), SVG or PDF")

@@ -20,6 +20,7 @@ from .export import study_datapackage
 from .locks import holder
 from .notes import read_notes
 from .progress import Progress
+from .report_cache import ReportCache, trial_stamp
 from .trial_log import SIDECAR, TrialLogError, read_trial
 from .workers import init_worker, stop_workers
 
@@ -62,11 +63,18 @@ class AnalyzeResult:
     catalogue_errors: list[str] = field(default_factory=list)
     report: Path | None = None
     trial_reports: list[Path] = field(default_factory=list)
+    reused: int = 0
 
 
 def _problem(folder: Path, exc: BaseException) -> str:
     known = isinstance(exc, (TrialLogError, ValueError, KeyError, TypeError))
     return f"{folder}: {exc}" if known else f"{folder}: {type(exc).__name__}: {exc}"
+
+
+def _key_of(folder: Path) -> tuple[Path | None, str]:
+    """(study folder or None, the trial's key in it: its path below the study)."""
+    study = _study_of(folder)
+    return study, str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
 
 
 def _analyze_folder(folder: Path, options: AnalysisOptions):
@@ -78,8 +86,7 @@ def _analyze_folder(folder: Path, options: AnalysisOptions):
     if log.unbound:                  # not attributed to anyone until it is put right
         raise TrialLogError("not analysed: " + "; ".join(p.removeprefix(f"{folder}: ")
                                                          for p in log.unbound))
-    study = _study_of(folder)
-    key = str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
+    study, key = _key_of(folder)
     try:
         spec = kinds.spec_from_meta(log.meta)
     except (ValueError, KeyError, TypeError) as exc:
@@ -92,7 +99,11 @@ def _analyze_folder(folder: Path, options: AnalysisOptions):
 
 def _page_folder(a, report_dir: Path) -> Path:
     """The folder of a trial's report page."""
-    return Path(report_dir) / a.key.replace("/", "__")
+    return _page_folder_of(a.key, report_dir)
+
+
+def _page_folder_of(key: str, report_dir: Path) -> Path:
+    return Path(report_dir) / key.replace("/", "__")
 
 
 def _write_page(a, report_dir: Path) -> Path:
@@ -117,24 +128,51 @@ def _index(res: AnalyzeResult, study: Path, folder: Path, log, a) -> None:
 
 def analyze_paths(paths, report_dir: Path | None = None,
                   options: AnalysisOptions = AnalysisOptions(), catalogue: bool = True,
-                  workers: int | None = None, quiet: bool = True) -> AnalyzeResult:
+                  workers: int | None = None, quiet: bool = True,
+                  redraw: bool = False) -> AnalyzeResult:
     """Analyse every trial under ``paths``; scores to the catalogue; optional reports
     (trial pages drawn by ``workers`` processes, default one per core, as figures
     dominate the time). A trial that cannot be read, analysed or drawn is skipped
     with a line in ``failures``; the others go on. ``quiet=False`` draws progress bars
-    (experiments.progress) for the analysis and the report pages."""
+    (experiments.progress) for the analysis and the report pages.
+
+    With a report, a trial whose page was drawn from the same files, options, figure
+    settings and code is taken from the report's cache (experiments.report_cache):
+    neither analysed nor drawn again; ``redraw`` draws every page anew. The study page
+    is always drawn. ``AnalyzeResult.reused`` counts the pages kept."""
     res = AnalyzeResult()
     done = []
     folders = find_trials(paths)
+    cache = ReportCache(report_dir, enabled=not redraw) if report_dir is not None else None
+    reused: set[int] = set()
+    stamps: dict[int, str] = {}
+    problems: dict[int, list[str]] = {}
+    scored = _scored_keys(folders) if catalogue and cache is not None else set()
     bar = Progress(len(folders), "trials analysed", quiet=quiet)
     for folder in folders:
+        study, key = _key_of(folder)
+        kept = None
+        if cache is not None:
+            stamps[len(done)] = stamp = trial_stamp(folder, options)
+            kept = cache.load(_page_folder_of(key, report_dir), stamp)
+        if kept is not None and (not catalogue or study is None or (study, key) in scored):
+            a, log_problems = kept
+            reused.add(len(done))
+            res.analyses.append(a)
+            problems[len(done)] = log_problems
+            done.append(folder)
+            res.flagged.extend(log_problems)
+            bar.advance()
+            continue
         try:
             a, log, study = _analyze_folder(folder, options)
         except Exception as exc:  # one bad trial never stops the study
             res.failures.append(_problem(folder, exc))
             bar.advance(ok=False)
+            stamps.pop(len(done), None)
             continue
         res.analyses.append(a)
+        problems[len(done)] = list(log.problems)
         done.append(folder)
         if log.problems:
             res.flagged.extend(log.problems)
@@ -142,6 +180,7 @@ def analyze_paths(paths, report_dir: Path | None = None,
             _index(res, study, folder, log, a)
         bar.advance()
     bar.close()
+    res.reused = len(reused)
     if catalogue:
         for study in sorted({s for s in map(_study_of, done) if s is not None}):
             study_datapackage(study)
@@ -149,13 +188,31 @@ def analyze_paths(paths, report_dir: Path | None = None,
         return res
     report_dir = Path(report_dir)
     expected = [_page_path(a, report_dir) for a in res.analyses]
-    pages, sections = _draw_pages(res, done, options, report_dir, workers, quiet, expected)
+    todo = [i for i in range(len(done)) if i not in reused]
+    drawn, sections = _draw_pages(res, done, todo, options, report_dir, workers, quiet, expected)
+    pages = [expected[i] if i in reused else drawn.get(i) for i in range(len(done))]
+    for i in todo:
+        if pages[i] is not None:
+            cache.store(pages[i].parent, stamps[i], res.analyses[i], problems[i])
     kept = [(a, p) for a, p in zip(res.analyses, pages) if p is not None]
     res.trial_reports = [p for _, p in kept]
     if sections is None or [p for _, p in kept] != expected:
         sections = _sections(kept, report_dir)       # drawn again for the pages there are
     res.report = write_study_page(sections, len(kept), report_dir)
     return res
+
+
+def _scored_keys(folders: list[Path]) -> set[tuple[Path, str]]:
+    """(study, key) of every catalogued trial with scores, in the studies of ``folders``:
+    a cached trial is indexed again when its row has lost them (a rebuilt catalogue)."""
+    out = set()
+    for study in {s for s in map(_study_of, folders) if s is not None}:
+        try:
+            with Catalogue(study) as cat:
+                out |= {(study, k) for k in cat.scored_keys()}
+        except CatalogueError:
+            continue
+    return out
 
 
 def _page_path(a, report_dir: Path) -> Path:
@@ -174,16 +231,15 @@ def _sections(kept: list, report_dir: Path) -> list[str]:
     return sections
 
 
-def _draw_pages(res: AnalyzeResult, done: list[Path], options, report_dir: Path,
-                workers: int | None, quiet: bool, expected: list[Path]):
-    """Every trial's report page (None where drawing failed, with a line in failures),
-    and the study page's sections when a worker drew them alongside (None: not drawn;
-    they assume the pages at ``expected``)."""
-    workers = workers or min(len(done), os.cpu_count() or 1)
-    pages: list[Path | None] = []
-    bar = Progress(len(done), "report pages", quiet=quiet)
+def _draw_pages(res: AnalyzeResult, done: list[Path], todo: list[int], options,
+                report_dir: Path, workers: int | None, quiet: bool, expected: list[Path]):
+    """The report pages of the analyses ``todo`` (indices; None where drawing failed,
+    with a line in failures), and the study page's sections when a worker drew them
+    alongside (None: not drawn; they assume the pages at ``expected``)."""
+    workers = workers or min(len(todo) + 1, os.cpu_count() or 1)
+    bar = Progress(len(todo), "report pages", quiet=quiet)
     try:
-        return _draw(res, done, options, report_dir, workers, pages, bar, expected)
+        return _draw(res, done, todo, options, report_dir, workers, bar, expected)
     finally:
         bar.close()
 
@@ -209,26 +265,30 @@ def _forked_sections(expected: list[str]) -> list[str]:
     return _sections(list(zip(analyses, map(Path, expected))), report_dir)
 
 
-def _draw(res, done, options, report_dir, workers, pages, bar, expected):
-    """The pages, in ``workers`` processes when there are enough of them.
+def _draw(res, done, todo, options, report_dir, workers, bar, expected):
+    """The pages ``todo``, in ``workers`` processes when there is enough to share.
 
     Where the platform can fork, forked workers inherit the imports and the analyses
     already made (and start their own figures and fonts: analysis.report.plotting.
-    forget_inherited_figures); elsewhere spawned workers re-analyse each trial from its
-    folder."""
-    def one(f, a):
-        try:
-            pages.append(_write_page(a, report_dir))
-        except Exception as exc:
-            res.failures.append(_problem(f, exc))
-            pages.append(None)
-        bar.advance(pages[-1] is not None)
+    forget_inherited_figures), and one of them draws the study page's figures alongside
+    (also when a single page is new); elsewhere spawned workers re-analyse each trial
+    from its folder."""
+    pages: dict[int, Path | None] = {}
 
-    if workers <= 1 or len(done) <= 2:
-        for f, a in zip(done, res.analyses):
-            one(f, a)
-        return pages, None
+    def one(i):
+        try:
+            pages[i] = _write_page(res.analyses[i], report_dir)
+        except Exception as exc:
+            res.failures.append(_problem(done[i], exc))
+            pages[i] = None
+        bar.advance(pages[i] is not None)
+
     fork = "fork" in multiprocessing.get_all_start_methods()
+    shared = len(todo) > 2 or (fork and todo and len(done) > 2)
+    if workers <= 1 or not shared:
+        for i in todo:
+            one(i)
+        return pages, None
     global _FORKED
     if fork:
         _FORKED = (res.analyses, Path(report_dir))
@@ -240,16 +300,17 @@ def _draw(res, done, options, report_dir, workers, pages, bar, expected):
     try:
         if fork:        # the study page's figures alongside the trial pages
             study = pool.submit(_forked_sections, [str(p) for p in expected])
-            futs = [pool.submit(_forked_page, i) for i in range(len(done))]
+            futs = [pool.submit(_forked_page, i) for i in todo]
         else:
-            futs = [pool.submit(_report_page, str(f), options, str(report_dir)) for f in done]
-        for f, fut in zip(done, futs):
+            futs = [pool.submit(_report_page, str(done[i]), options, str(report_dir))
+                    for i in todo]
+        for i, fut in zip(todo, futs):
             try:
-                pages.append(Path(fut.result()))
+                pages[i] = Path(fut.result())
             except Exception as exc:
-                res.failures.append(_problem(f, exc))
-                pages.append(None)
-            bar.advance(pages[-1] is not None)
+                res.failures.append(_problem(done[i], exc))
+                pages[i] = None
+            bar.advance(pages[i] is not None)
         if fork:
             try:
                 sections = study.result()

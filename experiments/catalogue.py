@@ -325,6 +325,11 @@ class Catalogue:
         """:meth:`reindex`, returning only the problems (older name)."""
         return self.reindex()[1]
 
+    def scored_keys(self) -> set[str]:
+        """The keys of the rows that hold analysis scores."""
+        return {r[0] for r in self._guard(lambda: self._db.execute(
+            "SELECT key FROM trials WHERE scores_json IS NOT NULL").fetchall())}
+
     def frame(self) -> "pd.DataFrame":
         """All rows as a DataFrame, ordered by participant, sequence and attempt; the
         status of rows still marked running is refreshed (no live writer: incomplete)."""

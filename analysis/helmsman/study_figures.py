@@ -25,8 +25,15 @@ def plot_condition_bode(dfc: pd.DataFrame, order: list[tuple], path: Path | None
     participants and its 95 % CI band."""
     plt = pyplot()
     k = max(len(order), 1)
-    fig, ax = plt.subplots(2, k, figsize=(3.4 * k + 1, 6), dpi=100, squeeze=False,
+    width, height = 3.4 * k + 1, 6.0
+    fig, ax = plt.subplots(2, k, figsize=(width, height), dpi=100, squeeze=False,
                            sharex="col", sharey="row")
+    # fixed margins (inches: labels left, titles on top) instead of a layout pass, which
+    # took 1 of the 1.4 s this figure costs on a 100-trial study page
+    fig.subplots_adjust(left=0.85 / width, right=1 - 0.15 / width, bottom=0.6 / height,
+                        top=1 - 1.05 / height, wspace=0.25 / ((width - 1.0) / k - 0.25),
+                        hspace=0.25 / ((height - 1.65) / 2 - 0.25))
+    fig._shiphandling_fixed_layout = True
     for j, cond in enumerate(order):
         g = dfc[(dfc[list(CONDITION)].apply(tuple, axis=1)) == cond]
         if g.empty:
@@ -46,8 +53,9 @@ def plot_condition_bode(dfc: pd.DataFrame, order: list[tuple], path: Path | None
     ax[0, 0].set_ylabel("gain (dB, rad/rad)")
     ax[1, 0].set_ylabel("phase (deg, + = lead)")
     ax[0, 0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("helmsman describing function per condition (2.6)", fontsize=10)
-    return save_figure(fig, path, rect=(0, 0, 1, 0.95))
+    fig.suptitle("helmsman describing function per condition (2.6)", fontsize=10,
+                 y=1 - 0.2 / height)
+    return save_figure(fig, path)
 
 
 def plot_lead_against_need(table: pd.DataFrame, path: Path | None = None):
