@@ -24,7 +24,7 @@ from shiphandling.experiments.batch import (
     run_batch,
     run_scores,
 )
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.protocol import load_protocol
 
 

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 
 from benchmarks.common import DP_PROTOCOL  # noqa: E402
-from shiphandling.experiments.lifecycle import run_trial  # noqa: E402
+from shiphandling.experiments.trial_run import run_trial  # noqa: E402
 from shiphandling.experiments.protocol import load_protocol  # noqa: E402
 from shiphandling.ui.clock import FrameClock  # noqa: E402
 from shiphandling.ui.station import INPUT_GUARD_S, State, Station  # noqa: E402

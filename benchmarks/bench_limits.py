@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.limits.runner import cell_spec
 from shiphandling.experiments.limits.study import LimitsSpec, build_cells, run_limits, sample_indices
 from shiphandling.shipdata.seas import load_sea

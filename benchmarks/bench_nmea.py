@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from shiphandling.experiments.adhoc import single_trial_spec
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.nmea import settings_from
 
 

@@ -57,7 +57,7 @@ def probe(which: str, folder: Path) -> dict:
 
 def main():
     from shiphandling.experiments.batch import batch_specs
-    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.trial_run import run_trial
     from shiphandling.experiments.protocol import load_protocol
 
     with tempfile.TemporaryDirectory() as tmp:

@@ -69,7 +69,7 @@ def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
     are appended there and nothing is printed."""
     from shiphandling.experiments.batch import one_blas_thread
     from shiphandling.experiments.grouped import GROUP_SIZE, iter_specs
-    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.trial_run import run_trial
     from shiphandling.specs.identity import check_path_lengths
 
     check_path_lengths(out, [s.key for s in specs])      # before anything runs

@@ -43,7 +43,8 @@ from shiphandling.specs.course import TrialSpec
 from shiphandling.specs.identity import normalize_participant
 
 from .binding import file_sha256
-from .lifecycle import LockBusy, TrialLifecycle
+from .lifecycle import TrialLifecycle
+from .trial_run import TrialRun
 
 __all__ = ["ForeignLogError", "REQUIRED", "OPTIONAL", "read_foreign_csv", "import_trial",
            "MIN_SAMPLES"]
@@ -165,28 +166,19 @@ def import_trial(csv: Path, study_dir: Path, ship: str, sea: str, participant: s
     columns = read_foreign_csv(csv)
     spec = foreign_spec(columns, ship, sea, participant, trial, run_in_s=run_in_s,
                         course_deg=course_deg, source=source or f"imported from {csv.name}")
-    life = TrialLifecycle(study_dir)
-    try:
-        claim = life.claim(spec)
-    except LockBusy as exc:
-        return {"key": spec.key, "path": str(life.folder(spec)), "status": "busy",
-                "error": str(exc)}
-    if claim.skip:
-        return {"key": spec.key, "path": str(claim.folder), "status": "complete",
+    run = TrialRun(TrialLifecycle(study_dir), spec)
+    early = run.claim()
+    if early is not None and early.status == "busy":
+        return {"key": spec.key, "path": early.path, "status": "busy", "error": early.error}
+    if early is not None:
+        return {"key": spec.key, "path": str(run.folder), "status": "complete",
                 "skipped": True, "n_samples": spec.n_steps, "dt_s": spec.dt}
     imported = {"file": str(csv.resolve()), "sha256": file_sha256(csv)}
-    try:
-        session = life.open(claim, _NotSteered(), {"kind": "external", "source": source},
-                            {"imported_from": imported}, inputs=columns["disturbance_degps"] * DEG)
-    except BaseException:
-        claim.release()
-        raise
-    try:
+    with run:
+        session = run.open(_NotSteered(), {"kind": "external", "source": source},
+                           {"imported_from": imported}, inputs=columns["disturbance_degps"] * DEG)
         session.writer.write_block(_rows(columns, spec))
         session.k = spec.n_steps
-    except BaseException as exc:
-        life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
-        raise
-    meta = life.finish(claim, session, "complete")
-    return {"key": spec.key, "path": str(claim.folder), "status": "complete", "skipped": False,
-            "n_samples": meta["n_samples"], "dt_s": spec.dt}
+        outcome = run.finish("complete")
+    return {"key": spec.key, "path": str(run.folder), "status": "complete", "skipped": False,
+            "n_samples": outcome.n_samples, "dt_s": spec.dt}

@@ -25,7 +25,8 @@ from __future__ import annotations
 from . import kinds
 from .group_size import GROUP_SIZE, LOG_STEP_BUDGET, MAX_GROUP_SIZE, SCORE_GROUP_SIZE
 from .held_signals import held_signals
-from .lifecycle import LockBusy, SpecChanged, TrialLifecycle, run_trial, virtual_operator
+from .lifecycle import SpecChanged, TrialLifecycle
+from .trial_run import TrialRun, failed_outcome, run_trial
 
 __all__ = ["GROUP_SIZE", "MAX_GROUP_SIZE", "SCORE_GROUP_SIZE", "plan", "iter_specs", "run_specs", "run_group",
            "score_specs", "check_scores_only"]
@@ -93,14 +94,6 @@ def run_specs(specs: list, study_dir, rerun_changed: bool = False, wait_s: float
     return results
 
 
-def _failed(spec, exc: BaseException) -> dict:
-    return {"key": spec.key, "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-
-
-def _base(life: TrialLifecycle, spec) -> dict:
-    return {"key": spec.key, "path": str(life.folder(spec))}
-
-
 def run_group(specs: list, study_dir, rerun_changed: bool = False, wait_s: float = 0.0,
               stop_on_change: bool = True) -> list[dict]:
     """Run trials that share a batch key together (one spec: alone); summaries in
@@ -113,29 +106,24 @@ def run_group(specs: list, study_dir, rerun_changed: bool = False, wait_s: float
             except SpecChanged as exc:
                 if stop_on_change:
                     raise
-                out.append(_failed(s, exc))
+                out.append(failed_outcome(s, exc).to_dict())
         return out
     results: list = [None] * len(specs)
     claimed, stop = [], None
     for j, spec in enumerate(specs):
-        life = TrialLifecycle(study_dir, rerun_changed, wait_s)
+        run = TrialRun(TrialLifecycle(study_dir, rerun_changed, wait_s), spec)
         try:
-            claim = life.claim(spec)
-        except LockBusy as exc:
-            results[j] = {**_base(life, spec), "status": "busy", "skipped": True,
-                          "error": str(exc)}
-            continue
+            early = run.claim()
         except SpecChanged as exc:
             if not stop_on_change:
-                results[j] = _failed(spec, exc)
+                results[j] = failed_outcome(spec, exc).to_dict()
                 continue
             stop = exc
             break
-        if claim.skip:
-            results[j] = {**_base(life, spec), "status": "complete", "skipped": True,
-                          "warnings": life.warnings}
+        if early is not None:            # busy, or complete already
+            results[j] = early.to_dict()
             continue
-        claimed.append((j, life, claim))
+        claimed.append((j, run))
     if claimed:
         _run_claimed(claimed, results, raise_errors=stop_on_change)
     if stop is not None:
@@ -149,37 +137,33 @@ def _run_claimed(claimed: list, results: list, raise_errors: bool) -> None:
     is raised (``raise_errors``) or reported as that trial's ``failed`` summary."""
     opened = []
     try:
-        for j, life, claim in claimed:
-            opened.append((j, life, claim, life.open(claim, virtual_operator(claim.spec))))
+        for j, run in claimed:
+            run.open()
+            opened.append((j, run))
     except BaseException:
-        for _, life, claim, session in opened:
-            life.finish(claim, session, "aborted", error="another trial of its group could "
-                        "not be opened")
-        for _, _, claim in claimed[len(opened):]:
-            claim.release()
+        for _, run in opened:
+            run.abort("another trial of its group could not be opened")
+        for _, run in claimed[len(opened):]:
+            run.release()
         raise
-    sessions = [s for *_, s in opened]
+    sessions = [run.session for _, run in opened]
     kind = kinds.kind_of(sessions[0].spec)
     try:
         blocks = kind.run_together(sessions)
     except BaseException as exc:
-        for _, life, claim, session in opened:
-            life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
+        for _, run in opened:
+            run.abort(f"{type(exc).__name__}: {exc}")
         raise
     first_error = None
     with held_signals():        # every computed trial written, then Ctrl-C acts
-        for (j, life, claim, session), block in zip(opened, blocks):
+        for (j, run), block in zip(opened, blocks):
             try:
-                session.writer.write_block(block)
-                session.k = session.spec.n_steps
-                meta = life.finish(claim, session, "complete")
+                run.session.writer.write_block(block)
+                run.session.k = run.spec.n_steps
+                results[j] = run.finish("complete").to_dict()
             except Exception as exc:            # this trial's log could not be written
                 first_error = first_error or exc
-                results[j] = _failed(session.spec, exc)
-                continue
-            results[j] = {**_base(life, session.spec), "status": "complete",
-                          "skipped": False, "moved_aside": claim.moved_aside,
-                          "n_samples": meta["n_samples"], "warnings": life.warnings}
+                results[j] = failed_outcome(run.spec, exc).to_dict()
     if first_error is not None and raise_errors:
         raise first_error
 

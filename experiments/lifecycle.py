@@ -17,13 +17,13 @@ the pygame station alike:
 
 The catalogue is only an index: when it cannot be written (damaged, disk full) the
 trial goes on, the problem is kept in ``warnings``, and ``trials reindex`` repairs it
-from the logs later. :func:`run_trial` is steps 1-4 headless with the spec's virtual
-operator.
+from the logs later. The steps are sequenced for one trial by
+experiments.trial_run.TrialRun, which every runner uses (``run_trial``: steps 1-4
+headless with the spec's virtual operator).
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,7 +34,6 @@ from . import kinds
 from .attempts import attempts_of, next_attempt_folder
 from .catalogue import Catalogue, CatalogueError
 from .locks import LockBusy, TrialLock
-from .nmea import attach, pace
 from .notes import notes_path
 from .trial_log import (
     SIDECAR,
@@ -47,7 +46,7 @@ from .trial_log import (
     writer_may_live,
 )
 
-__all__ = ["trial_folder", "is_complete", "TrialLifecycle", "Claim", "run_trial",
+__all__ = ["trial_folder", "is_complete", "TrialLifecycle", "Claim",
            "virtual_operator", "spec_fingerprint", "SpecChanged", "LockBusy"]
 
 
@@ -326,47 +325,3 @@ class TrialLifecycle:
             return meta
         finally:
             claim.release()
-
-
-def run_trial(spec, study_dir: Path, helm=None, rerun_changed: bool = False,
-              wait_s: float = 0.0, nmea=None, speed: float = 0.0) -> dict:
-    """Run ``spec`` headless with ``helm`` (default: its virtual operator) into
-    ``study_dir`` through the life cycle, and return a summary dict: ``status``
-    complete (``skipped`` True if it already was), or ``busy`` (another process is
-    writing it) with ``error``; ``warnings`` when the catalogue could not be written.
-    SpecChanged propagates (the caller decides). ``nmea`` (experiments.nmea settings)
-    sends the rows as NMEA while the trial runs (``nmea`` in the summary: what was sent
-    and what failed); ``speed`` > 0 paces the trial at that many times real time."""
-
-    life = TrialLifecycle(study_dir, rerun_changed, wait_s)
-    folder = life.folder(spec)
-    base = {"key": spec.key, "path": str(folder)}
-    try:
-        claim = life.claim(spec)
-    except LockBusy as exc:
-        return {**base, "status": "busy", "skipped": True, "error": str(exc)}
-    if claim.skip:
-        return {**base, "status": "complete", "skipped": True, "warnings": life.warnings}
-    try:
-        session = life.open(claim, virtual_operator(spec) if helm is None else helm)
-    except BaseException:
-        claim.release()
-        raise
-    feed = attach(session, kinds.nmea_feed(spec, session.columns, nmea))
-    t0 = time.monotonic()
-    try:
-        while not session.done:
-            pace(session.k, spec.dt, speed, t0)
-            session.step()
-    except BaseException as exc:
-        life.finish(claim, session, "aborted", error=f"{type(exc).__name__}: {exc}")
-        raise
-    finally:
-        if feed is not None:
-            feed.close()
-    meta = life.finish(claim, session, "complete")
-    out = {**base, "status": "complete", "skipped": False, "moved_aside": claim.moved_aside,
-           "n_samples": meta["n_samples"], "warnings": life.warnings}
-    if feed is not None:
-        out["nmea"] = feed.report()
-    return out

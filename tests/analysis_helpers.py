@@ -1,7 +1,8 @@
 """Synthetic closed-loop trials with a known virtual helmsman, for analysis tests."""
 import numpy as np
 
-from shiphandling.experiments.lifecycle import run_trial, virtual_operator
+from shiphandling.experiments.lifecycle import virtual_operator
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.trial_log import read_trial
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import load_ship

@@ -205,7 +205,7 @@ def simulate(args) -> dict:
     duration_s, seed, remnant_deg, sea)."""
     import tempfile
 
-    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.trial_run import run_trial
     from shiphandling.experiments.trial_log import read_trial
     from shiphandling.shipdata.ships import load_ship
 

@@ -14,7 +14,8 @@ from helpers import run_cli, write_protocol
 from shiphandling.experiments import kinds
 from shiphandling.experiments.batch import batch_specs, one_blas_thread, participant_ids, run_batch
 from shiphandling.experiments.grouped import plan, run_specs, score_specs
-from shiphandling.experiments.lifecycle import SpecChanged, run_trial
+from shiphandling.experiments.lifecycle import SpecChanged
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.locks import TrialLock
 from shiphandling.experiments.protocol import load_protocol
 from shiphandling.experiments.trial_log import (

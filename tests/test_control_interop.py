@@ -17,7 +17,7 @@ from shiphandling.analysis.control_interop import (
 )
 from shiphandling.analysis.helmsman.trial import analyze_trial
 from shiphandling.experiments.adhoc import single_trial_spec
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.trial_log import read_trial
 from shiphandling.shipdata.ships import load_ship
 from shiphandling.sim.core import Simulation

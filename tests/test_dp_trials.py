@@ -14,7 +14,7 @@ from shiphandling.experiments import kinds
 from shiphandling.experiments.batch import batch_specs, participant_ids, run_batch
 from shiphandling.experiments.catalogue import Catalogue
 from shiphandling.experiments.kinds.dp.session import dp_columns
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.protocol import ProtocolError, load_protocol
 from shiphandling.experiments.trial_log import SAMPLES, read_trial
 from shiphandling.shipdata.dp import LAYOUT_FILES, load_dp_layout, load_vessel, load_weather

@@ -182,7 +182,7 @@ def test_sigterm_of_a_batch_with_workers_stops_them_and_aborts_their_trials(tmp_
 _SECOND_SIGTERM_WHILE_FINALISING = """
 import os, signal, sys
 from shiphandling.experiments import workers
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.trial_log import TrialLogWriter
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import load_ship

@@ -191,3 +191,54 @@ def test_no_import_circle_anywhere_deferred_imports_included():
 def test_the_circle_finder_finds_a_circle():
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
     assert import_circles(graph) == [["a", "b", "c"]]
+
+
+# ------------------------------------------------ one place sequences a trial (issue 30 item 2)
+LIFE_STEPS = {"claim", "open", "finish", "index_running"}
+
+
+def _step_calls(path: Path):
+    """(receiver, step, line) of each call of a life-cycle step or of a log's opening."""
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+            receiver = ast.unparse(node.func.value)
+            if node.func.attr in LIFE_STEPS and (receiver.endswith("life") or
+                                                 "TrialLifecycle(" in receiver):
+                yield receiver, node.func.attr, node.lineno
+            elif node.func.attr == "open" and not node.args and (
+                    receiver.endswith("session") or receiver.endswith("writer")):
+                yield receiver, "open", node.lineno
+
+
+def sequencing_calls() -> dict[str, list[str]]:
+    """Module -> the life-cycle steps it calls itself (claim, open, finish, index_running
+    of a TrialLifecycle; ``session.open()`` / ``writer.open()`` of a trial log)."""
+    out = {}
+    for name, path in _module_files().items():
+        calls = [f"{r}.{s}() line {n}" for r, s, n in _step_calls(path)]
+        if calls:
+            out[name] = calls
+    return out
+
+
+def test_one_place_sequences_a_trial():
+    """The life cycle was sequenced in run_trial, the grouped runner, the station and the
+    import, each on its own: every runner now goes through experiments.trial_run.TrialRun,
+    which alone calls the life cycle's steps; only TrialLifecycle.open opens a session,
+    and only the session opens its log writer."""
+    allowed = {"shiphandling.experiments.trial_run": {"claim", "open", "finish", "index_running"},
+               "shiphandling.experiments.lifecycle": {"open"},
+               "shiphandling.experiments.session": {"open"}}
+    calls = sequencing_calls()
+    for module, found in calls.items():
+        steps = {c.split("(")[0].rsplit(".", 1)[1] for c in found}
+        assert module in allowed and steps <= allowed[module], (module, found)
+    assert set(calls) == set(allowed)
+
+
+def test_the_sequencing_scan_finds_a_second_sequencer(tmp_path):
+    planted = tmp_path / "runner.py"
+    planted.write_text("def go(life, spec):\n    claim = life.claim(spec)\n"
+                       "    s = life.open(claim, None)\n    s.writer.open()\n")
+    assert [(r, s) for r, s, _ in _step_calls(planted)] == [
+        ("life", "claim"), ("life", "open"), ("s.writer", "open")]

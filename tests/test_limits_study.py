@@ -21,7 +21,7 @@ from shiphandling.analysis.helmsman.limits_checks import (
     lead_at_half_loss,
     loss_past_30,
 )
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.limits.grid import chart_ship
 from shiphandling.experiments.limits.runner import Cell, LossCriterion, cell_spec, run_cells
 from shiphandling.experiments.trial_log import read_trial

@@ -198,7 +198,7 @@ def test_a_trial_recorded_before_v_disturbance_still_counts_as_done(tmp_path):
     V_disturbance; resuming it must not call its complete trials changed."""
     from helpers import write_protocol
 
-    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.trial_run import run_trial
     from shiphandling.experiments.protocol import load_protocol
 
     proto = write_protocol(tmp_path / "p.toml", '[[block.trial]]\nname = "a"\nship = "E50-20"'

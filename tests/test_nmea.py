@@ -17,7 +17,7 @@ import pytest
 from helpers import run_cli, write_protocol
 
 from shiphandling.experiments.adhoc import single_trial_spec
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.nmea import sentences as s
 from shiphandling.experiments.nmea import settings_from
 from shiphandling.experiments.nmea.geo import plan_to_latlon, radii

@@ -14,7 +14,7 @@ from shiphandling.analysis.dp.figures import plot_allocator_comparison
 from shiphandling.analysis.helmsman.figures import plot_learning_curves, plot_spectra
 from shiphandling.analysis.helmsman.trial import analyze_trial
 from shiphandling.experiments.adhoc import single_trial_spec
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.trial_log import read_trial
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import load_ship

@@ -14,7 +14,7 @@ from shiphandling.analysis.helmsman.figures import trial_figures
 from shiphandling.analysis.helmsman.trial import AnalysisOptions
 from shiphandling.experiments.analyze import _analyze_folder
 from shiphandling.experiments.batch import batch_specs
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.notes import add_note
 from shiphandling.experiments.protocol import load_protocol
 

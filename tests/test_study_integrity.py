@@ -16,7 +16,7 @@ import pytest
 from helpers import ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_until, write_protocol
 
 from shiphandling.experiments.catalogue import CATALOGUE_FILE, Catalogue
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.protocol import load_protocol
 from shiphandling.experiments.trial_log import PART, SAMPLES, SIDECAR, read_trial
 

@@ -14,7 +14,7 @@ from helpers import ROOT, run_cli, write_protocol
 from shiphandling.experiments.batch import batch_specs, participant_ids, run_batch
 from shiphandling.experiments.catalogue import Catalogue
 from shiphandling.experiments.kinds.course.session import CourseSession as TrialSession
-from shiphandling.experiments.lifecycle import run_trial
+from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.protocol import load_protocol
 from shiphandling.experiments.trial_log import SAMPLES, read_trial
 

@@ -55,6 +55,7 @@ import pygame
 
 from shiphandling.experiments import kinds
 from shiphandling.experiments.lifecycle import LockBusy, SpecChanged, TrialLifecycle
+from shiphandling.experiments.trial_run import TrialRun
 from shiphandling.experiments.nmea import attach as attach_nmea
 from shiphandling.experiments.participants import (
     previous_station_scores,
@@ -196,7 +197,7 @@ class Station:
         self.typed = ""
         self.specs: list = []
         self.index = 0
-        self.claim = None
+        self.trial_run = None
         self.session = None
         self.view = None          # the running trial's screen (ui.screens)
         self.helm = None
@@ -318,18 +319,19 @@ class Station:
             self._go(State.READY)
 
     def _open_job(self, spec, helm, helm_info, extra):
-        """I/O thread: claim and open a trial (or say why not)."""
-        claim = self.life.claim(spec)
-        if claim.skip:
-            return claim, None
-        try:
-            session = self.life.open(claim, helm, helm_info=helm_info, extra_meta=extra,
-                                     background=True, index=False)
-        except BaseException:
-            claim.release()
-            raise
-        self.io.submit(self.life.index_running, session)    # after this job, before finish
-        return claim, session
+        """I/O thread: claim and open a trial (or say why not): its TrialRun
+        (experiments.trial_run) and the opened session, None when it is complete already
+        (LockBusy when another process writes it)."""
+        run = TrialRun(self.life, spec)
+        early = run.claim()
+        if early is not None and early.status == "busy":
+            raise LockBusy(early.error)
+        if early is not None:
+            return run, None
+        session = run.open(helm, helm_info=helm_info, extra_meta=extra, background=True,
+                           index=False)
+        self.io.submit(run.index_running)    # after this job, before finish
+        return run, session
 
     def _start_countdown(self) -> None:
         spec = self.spec
@@ -353,7 +355,7 @@ class Station:
     def start_trial(self) -> None:
         """The countdown is over: run the trial the I/O thread opened."""
         try:
-            self.claim, self.session = self._opening.result()
+            self.trial_run, self.session = self._opening.result()
         except (LockBusy, SpecChanged) as exc:
             self.message = str(exc)
             self.index += 1
@@ -383,11 +385,11 @@ class Station:
         if self._pause_start is not None:
             self._end_pause()
         pause_total = sum(p["duration_s"] for p in self._pauses)
-        spec, session, claim = self.spec, self.session, self.claim
+        spec, session, run = self.spec, self.session, self.trial_run
         rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else float("nan")
         shown = {"name": kinds.kind_of(spec).score_name,
                  "value": rms if math.isfinite(rms) else None}
-        future = self.io.submit(self.life.finish, claim, session, status, realtime=stats,
+        future = self.io.submit(run.finish, status, realtime=stats,
                                 pauses=list(self._pauses), pause_total_s=pause_total,
                                 station_score=shown)
         self.last_feedback = rms

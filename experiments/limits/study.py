@@ -303,7 +303,7 @@ def sample_indices(n_cells: int, n: int) -> list[int]:
 
 
 def _log_sample(cells: list[Cell], n: int, folder: Path) -> list[dict]:
-    from shiphandling.experiments.lifecycle import run_trial
+    from shiphandling.experiments.trial_run import run_trial
 
     out = []
     for j in sample_indices(len(cells), n):
