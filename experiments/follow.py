@@ -115,7 +115,7 @@ class StudyFollower:
         if status == "incomplete" and log.meta.get("status") == "running" and \
                 time.time() - _changed(folder) < FRESH_S:
             status = "running"
-        out = Followed(folder, log.meta, log.frame, status, str(log.meta.get("kind", "course")),
+        out = Followed(folder, log.meta, log.frame, status, _kind_name(log.meta),
                        float(spec.get("duration_s", math.nan)), float(spec.get("run_in_s", 0.0)),
                        read_notes(folder))
         if log.status == "complete":
@@ -153,4 +153,14 @@ class StudyFollower:
                 s = self.summary(folder)
                 rows.append({"key": s.get("key"), **{k: s.get(k) for k in SUMMARY_FIELDS if k in s}})
         return rows
+
+
+def _kind_name(meta: dict) -> str:
+    """The kind of a followed log, as the registry reads its sidecar (a kind this process
+    does not know by the name the sidecar gives)."""
+    try:
+        return kinds.kind_of_meta(meta).name
+    except kinds.UnknownKind:
+        spec = meta.get("spec") if isinstance(meta.get("spec"), dict) else {}
+        return str(spec.get("kind") or meta.get("kind") or kinds.DEFAULT_KIND)
 

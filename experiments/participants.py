@@ -13,6 +13,7 @@ from pathlib import Path
 
 from shiphandling.specs.identity import folder_part, normalize_participant
 
+from . import kinds
 from .trial_log import utc_now, write_json_atomic
 
 __all__ = ["FORM_CHOICES", "participant_file", "save_participant", "read_participant",
@@ -86,6 +87,8 @@ def previous_station_scores(folders) -> dict[str, dict]:
             continue
         score = meta.get("station_score") if meta.get("status") == "complete" else None
         if isinstance(score, dict) and isinstance(score.get("value"), (int, float)):
-            spec = meta.get("spec") if isinstance(meta.get("spec"), dict) else {}
-            latest[str(spec.get("kind", "course"))] = score
+            try:
+                latest[kinds.kind_of_meta(meta).name] = score
+            except kinds.UnknownKind:          # a kind this process does not know
+                continue
     return latest

@@ -57,7 +57,9 @@ def test_an_unknown_kind_is_refused_naming_the_known_ones(tmp_path):
 
 
 def test_no_module_outside_the_registry_compares_kind_names():
-    pattern = re.compile(r'''==\s*["'](dp|course)["']|["'](dp|course)["']\s*==''')
+    # == or != against a kind's name, or a kind guessed from a spec dict with a default
+    pattern = re.compile(r'''[!=]=\s*["'](dp|course)["']|["'](dp|course)["']\s*[!=]=|'''
+                         r'''get\(\s*["']kind["']\s*,\s*["'](dp|course)["']''')
     offenders = []
     for package in ("sim", "shipdata", "specs", "analysis", "experiments", "ui", "cli"):
         for f in (ROOT / package).rglob("*.py"):
@@ -68,3 +70,71 @@ def test_no_module_outside_the_registry_compares_kind_names():
                     offenders.append(f"{f.relative_to(ROOT)}:{n}: {line.strip()}")
     assert not offenders, offenders
     assert (ROOT / "main.py").read_text().count('"dp"') == 0
+
+
+# ------------------------------------------------------------ the kind contract (issue 30 item 4)
+@pytest.fixture
+def registry(monkeypatch):
+    """The kind registry with the toy kind in it, as it was again after the test (a kind
+    left registered would add its columns to every later test's catalogue)."""
+    import sys
+
+    from shiphandling.experiments.kinds import registry as reg
+
+    monkeypatch.setattr(reg, "_REGISTRY", dict(reg._REGISTRY))
+    monkeypatch.syspath_prepend(str(ROOT / "tests"))
+    sys.modules.pop("toy_kind", None)
+    import toy_kind                                # registers FreeRunKind, in the copy
+
+    yield reg, toy_kind
+    sys.modules.pop("toy_kind", None)
+
+
+@pytest.mark.parametrize("name", ["course", "dp", "freerun"])
+def test_every_kind_keeps_the_contract(registry, name, tmp_path):
+    from shiphandling.experiments.kinds.conformance import check_kind
+
+    reg, _ = registry
+    assert check_kind(reg.get(name), tmp_path) == []
+
+
+def test_a_kind_that_breaks_the_contract_is_told_what(registry, tmp_path):
+    from shiphandling.experiments.kinds.conformance import check_kind
+
+    reg, toy = registry
+
+    class Drifts(toy.FreeRunKind):
+        name = "drifts"
+        example_trial = dict(toy.FreeRunKind.example_trial, colour="red")
+
+        def replay(self, log, spec, out_dir=None):       # replays on another ship
+            from dataclasses import replace
+
+            return super().replay(log, replace(spec, ship=replace(spec.ship, K=spec.ship.K * 1.1)))
+
+        def describe(self, d):
+            return ""
+
+    kind = reg.register(Drifts())
+    problems = check_kind(kind, tmp_path / "a")
+    assert any("outside protocol_keys: ['colour']" in p for p in problems)
+    kind.example_trial = toy.FreeRunKind.example_trial
+    problems = check_kind(kind, tmp_path / "b")
+    assert any(p.startswith("replay does not reproduce its own log") for p in problems)
+    assert "describe() gives no line" in problems
+    assert "the protocol built a spec of kind 'freerun'" in problems   # its specs are the toy's
+
+
+def test_a_kind_without_its_running_hooks_cannot_be_made(registry):
+    """TrialKind is an abstract base class: a kind that forgets a hook fails at once,
+    not when a volunteer's trial first needs it."""
+    from shiphandling.experiments.kinds import TrialKind
+
+    class Half(TrialKind):
+        name = "half"
+
+        def build_spec(self, ctx):
+            return None
+
+    with pytest.raises(TypeError, match="abstract method"):
+        Half()

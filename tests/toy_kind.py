@@ -150,6 +150,7 @@ class FreeRunKind(kinds.TrialKind):
                          "device": "virtual", "feedback": False}
     score_columns = ("steady_rate_degps",)
     list_columns = ("steady_rate_degps",)
+    example_trial = {"name": "spiral", "ship": "A10-10", "rudder_deg": 10.0, "duration_s": 120.0}
 
     def check_trial(self, where, t, base):
         if "ship" not in t:

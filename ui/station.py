@@ -410,8 +410,8 @@ class Station:
         self.index += 1
         asked = self.study.questionnaires_for(spec)
         if status == "complete" and asked:
-            subject = "vessel" if spec.kind != "course" else "ship"
-            self.flow = QuestionnaireFlow(asked, self.settings.tlx_pairwise, subject)
+            self.flow = QuestionnaireFlow(asked, self.settings.tlx_pairwise,
+                                          kinds.kind_of(spec).subject)
             self._go(State.QUESTIONNAIRE)
         else:
             self._after_questions()

@@ -2,13 +2,24 @@
 protocol keys to its report section, so nothing else in the project compares kind
 names (experiments.kinds registers them; :func:`experiments.kinds.kind_of` finds one).
 
-To add a kind, subclass :class:`TrialKind` in one module, fill in the attributes and
-methods below, and call :func:`experiments.kinds.register` on an instance; give it a
-station screen (``screen = "shiphandling.ui.screens.mine:MyScreen"``) if people are to run it.
+To add a kind, subclass :class:`TrialKind` (an abstract base class: Python refuses an
+instance that lacks one of its abstract methods) in one module, fill in the attributes
+and methods below, and call :func:`experiments.kinds.register` on an instance; give it a
+station screen (``screen = "shiphandling.ui.screens.mine:MyScreen"``) if people are to run
+it. :func:`experiments.kinds.conformance.check_kind` runs its ``example_trial`` through
+every step and names what does not hold; a new kind's tests call it.
+
+The hooks, grouped: the protocol (``check_trial``, ``build_spec``, ``spec_from_dict``,
+``with_operator``, ``parse_virtual``); running (``columns``, ``virtual_operator``,
+``session``; ``batch_key``, ``run_together``, ``score_together`` for kinds stepped
+together; ``error_sample`` for kinds with a station screen); the log's afterlife
+(``replay``, ``analyze``, ``describe``, ``study_summary``, ``report_page``,
+``report_section``, ``catalogue_fields``, ``nmea_feed``).
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from pathlib import Path
 
 __all__ = ["TrialKind", "SpecContext", "fmt_optional"]
@@ -40,8 +51,9 @@ class SpecContext:
                     rest_s=self.rest_s)
 
 
-class TrialKind:
-    """One kind of trial. Subclasses set the attributes and override the methods."""
+class TrialKind(ABC):
+    """One kind of trial. Subclasses set the attributes and implement the abstract
+    methods; the others have defaults a kind may keep."""
 
     name: str = ""
     """The ``kind`` of a protocol trial and of a sidecar's spec."""
@@ -65,13 +77,18 @@ class TrialKind:
     replay_options: frozenset[str] = frozenset()
     """Keyword options :meth:`replay` accepts besides ``out_dir``."""
     score_name: str = "score"
+    """The station's per-trial feedback score (a key of its results)."""
     monitor_channels: tuple = ()
     """The live monitor's traces: ((title, (column, ...)), ...)."""
     monitor_score: tuple = ()
     """(label, column): the monitor's running rms after the run-in."""
     monitor_summary: tuple = ()
     """((label, analysis field, unit), ...): what the monitor shows of a complete trial."""
-    """The station's per-trial feedback score (a key of its results)."""
+    subject: str = "ship"
+    """What the station's questionnaires call the craft ("ship", "vessel")."""
+    example_trial: dict | None = None
+    """A small ``[[block.trial]]`` table of this kind (without ``kind``) that
+    experiments.kinds.conformance.check_kind runs through every step."""
 
     # ------------------------------------------------------------- protocol
     def parse_virtual(self, table: dict | None, where: str):
@@ -83,6 +100,7 @@ class TrialKind:
         result is handed to :meth:`build_spec` as ``ctx.table``."""
         return table
 
+    @abstractmethod
     def build_spec(self, ctx: SpecContext):
         raise NotImplementedError
 
@@ -96,13 +114,16 @@ class TrialKind:
         return spec
 
     # -------------------------------------------------------------- running
+    @abstractmethod
     def columns(self, spec) -> tuple[str, ...]:
         raise NotImplementedError
 
+    @abstractmethod
     def virtual_operator(self, spec):
         """The headless operator of ``spec``, reset with its own seeded generator."""
         raise NotImplementedError
 
+    @abstractmethod
     def session(self, spec, folder: Path | None, helm, helm_info: dict | None = None,
                 extra_meta: dict | None = None, inputs=None):
         """A session (experiments.session.LoggedSession) of ``spec``; ``inputs`` replaces
@@ -128,6 +149,7 @@ class TrialKind:
         raise NotImplementedError
 
     # ------------------------------------------------------ replay, analysis
+    @abstractmethod
     def replay(self, log, spec, out_dir: Path | None = None, **options):
         """Re-run a log's recorded inputs; a result with ``to_dict()``, ``lines()``,
         ``checkable``, ``reproduced()``, ``mismatch()``, ``check_passed()``, and
@@ -135,6 +157,7 @@ class TrialKind:
         ``reproduced()`` applies to it."""
         raise NotImplementedError
 
+    @abstractmethod
     def analyze(self, log, spec, key: str, options):
         """An analysis result with ``kind``, ``key``, ``notes``, ``to_dict(arrays)``."""
         raise NotImplementedError
@@ -147,6 +170,7 @@ class TrialKind:
         """Text ``analyze`` prints after the trial lines (e.g. a comparison table)."""
         return ""
 
+    @abstractmethod
     def report_page(self, analysis, folder: Path) -> Path:
         raise NotImplementedError
 

@@ -40,6 +40,8 @@ def helmsman_rng(spec: TrialSpec) -> np.random.Generator:
 class CourseKind(TrialKind):
     name = "course"
     label = "course-keeping"
+    example_trial = {"name": "example", "ship": "A10-10", "sea": "heavy", "duration_s": 120.0,
+                     "run_in_s": 10.0}
     spec_type = TrialSpec
     protocol_keys = frozenset({"ship", "sea", "disturbance", "seed", "multisine_band",
                                "multisine_lines", "duration_s", "run_in_s", "course_deg",

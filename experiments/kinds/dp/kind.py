@@ -34,6 +34,9 @@ def _pose(where: str, key: str, value) -> tuple[float, float, float]:
 class DPKind(TrialKind):
     name = "dp"
     label = "DP"
+    subject = "vessel"
+    example_trial = {"name": "example", "allocator": "explicit", "weather": "moderate",
+                     "duration_s": 30.0, "run_in_s": 5.0}
     spec_type = DPTrialSpec
     protocol_keys = frozenset({"vessel", "layout", "sector_deg", "allocator", "weather", "seed",
                                "duration_s", "run_in_s", "start_offset", "target", "device",
