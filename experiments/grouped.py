@@ -3,7 +3,7 @@
 ``simulate`` and ``batch`` hand their specs here. Trials whose kind can run them
 together (``TrialKind.batch_key``: course keeping with a PD, McRuer, autopilot or
 human-limited helmsman) and that share the key (dt and length) are run
-:data:`GROUP_SIZE` at a time; the rest run one by one (experiments.lifecycle.run_trial).
+:data:`GROUP_SIZE` at a time; the rest run one by one (experiments.trial_run.run_trial).
 
 A group goes through the life cycle of experiments.lifecycle trial by trial: each is
 claimed (locked; skipped when complete; moved aside when unfinished), opened (sidecar
@@ -76,7 +76,7 @@ def iter_specs(specs: list, study_dir, rerun_changed: bool = False, wait_s: floa
                size: int = GROUP_SIZE, stop_on_change: bool = True):
     """Run ``specs`` into ``study_dir`` (grouped where possible), yielding
     ``(index, summary)`` as each trial finishes; summaries as
-    experiments.lifecycle.run_trial returns them. ``stop_on_change=False`` reports a
+    experiments.trial_run.run_trial returns them. ``stop_on_change=False`` reports a
     SpecChanged trial as ``failed`` and goes on (``batch``); True raises it (``simulate``)."""
     for run in plan(specs, size):
         results = run_group([specs[i] for i in run], study_dir, rerun_changed, wait_s,

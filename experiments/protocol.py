@@ -14,7 +14,7 @@ Schema (see ``experiments/data/default_protocol.toml`` for a commented example):
     [station]    the volunteer's station: instrument scale, sounds, questionnaires,
                  participant form (experiments.station_settings)
     [virtual_dp] the automatic DP controller for headless DP trials: omega_n
-                 (rad/s), zeta, wind_feedforward, wind_filter_s (sim.dp.DPController)
+                 (rad/s), zeta, wind_feedforward, wind_filter_s (sim.dp.controller.DPController)
     [[block.trial]]  a course-keeping trial (kind = "course", the default): name,
                  ship, sea, disturbance = random | multisine | none, seed,
                  multisine_band = [lo, hi] (rad/s), multisine_lines = prime | all,

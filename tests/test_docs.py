@@ -150,3 +150,49 @@ def test_the_data_dictionary_page_lists_every_column_with_its_unit(site):
     for name in [*_SAMPLES, *_STUDY]:
         assert f"<code>{name}</code>" in page, name
     assert unit_of("crossover_rad_s") == "rad/s" and unit_of("rms_heading_deg") == "deg"
+
+
+DOTTED = re.compile(r"(?<![\w./])((?:experiments|analysis|sim|ui|cli|specs|shipdata)"
+                    r"(?:\.[A-Za-z_]\w*)+)")
+
+
+def _resolves(ref: str) -> bool:
+    """Whether ``ref`` (``sim.dp.vessel.ThrusterBank``) names a module of the package, or
+    an attribute of one."""
+    import importlib
+    import importlib.util
+
+    parts = ref.split(".")
+    for k in range(len(parts), 0, -1):
+        name = "shiphandling." + ".".join(parts[:k])
+        try:
+            if importlib.util.find_spec(name) is None:
+                continue
+        except (ImportError, ValueError):
+            continue
+        obj = importlib.import_module(name)
+        for attr in parts[k:]:
+            if not hasattr(obj, attr):
+                return False
+            obj = getattr(obj, attr)
+        return True
+    return False
+
+
+def test_docstrings_name_modules_that_exist():
+    """Docstrings named modules that had moved (experiments.dp_session, sim.vessel,
+    experiments.lifecycle.run_trial): every dotted name of the package in a docstring
+    now resolves to a module or one of its attributes."""
+    import ast
+
+    stale = []
+    for package in ("analysis", "cli", "experiments", "shipdata", "sim", "specs", "ui"):
+        for path in sorted((ROOT / package).rglob("*.py")):
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            for node in ast.walk(tree):
+                if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef,
+                                     ast.AsyncFunctionDef)):
+                    doc = ast.get_docstring(node, clean=False) or ""
+                    stale += [f"{path.relative_to(ROOT)}: {ref}" for ref in DOTTED.findall(doc)
+                              if not _resolves(ref.rstrip("."))]
+    assert not stale, stale

@@ -86,7 +86,7 @@ def run_method(name: str, allocator, t: np.ndarray, taus: np.ndarray) -> MethodR
 def follow_rate_limited(layout: ThrusterLayout, run: MethodRun, slew_rate_degps: float,
                         hold_fraction: float = 0.02) -> dict:
     """Follow ``run``'s commands with azimuths limited to ``slew_rate_degps`` (thrust
-    follows at once), with the DP station's thruster model (sim.vessel.ThrusterBank:
+    follows at once), with the DP station's thruster model (sim.dp.vessel.ThrusterBank:
     an azimuth holds while its thrust is below ``hold_fraction`` of the largest
     commanded thrust); the force error this costs, against the commanded tau."""
     limited = ThrusterLayout(tuple(replace(t, slew_rate_max=np.radians(slew_rate_degps),

@@ -163,7 +163,7 @@ class TrialKind(ABC):
         raise NotImplementedError
 
     def describe(self, d: dict) -> str:
-        """One line of ``analyze`` output from ``analysis.to_dict(arrays=False)``."""
+        """One line of ``analyze`` output from the analysis's ``to_dict(arrays=False)``."""
         return f"{d.get('key')}: {self.name} trial"
 
     def study_summary(self, analyses: list) -> str:

@@ -9,7 +9,7 @@ One step of :class:`DPPlant` at t_k (what a DP trial logs as row k):
    ((2), (11)); its thrusts times force_unit and its angles are the thruster
    commands;
 3. the thrusters follow the commands at most at their slew and thrust rates
-   (sim.vessel.ThrusterBank: this is how the rate-limited thrusters follow the
+   (sim.dp.vessel.ThrusterBank: this is how the rate-limited thrusters follow the
    allocator's jumps; a thruster whose actual azimuth lags its command by more
    than one step's slew is *at the slew limit*);
 4. the force delivered at the actual thruster state, tau_act ((26)-(28)), and the
@@ -121,7 +121,7 @@ def run_dp(allocator, env: Environment, duration_s: float = 600.0, dt: float = 0
            seed: int = 0, target=(0.0, 0.0, 0.0), eta0=(0.0, 0.0, 0.0),
            params: VesselParams = VesselParams()) -> DPRun:
     """Closed-loop automatic DP with ``allocator`` (positions of its layout in m),
-    without a log (the trial runner logs the same loop: experiments.dp_session)."""
+    without a log (the trial runner logs the same loop: experiments.kinds.dp.session)."""
     n = int(round(duration_s / dt))
     plant = DPPlant(params, allocator, env, dt, eta0)
     ctrl = DPController(params, dt)

@@ -18,7 +18,7 @@ round); while the commanded thrust is below
 thrust needs no direction), which is how rate-limited thrusters follow the jumps of
 a constrained optimum. The delivered force is (28) at the actual state.
 
-Environment: wind force from the mean wind plus a Davenport gust series (sim.spectra),
+Environment: wind force from the mean wind plus a Davenport gust series (sim.sea_spectra),
 F = 1/2 rho_a C_w A (U + u(t))^2 from a fixed earth direction, no moment (documented
 simplification); the current, from a fixed direction, enters through the damping. Its
 speed varies slowly about the mean as a first-order Gauss-Markov process

@@ -57,7 +57,7 @@ def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta,
                    thrust, angle, thrust_cmd, angle_cmd, at_slew_limit, thrust_limit,
                    trail=(), half_width_m: float = 45.0) -> None:
     """The vessel (``hull`` polygon, body m) at ``eta`` = (north, east, psi) around the
-    ``target``; ``thrusters`` are sim.thrusters.Thruster (positions, sectors)."""
+    ``target``; ``thrusters`` are sim.dp.thrusters.Thruster (positions, sectors)."""
     s = min(rect.w, rect.h) / (2 * half_width_m)
     cx, cy = rect.center
     fs = max(11, int(rect.h * 0.022))
