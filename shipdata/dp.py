@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from shiphandling.sim.dp.allocation import ExplicitAllocator, make_allocator
-from shiphandling.sim.dp.thrusters import LayoutError, ThrusterLayout, thruster_from_table
+from shiphandling.sim.dp.thrusters import LayoutError, ThrusterLayout
 from shiphandling.sim.dp.vessel import Environment, VesselError, VesselParams
 
+from .thruster_tables import thruster_from_table
 from .toml_files import FILES, read_toml, resolve, tables_of
 
 __all__ = ["load_vessel", "load_weather", "load_dp_layout", "load_layout", "vessel_names",

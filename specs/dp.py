@@ -15,6 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from shiphandling.shipdata.thruster_tables import layout_from_dict
 from shiphandling.sim.core import DEFAULT_DT
 from shiphandling.sim.dp.allocation import check_allocator, make_allocator
 from shiphandling.sim.dp.controller import DPControllerParams
@@ -91,7 +92,7 @@ class DPTrialSpec(TrialIdentity):
         for k in ("units", "kind"):
             d.pop(k, None)
         d["vessel"] = VesselParams.from_dict(d["vessel"])
-        d["layout"] = ThrusterLayout.from_dict(d["layout"])
+        d["layout"] = layout_from_dict(d["layout"])
         d["weather"] = Environment(**d["weather"])
         d["operator"] = dp_operator_from_table(d.get("operator", {}), "sidecar operator")
         d["target"] = tuple(float(v) for v in d["target"])

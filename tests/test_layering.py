@@ -242,3 +242,16 @@ def test_the_sequencing_scan_finds_a_second_sequencer(tmp_path):
                        "    s = life.open(claim, None)\n    s.writer.open()\n")
     assert [(r, s) for r, s, _ in _step_calls(planted)] == [
         ("life", "claim"), ("life", "open"), ("s.writer", "open")]
+
+
+def test_sim_holds_no_table_loaders():
+    """``thruster_from_table`` (a [[thruster]] table's keys checked, degrees turned into
+    radians) was a loader in the physics; it is in shipdata now, and sim neither defines a
+    ``*_from_table`` nor checks a table's keys."""
+    for path in (ROOT / "sim").rglob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        tree = ast.parse(text)
+        loaders = [n.name for n in ast.walk(tree)
+                   if isinstance(n, ast.FunctionDef) and n.name.endswith("_from_table")]
+        assert not loaders, (path, loaders)
+        assert "unknown key" not in text, path

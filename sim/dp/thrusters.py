@@ -29,7 +29,7 @@ import numpy as np
 
 from ..units import DEG
 
-__all__ = ["Thruster", "ThrusterLayout", "LayoutError", "check_sector", "thruster_from_table"]
+__all__ = ["Thruster", "ThrusterLayout", "LayoutError", "check_sector"]
 
 
 class LayoutError(ValueError):
@@ -175,46 +175,3 @@ class ThrusterLayout:
              "thrust_rate_max": finite(t.thrust_rate_max),
              # the exact radians, so that a sidecar rebuilds the layout bit for bit
              "exact_rad": [t.center, t.theta_max, t.slew_rate_max]} for t in self.thrusters]}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "ThrusterLayout":
-        """Inverse of :meth:`to_dict` (also accepts the TOML tables)."""
-        out = []
-        for i, t in enumerate(d["thrusters"], start=1):
-            t = dict(t)
-            exact = t.pop("exact_rad", None)
-            thr = thruster_from_table(t, f"layout {d.get('name', '?')!r} thruster[{i}]", i)
-            if exact is not None:
-                thr = replace(thr, center=float(exact[0]), theta_max=float(exact[1]),
-                              slew_rate_max=float(exact[2]))
-            out.append(thr)
-        return cls(tuple(out), str(d.get("name", "layout")))
-
-
-_KEYS = {"name", "x", "y", "center_deg", "theta_max_deg", "thrust_max", "slew_rate_max_degps",
-         "thrust_rate_max"}
-
-
-def thruster_from_table(t: dict, where: str, i: int) -> Thruster:
-    """One ``[[thruster]]`` table (degrees, None or absent = no limit) as a Thruster."""
-    bad = set(t) - _KEYS
-    if bad:
-        raise LayoutError(f"{where}: unknown key(s) {sorted(bad)}")
-    missing = {"x", "y", "center_deg"} - set(t)
-    if missing:
-        raise LayoutError(f"{where}: missing key(s) {sorted(missing)}")
-
-    def opt(key, default):
-        v = t.get(key)
-        return default if v is None else float(v)
-    try:
-        thr = Thruster(str(t.get("name", f"No. {i}")), float(t["x"]), float(t["y"]),
-                       float(t["center_deg"]) * DEG, opt("theta_max_deg", 90.0) * DEG,
-                       opt("thrust_max", math.inf), opt("slew_rate_max_degps", math.inf) * DEG,
-                       opt("thrust_rate_max", math.inf))
-    except (TypeError, ValueError) as exc:
-        raise LayoutError(f"{where}: {exc}") from None
-    for k in ("thrust_max", "slew_rate_max", "thrust_rate_max"):
-        if not getattr(thr, k) > 0:
-            raise LayoutError(f"{where}: {k} must be > 0, got {getattr(thr, k)!r}")
-    return thr
