@@ -36,7 +36,7 @@ from .catalogue import Catalogue
 from .data_dictionary import declared_unit, describe, sample_types, study_schema, study_type, table_schema
 from .export_fields import export_columns, flat_fields
 from .provenance import ENV_COLUMNS, environment, flat_environment
-from .trial_log import SAMPLES, SIDECAR, read_trial, software_version
+from .trial_log import SAMPLES, TrialLogError, read_sidecar, read_trial, software_version
 
 __all__ = ["FORMATS", "study_table", "export_study", "study_datapackage", "typed"]
 
@@ -47,11 +47,15 @@ _PANDAS_TYPES = {"number": "float64", "integer": "Int64", "boolean": "boolean",
 
 
 def _sidecar(folder: Path) -> dict:
+    """The trial's sidecar, {} when it cannot be read (its row says so: problems)."""
     try:
-        meta = json.loads((folder / SIDECAR).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        return read_sidecar(folder)
+    except TrialLogError:
         return {}
-    return meta if isinstance(meta, dict) else {}
+
+
+def _missing(v) -> bool:
+    return v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v))
 
 
 def _scores(text) -> dict | None:
@@ -73,13 +77,11 @@ def typed(frame: pd.DataFrame) -> pd.DataFrame:
         if t == "datetime":
             out[c] = pd.to_datetime(s, utc=True, errors="coerce", format="ISO8601")
         elif t == "boolean":
-            out[c] = s.map(lambda v: pd.NA if v is None or (isinstance(v, float) and math.isnan(v))
-                           else bool(v)).astype("boolean")
+            out[c] = s.map(lambda v: pd.NA if _missing(v) else bool(v)).astype("boolean")
         elif t in ("number", "integer"):
             out[c] = pd.to_numeric(s, errors="coerce").astype(_PANDAS_TYPES[t])
         else:
-            out[c] = s.map(lambda v: pd.NA if v is None or (isinstance(v, float) and math.isnan(v))
-                           else str(v)).astype("string")
+            out[c] = s.map(lambda v: pd.NA if _missing(v) else str(v)).astype("string")
     return pd.DataFrame(out, index=frame.index)
 
 
@@ -133,8 +135,7 @@ def _mat_column(s: pd.Series):
     if pd.api.types.is_bool_dtype(s) or pd.api.types.is_numeric_dtype(s):
         return s.astype("Float64").to_numpy(dtype=float, na_value=np.nan)
     values = np.empty(len(s), dtype=object)
-    values[:] = ["" if v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v))
-                 else str(v) for v in s]
+    values[:] = ["" if _missing(v) else str(v) for v in s]
     return values
 
 

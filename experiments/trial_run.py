@@ -16,7 +16,7 @@ life cycle's steps are called from this module only).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from . import kinds
@@ -63,8 +63,6 @@ class TrialOutcome:
         return out
 
     def with_extra(self, **more) -> "TrialOutcome":
-        from dataclasses import replace
-
         return replace(self, extra=(*self.extra, *more.items()))
 
 
@@ -92,19 +90,23 @@ class TrialRun:
         self.folder: Path = life.folder(spec)
         self.claimed: Claim | None = None
         self.session = None
+        self.meta: dict | None = None
         self.outcome: TrialOutcome | None = None
 
     def _base(self, status: str, **kw) -> TrialOutcome:
         return TrialOutcome(self.spec.key, status, path=str(self.folder), **kw)
 
     # 1. claim
-    def claim(self) -> TrialOutcome | None:
+    def claim(self, raise_busy: bool = False) -> TrialOutcome | None:
         """Claim the trial: None when it is to be run (locked for this run), else its
-        outcome, ``busy`` (another process writes it) or ``complete`` and skipped.
-        SpecChanged propagates (the caller decides)."""
+        outcome, ``busy`` (another process writes it; ``raise_busy``: LockBusy
+        propagates instead) or ``complete`` and skipped. SpecChanged propagates (the
+        caller decides)."""
         try:
             self.claimed = self.life.claim(self.spec)
         except LockBusy as exc:
+            if raise_busy:
+                raise
             self.outcome = self._base("busy", skipped=True, error=str(exc))
             return self.outcome
         if self.claimed.skip:

@@ -23,7 +23,7 @@ from shiphandling.sim.dp.thrusters import LayoutError, ThrusterLayout
 from shiphandling.sim.dp.vessel import Environment, VesselError, VesselParams
 
 from .thruster_tables import thruster_from_table
-from .toml_files import FILES, read_toml, resolve, tables_of
+from .toml_files import FILES, check_keys, read_toml, resolve, tables_of
 
 __all__ = ["load_vessel", "load_weather", "load_dp_layout", "load_layout", "vessel_names",
            "weather_names", "layout_names", "VESSEL_FILE", "WEATHER_FILE", "LAYOUT_FILES",
@@ -44,9 +44,7 @@ def _checked(table: dict, origin: str, keys: set, what: str) -> dict:
     name = table.get("name")
     if not isinstance(name, str) or not name:
         raise VesselError(f"{origin}: a [[{what}]] table has no name")
-    bad = sorted(set(table) - keys)
-    if bad:
-        raise VesselError(f"{origin}: {what} {name!r}: unknown key(s) {bad}; known: {sorted(keys)}")
+    check_keys(table, keys, f"{origin}: {what} {name!r}", VesselError)
     return dict(table)
 
 

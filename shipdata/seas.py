@@ -18,7 +18,7 @@ from shiphandling.sim.sea import SeaState, SeaStateError
 from shiphandling.sim.sea_spectra import SpectrumError, TabulatedRAO
 from shiphandling.sim.units import DEG
 
-from .toml_files import FILES, resolve, tables_of
+from .toml_files import FILES, check_keys, resolve, tables_of
 
 __all__ = ["load_sea", "sea_names", "sea_from_table", "seas_from_toml", "SEA_FILE",
            "read_rao_csv"]
@@ -61,12 +61,8 @@ def sea_from_table(t: dict, origin: str = "sea table") -> SeaState:
     where = f"{origin}: sea state {name!r}"
     if not isinstance(name, str) or not name:
         raise SeaStateError(f"{origin}: a [[sea]] table is missing 'name'")
-    unknown = set(t) - _KEYS
-    if unknown:
-        raise SeaStateError(f"{where}: unknown key(s) {sorted(unknown)}; known: {sorted(_KEYS)}")
-    missing = {"wind_mps", "wave_height_m", "encounter_deg"} - set(t)
-    if missing:
-        raise SeaStateError(f"{where}: missing key(s) {sorted(missing)}")
+    check_keys(t, _KEYS, where, SeaStateError,
+               required=("wind_mps", "wave_height_m", "encounter_deg"))
     for k, v in t.items():
         if k in ("name", "description", "rao_file"):
             continue

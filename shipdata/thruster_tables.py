@@ -11,6 +11,8 @@ from dataclasses import replace
 from shiphandling.sim.dp.thrusters import LayoutError, Thruster, ThrusterLayout
 from shiphandling.sim.units import DEG
 
+from .toml_files import check_keys
+
 __all__ = ["thruster_from_table", "layout_from_dict"]
 
 _KEYS = {"name", "x", "y", "center_deg", "theta_max_deg", "thrust_max", "slew_rate_max_degps",
@@ -19,12 +21,8 @@ _KEYS = {"name", "x", "y", "center_deg", "theta_max_deg", "thrust_max", "slew_ra
 
 def thruster_from_table(t: dict, where: str, i: int) -> Thruster:
     """One ``[[thruster]]`` table (degrees, None or absent = no limit) as a Thruster."""
-    bad = set(t) - _KEYS
-    if bad:
-        raise LayoutError(f"{where}: unknown key(s) {sorted(bad)}")
-    missing = {"x", "y", "center_deg"} - set(t)
-    if missing:
-        raise LayoutError(f"{where}: missing key(s) {sorted(missing)}")
+    check_keys(t, _KEYS, where, LayoutError, required=("x", "y", "center_deg"),
+               list_known=False)
 
     def opt(key, default):
         v = t.get(key)

@@ -32,6 +32,20 @@ def read_toml(path: Path, what: str, error: type[Exception]) -> dict:
         raise error(f"{what} file {str(path)!r} is not valid TOML: {exc}") from None
 
 
+def check_keys(table: dict, known, where: str, error: type[Exception], required=(),
+               list_known: bool = True) -> None:
+    """``error`` naming ``where`` when ``table`` has a key outside ``known`` (with the
+    known ones unless ``list_known`` is False) or lacks one of ``required``: the one key
+    check of the data files' tables."""
+    unknown = sorted(set(table) - set(known))
+    if unknown:
+        raise error(f"{where}: unknown key(s) {unknown}"
+                    + (f"; known: {sorted(known)}" if list_known else ""))
+    missing = sorted(set(required) - set(table))
+    if missing:
+        raise error(f"{where}: missing key(s) {missing}")
+
+
 def tables_of(path: Path, key: str, what: str, error: type[Exception],
               convert: Callable[[dict, str], T]) -> list[T]:
     """All ``[[key]]`` tables of a file, each converted by ``convert(table, origin)``."""

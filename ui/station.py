@@ -323,10 +323,7 @@ class Station:
         (experiments.trial_run) and the opened session, None when it is complete already
         (LockBusy when another process writes it)."""
         run = TrialRun(self.life, spec)
-        early = run.claim()
-        if early is not None and early.status == "busy":
-            raise LockBusy(early.error)
-        if early is not None:
+        if run.claim(raise_busy=True) is not None:        # complete already
             return run, None
         session = run.open(helm, helm_info=helm_info, extra_meta=extra, background=True,
                            index=False)
