@@ -23,7 +23,7 @@ from benchmarks.common import DP_PROTOCOL  # noqa: E402
 from shiphandling.experiments.trial_run import run_trial  # noqa: E402
 from shiphandling.experiments.protocol import load_protocol  # noqa: E402
 from shiphandling.ui.clock import FrameClock  # noqa: E402
-from shiphandling.ui.station import INPUT_GUARD_S, State, Station  # noqa: E402
+from shiphandling.ui.station import State, Station  # noqa: E402
 
 FRAMES = 3000
 
@@ -58,8 +58,7 @@ def station_frames(allocator: str) -> np.ndarray:
     """Per-frame ms of update (physics steps) + draw + flip over the trial frames."""
     with tempfile.TemporaryDirectory() as tmp:
         def script(frame, st):
-            if st.state in (State.INSTRUCTIONS, State.READY) and \
-                    st.now - st._entered > INPUT_GUARD_S:
+            if st.state in (State.INSTRUCTIONS, State.READY) and st.accepts_keys:
                 pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_SPACE,
                                                      mod=0, unicode=" "))
 

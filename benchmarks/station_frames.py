@@ -23,12 +23,12 @@ import pygame
 from benchmarks.common import DP_PROTOCOL, ONE_TRIAL_PROTOCOL
 from shiphandling.experiments.protocol import load_protocol
 from shiphandling.ui.clock import FrameClock
-from shiphandling.ui.station import INPUT_GUARD_S, State, Station
+from shiphandling.ui.station import State, Station
 
 
 def _script(keys):
     def script(frame, st):
-        if st.state in (State.INSTRUCTIONS, State.READY) and st.now - st._entered > INPUT_GUARD_S:
+        if st.state in (State.INSTRUCTIONS, State.READY) and st.accepts_keys:
             pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_SPACE, mod=0, unicode=" "))
         if st.state == State.RUNNING:
             if frame % 120 == 0:
@@ -107,7 +107,7 @@ def measure(size=(1920, 1080), blank=False, paced=False, trial_s=60.0, kind="cou
                 "interval_max_ms": float(intervals.max()),
                 "late_frames": int((intervals > 1.5e3 / 60).sum()),
                 "stalls_over_100ms": int((intervals > 100).sum()),
-                "max_step_lag_ms": st._max_lag * 1e3,
+                "max_step_lag_ms": st.trial.max_lag * 1e3,
                 "longest_frame_at": int(np.argmax(intervals)) if intervals.size else -1,
                 "gc_max_ms": max(gc_pauses, default=0.0),
                 "physics_steps": clock.steps if clock else 0}

@@ -251,7 +251,7 @@ def test_a_dialog_is_a_solid_panel_nothing_shows_through(tmp_path):
         for background in (own, lambda: pygame.surfarray.blit_array(
                 s.screen, rng.integers(0, 255, (*s.screen.get_size(), 3)))):
             s.draw_trial = background
-            s._draw_trial_and_overlay()
+            s.draw()
             grabs.append(pygame.surfarray.array3d(s.screen.subsurface(panel)).copy())
         s.draw_trial = own
     record_states(st, grab)
@@ -532,7 +532,7 @@ def test_the_rate_of_turn_scale_is_the_study_s_for_every_ship(tmp_path):
     from shiphandling.ui.screens.course import CourseKeepingScreen
 
     st = Station(study, tmp_path / "s", participant="P1", size=(800, 600), fps=None)
-    scales = {CourseKeepingScreen(st, s).rot_range for s in st.specs}
+    scales = {CourseKeepingScreen(st.context, s).rot_range for s in st.specs}
     assert scales == {90.0}
 
 
@@ -649,10 +649,10 @@ def test_readouts_use_port_and_starboard_and_trial_lengths_read_naturally():
     """The rudder readout used signs (+7.3 deg) where the helm and the bridge use P/S,
     and a 40-s trial was "about 1 minute(s)"."""
     from shiphandling.ui.drawing.instruments import port_stbd
-    from shiphandling.ui.station import _duration_words
+    from shiphandling.ui.station import duration_words
 
     assert port_stbd(7.3)[0] == "STBD" and port_stbd(-0.2)[0] == "PORT" and port_stbd(0.0)[0] == "MID"
-    assert [_duration_words(s) for s in (40.0, 45.0, 60.0, 120.0, 600.0)] == [
+    assert [duration_words(s) for s in (40.0, 45.0, 60.0, 120.0, 600.0)] == [
         "about 40 seconds", "about 40 seconds", "about 60 seconds", "about 2 minutes",
         "about 10 minutes"]
 

@@ -112,7 +112,7 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             press(pygame.K_ESCAPE)
             shot("11-confirm-abort")
             press(pygame.K_n)
-            st._pause("device_lost", State.DEVICE_LOST)
+            st.device_lost()
             shot("12-device-lost")
             press(pygame.K_k)
             run(st.session.time_left_s + 1.0, frames_per_s=20)      # to the end of the trial
@@ -130,17 +130,18 @@ def render_screens(study, out_dir: Path, sizes=SIZES) -> list[Path]:
             press(pygame.K_2)
             shot("16-questionnaire-handling-rating")
             press(pygame.K_2)
-            st.last_feedback = 1.23
-            st._go(State.FEEDBACK)
-            st.previous_feedback[st._finished[0].kind] = 1.5
+            ctx = st.context
+            ctx.last_feedback = 1.23
+            ctx.previous_feedback[ctx.finished.spec.kind] = 1.5
+            st.show(State.FEEDBACK)
             shot("17-feedback")
-            st.index = min(st.index, len(st.specs) - 1)     # a trial to talk about
-            st._go(State.RERUN)
+            ctx.index = min(ctx.index, len(ctx.specs) - 1)     # a trial to talk about
+            st.show(State.RERUN)
             shot("18-rerun-choice")
-            st.rest_left = 42.0
-            st._go(State.REST)
+            ctx.rest_left = 42.0
+            st.show(State.REST)
             shot("19-rest")
-            st._go(State.END)
+            st.show(State.END)
             shot("20-end")
             st.close()
         pygame.display.quit()

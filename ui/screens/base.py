@@ -13,8 +13,9 @@ DEVICE_NAMES = {"keyboard": "keyboard", "mouse": "mouse", "joystick": "joystick"
 
 
 class TrialScreen:
-    """Base of the station's trial screens. Subclasses build ``self.helm`` from
-    ``self.choice`` and implement ``handle_event`` and ``draw``."""
+    """Base of the station's trial screens. A screen reads the station's
+    ui.station.context.StationContext (devices, settings, sounds); subclasses build
+    ``self.helm`` from ``self.choice`` and implement ``handle_event`` and ``draw``."""
 
     interface = "pygame station"
     countdown_hint = ""
@@ -26,8 +27,8 @@ class TrialScreen:
     covers_screen = False
     """True when ``draw`` paints every pixel (the station then skips clearing the frame)."""
 
-    def __init__(self, station, spec, choice: DeviceChoice):
-        self.station, self.spec, self.choice = station, spec, choice
+    def __init__(self, context, spec, choice: DeviceChoice):
+        self.context, self.spec, self.choice = context, spec, choice
         self._shown_device = None
         self._device_banner_until = -1.0
 
@@ -59,7 +60,7 @@ class TrialScreen:
         mins, secs = divmod(int(time_left_s), 60)
         right = f"{device_word}: {DEVICE_NAMES.get(self.helm.device, self.helm.device)}   " \
                 f"time left {mins}:{secs:02d}"
-        sounds = getattr(self.station, "sounds", None)
+        sounds = self.context.sounds
         if sounds is not None and sounds.no_device:
             label = f"{label}   SOUND OFF: no audio device"
         draw_status(surface, rect, label, right, "PAUSED" if paused else "")

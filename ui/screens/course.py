@@ -64,16 +64,16 @@ class CourseKeepingScreen(TrialScreen):
     screenshot_keys = ((pygame.K_RIGHT, 1.2, 8.0), (pygame.K_LEFT, 0.6, 4.0))
     """(key, seconds held, seconds after) the screenshots press before the trial shot."""
 
-    def __init__(self, station, spec):
-        super().__init__(station, spec, choose_device(spec.device, station.device_index, 1,
+    def __init__(self, context, spec):
+        super().__init__(context, spec, choose_device(spec.device, context.device_index, 1,
                                                       "the helm", "steering",
-                                                      station.open_joystick))
+                                                      context.open_joystick))
         joy = self.choice.joystick
-        cal = load_calibration(joy.get_name(), station.calibration_path) if joy else Calibration()
+        cal = load_calibration(joy.get_name(), context.calibration_path) if joy else Calibration()
         self.helm = HumanHelm(spec.dt, self.choice.device, helm_max_deg=spec.ship.rudder_max / DEG,
                               joystick=joy, calibration=cal)
-        self.rot_range = station.settings.rot_scale_degpm
-        self.warning_s = station.settings.course_change_warning_s
+        self.rot_range = context.settings.rot_scale_degpm
+        self.warning_s = context.settings.course_change_warning_s
         self._changes = list(spec.course_schedule[1:])
         self._warned: set[float] = set()
         self._changed_at: tuple[float, float] | None = None
@@ -91,12 +91,12 @@ class CourseKeepingScreen(TrialScreen):
         for t_change, course in list(self._changes):
             if t_change not in self._warned and obs.t >= t_change - self.warning_s:
                 self._warned.add(t_change)
-                self.station.sounds.play("course_change")
+                self.context.sounds.play("course_change")
             if obs.t >= t_change - 1e-9:
                 self._changes.remove((t_change, course))
                 self._changed_at = (obs.t, course)
                 tokens.append("course_change")
-                self.station.sounds.play("course_change")
+                self.context.sounds.play("course_change")
         return tokens
 
     def hum_level(self) -> float:

@@ -43,11 +43,11 @@ class DPScreen(TrialScreen):
     screenshot_keys = ((pygame.K_w, 0.6, 0.0), (pygame.K_d, 0.4, 0.0), (pygame.K_e, 0.3, 14.0))
     """(key, seconds held, seconds after) the screenshots press before the trial shot."""
 
-    def __init__(self, station, spec):
-        axes = station.dp_axes or AXES
-        super().__init__(station, spec, choose_device(
-            spec.device, station.device_index, axes_needed(axes),
-            "DP", "commanding", station.open_joystick, " (X, Y and a twist for N)"))
+    def __init__(self, context, spec):
+        axes = context.dp_axes or AXES
+        super().__init__(context, spec, choose_device(
+            spec.device, context.device_index, axes_needed(axes),
+            "DP", "commanding", context.open_joystick, " (X, Y and a twist for N)"))
         self.helm = DPHumanInput(spec.vessel.tau_max, spec.dt, self.choice.device,
                                  self.choice.joystick, axes=axes)
         self.trail = deque(maxlen=int(TRAIL_S / TRAIL_EVERY_S))
