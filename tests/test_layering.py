@@ -255,3 +255,47 @@ def test_sim_holds_no_table_loaders():
                    if isinstance(n, ast.FunctionDef) and n.name.endswith("_from_table")]
         assert not loaders, (path, loaders)
         assert "unknown key" not in text, path
+
+
+# ------------------------------------------------ floors inside experiments/ (issue 30 item 1)
+def floor_violations(graph, floor_of) -> list[str]:
+    """'a (floor i) imports b (floor j > i)' for every upward import inside experiments/."""
+    out = []
+    for a, deps in sorted(graph.items()):
+        if not a.startswith("shiphandling.experiments."):
+            continue
+        for b in sorted(deps):
+            if b.startswith("shiphandling.experiments.") and floor_of(b) > floor_of(a):
+                out.append(f"{a} (floor {floor_of(a)}) imports {b} (floor {floor_of(b)})")
+    return out
+
+
+def test_every_experiments_module_has_one_floor():
+    from shiphandling.experiments.floors import FLOORS, floor_of
+
+    modules = {m for m in _module_files() if m.startswith("shiphandling.experiments.")}
+    placed = [m for _, ms in FLOORS for m in ms]
+    assert len(placed) == len(set(placed)), "a module is on two floors"
+    missing = sorted(m for m in modules if floor_of(m) is None)
+    assert not missing, f"modules with no floor in experiments/floors.py: {missing}"
+    stale = sorted(set(placed) - {m.removeprefix('shiphandling.experiments.') for m in modules})
+    assert not stale, f"floors name modules that do not exist: {stale}"
+
+
+def test_experiments_imports_only_its_own_floor_or_below():
+    from shiphandling.experiments.floors import floor_of
+
+    bad = floor_violations(import_graph(), lambda m: floor_of(m) or 0)
+    assert not bad, "\n".join(bad)
+
+
+def test_the_floor_check_finds_an_upward_import():
+    """A log module importing the catalogue (the old lifecycle -> catalogue -> kinds
+    kind of reach) is told."""
+    from shiphandling.experiments.floors import floor_of
+
+    graph = {"shiphandling.experiments.trial_log": {"shiphandling.experiments.catalogue"},
+             "shiphandling.experiments.catalogue": {"shiphandling.experiments.trial_log"}}
+    assert floor_violations(graph, floor_of) == [
+        "shiphandling.experiments.trial_log (floor 1) imports "
+        "shiphandling.experiments.catalogue (floor 3)"]
