@@ -17,7 +17,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from shiphandling.sim.core import derivatives, model_params
+from shiphandling.sim.core import DEFAULT_DT, derivatives, model_params
 from shiphandling.sim.frequency import plant_response
 from shiphandling.sim.ship import ShipParams
 
@@ -28,7 +28,7 @@ __all__ = ["ship_tf", "gear_tf", "plant_tf", "nonlinear_ship", "describing_funct
            "measured_loop_frd"]
 
 
-def nonlinear_ship(ship: ShipParams, dt_for_TE0: float = 0.05) -> control.NonlinearIOSystem:
+def nonlinear_ship(ship: ShipParams, dt_for_TE0: float = DEFAULT_DT) -> control.NonlinearIOSystem:
     """Ship + gear of sim.core as a continuous nonlinear I/O system. The commanded rudder
     is clipped to the rudder limit and the gear's rate to its limit, as in the core;
     with TE = 0 the gear is the core's one-step lag at ``dt_for_TE0``."""

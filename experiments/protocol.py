@@ -100,7 +100,7 @@ class Block:
     practice: bool
     order: str
     rest_s: float
-    trials: tuple[dict, ...]
+    trials: tuple  # of experiments.kinds.CheckedTrial
     questionnaires: tuple[str, ...] | None = None
     """Asked after each of the block's trials; None: ``[station] questionnaires`` for a
     main block, none for a practice block."""
@@ -153,13 +153,14 @@ class Study:
                 specs.append(self._spec(block, block.trials[i], participant, seq))
         return specs
 
-    def _spec(self, block: Block, t: dict, participant: str, seq: int):
+    def _spec(self, block: Block, checked, participant: str, seq: int):
+        t = checked.table
         seed = t.get("seed", zlib.crc32(f"{self.name}/{t['name']}".encode()))
         kind = kinds.get(t["kind"])
         try:
             return kind.build_spec(kinds.SpecContext(
                 self.name, participant, block.name, block.practice, block.rest_s, seq, t, seed,
-                self.dt, self.virtual.get(kind.name)))
+                self.dt, self.virtual.get(kind.name), checked.resolved))
         except SpecError as exc:
             raise ProtocolError(f"protocol {str(self.path)!r} block {block.name!r} trial "
                                 f"{t['name']!r}: {exc}") from None
@@ -207,7 +208,7 @@ def load_protocol(path: Path | str) -> Study:
         for ti, t in enumerate(trials, start=1):
             twhere = f"{bwhere} trial[{ti}] {t.get('name', '?')!r}"
             checked.append(_checked_trial(twhere, t, defaults, path.parent))
-        names = [t["name"] for t in checked]
+        names = [t.table["name"] for t in checked]
         if len(set(names)) != len(names):
             raise ProtocolError(f"{bwhere}: trial names repeat: {names}")
         asked = None
@@ -221,7 +222,7 @@ def load_protocol(path: Path | str) -> Study:
     return out
 
 
-def _checked_trial(where: str, t: dict, defaults: dict, base: Path) -> dict:
+def _checked_trial(where: str, t: dict, defaults: dict, base: Path) -> kinds.CheckedTrial:
     """One trial with the defaults of its kind filled in, validated and resolved."""
     name = t.get("kind", defaults.get("kind", kinds.DEFAULT_KIND))
     try:
@@ -233,4 +234,5 @@ def _checked_trial(where: str, t: dict, defaults: dict, base: Path) -> dict:
     table = {**kind.protocol_defaults, **own, **t, "kind": name}
     unknown_keys(where, t, keys)
     check_timing(where, table)
-    return kind.check_trial(where, table, base)
+    checked = kind.check_trial(where, table, base)
+    return checked if isinstance(checked, kinds.CheckedTrial) else kinds.CheckedTrial(checked)

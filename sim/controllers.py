@@ -39,7 +39,7 @@ import numpy as np
 from .core import DEFAULT_DT
 from .frequency import phase_compensation, plant_response
 from .ship import ShipParams
-from .units import DEG, wrap_angle
+from .units import DEG, wrap_angle, wrap_arg
 
 __all__ = [
     "Observation",
@@ -293,7 +293,7 @@ def tune_lead(ship: ShipParams, margin_deg: float = 30.0, extra_lag_rad=lambda w
     w = min(max(pc.omega, band[0]), band[1])
     plant = plant_response(ship, w)
     need = -(np.angle(plant) + math.pi)  # lead needed for -180 deg at w
-    need = float(np.angle(np.exp(1j * need)))
+    need = float(wrap_arg(need))
     lead = max(0.0, need + margin_deg * DEG + float(extra_lag_rad(w)))
     if lead >= 85 * DEG:
         raise ControllerError(

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["DEG", "wrap_angle", "wrap_angles", "wrapped_deg"]
+__all__ = ["DEG", "wrap_angle", "wrap_angles", "wrap_arg", "wrap_deg", "wrapped_deg"]
 
 DEG = math.pi / 180.0
 """Radians per degree."""
@@ -26,7 +26,17 @@ def wrap_angles(a) -> np.ndarray:
     return np.remainder(np.asarray(a, float) + np.pi, 2 * np.pi) - np.pi
 
 
+def wrap_arg(rad):
+    """Angles (rad) wrapped to (-pi, pi] by the complex argument, arg(e^(j a)) (the DP
+    log's convention: +pi stays +pi)."""
+    return np.angle(np.exp(1j * rad))
+
+
 def wrapped_deg(rad) -> np.ndarray:
-    """Angles (rad) to degrees in (-180, 180], by the complex argument (the DP log's
-    convention: +180 stays +180)."""
-    return np.degrees(np.angle(np.exp(1j * np.asarray(rad, float))))
+    """Angles (rad) to degrees in (-180, 180], by the complex argument (:func:`wrap_arg`)."""
+    return np.degrees(wrap_arg(np.asarray(rad, float)))
+
+
+def wrap_deg(deg):
+    """Angles in degrees wrapped to [-180, 180) (floats or arrays)."""
+    return (deg + 180.0) % 360.0 - 180.0

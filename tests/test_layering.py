@@ -299,3 +299,79 @@ def test_the_floor_check_finds_an_upward_import():
     assert floor_violations(graph, floor_of) == [
         "shiphandling.experiments.trial_log (floor 1) imports "
         "shiphandling.experiments.catalogue (floor 3)"]
+
+
+INLINE_WRAPS = (r"np\.angle\(np\.exp\(1j", r"\+ 180(\.0)?\) % 360", r"% \(2 \* (np|math)\.pi\) - ")
+
+
+def inline_wraps(text: str) -> list[str]:
+    import re
+
+    return [p for p in INLINE_WRAPS if re.search(p, text)]
+
+
+def test_angles_are_wrapped_by_sim_units_only():
+    """Angles were wrapped inline eight more times in three conventions; sim.units holds
+    one function per convention (wrap_angle, wrap_angles, wrap_arg, wrap_deg) and nothing
+    else writes one out."""
+    found = {}
+    for package in FORBIDDEN:
+        for f in (ROOT / package).rglob("*.py"):
+            if f.relative_to(ROOT).as_posix() != "sim/units.py":
+                hits = inline_wraps(f.read_text(encoding="utf-8"))
+                if hits:
+                    found[f.relative_to(ROOT).as_posix()] = hits
+    assert not found, found
+    assert inline_wraps("wrap = lambda a: np.angle(np.exp(1j * a))\nr = ((b - h + 180) % 360) - 180")
+
+
+def test_the_wrap_functions_are_the_expressions_they_replaced():
+    """Bit for bit (the DP log's thruster angles and replays depend on it)."""
+    import numpy as np
+
+    from shiphandling.sim.units import wrap_arg, wrap_deg, wrapped_deg
+
+    a = np.random.default_rng(3).uniform(-20, 20, 1000)
+    assert np.array_equal(wrap_arg(a), np.angle(np.exp(1j * a)))
+    assert np.array_equal(wrapped_deg(a), np.degrees(np.angle(np.exp(1j * a))))
+    d = np.degrees(a)
+    assert np.array_equal(wrap_deg(d), ((d + 180) % 360) - 180)
+    assert all(wrap_deg(float(x)) == ((float(x) + 180) % 360) - 180 for x in d[:50])
+
+
+def dt_literals(tree) -> list[str]:
+    """``dt=0.1`` as a parameter default or a call's keyword (any name starting dt)."""
+    hits = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            a = node.args
+            pos = a.posonlyargs + a.args
+            pairs = list(zip(pos[len(pos) - len(a.defaults):], a.defaults))
+            pairs += [(k, d) for k, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None]
+            hits += [f"{node.name}({arg.arg}={ast.unparse(d)}) line {node.lineno}"
+                     for arg, d in pairs if arg.arg.startswith("dt")
+                     and isinstance(d, ast.Constant) and isinstance(d.value, float)]
+        elif isinstance(node, ast.Call):
+            hits += [f"{ast.unparse(node.func)}({k.arg}={ast.unparse(k.value)}) line {node.lineno}"
+                     for k in node.keywords if k.arg and k.arg.startswith("dt")
+                     and isinstance(k.value, ast.Constant)]
+    return hits
+
+
+def test_no_dt_literals_outside_the_core_and_the_specs():
+    """sim/maneuvers.py, analysis/control_interop.py and run_dp(dt=0.1) had their own
+    steps; a step is the spec's dt or a named constant (sim.core.DEFAULT_DT,
+    sim.maneuvers.SPIRAL_DT, ...). The log writer's dt=0.0 means "no step" (a log of
+    events only)."""
+    allowed = {"experiments/trial_log.py": ["__init__(dt=0.0)"]}
+    found = {}
+    for package in FORBIDDEN:
+        for f in (ROOT / package).rglob("*.py"):
+            rel = f.relative_to(ROOT).as_posix()
+            hits = [h.rsplit(" line", 1)[0] for h in dt_literals(ast.parse(f.read_text()))]
+            if hits and hits != allowed.get(rel):
+                found[rel] = hits
+    assert not found, found
+    planted = ast.parse("def run_dp(a, dt: float = 0.1):\n    pass\nx = f(dt=0.05)\n")
+    assert [h.rsplit(" line", 1)[0] for h in dt_literals(planted)] == [
+        "run_dp(dt=0.1)", "f(dt=0.05)"]

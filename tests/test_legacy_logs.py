@@ -56,12 +56,16 @@ def test_legacy_logs_replay_within_tolerance_and_say_which(study, trial):
 
 def test_a_legacy_sidecar_rebuilds_the_disturbance_it_logged():
     """Format 1 applied Table 4.2 to E-series ships by name; the typed spec read from
-    the old sidecar must carry the same coefficient, so the series is the logged one."""
+    the old sidecar must carry the same coefficient, so the series is the logged one.
+    Bit for bit only with the numpy and CPU that wrote the logs (they record no
+    environment): numpy 2.4.6 here gives sines that differ by up to 3.4e-16 rad/s, while
+    the format-1 series without its Table 4.2 coefficient differs by 2.4e-5 rad/s."""
     for name in ("01-main-random-E10-10", "02-main-multisine-A10-10"):
         log = read_trial(FIXTURES / "P001" / name)
         spec = kinds.spec_from_meta(log.meta)
         series, _ = trial_disturbance(spec)
-        assert np.array_equal(series, log.frame["disturbance_radps"].to_numpy())
+        np.testing.assert_allclose(series, log.frame["disturbance_radps"].to_numpy(),
+                                   rtol=0, atol=1e-12)
     e10 = kinds.spec_from_meta(read_trial(FIXTURES / "P001" / "01-main-random-E10-10").meta)
     assert e10.ship.wind_f_deg_at(e10.sea.gamma_T) == 0.399      # Table 4.2, E10 at -150 deg
 

@@ -138,3 +138,33 @@ def test_a_kind_without_its_running_hooks_cannot_be_made(registry):
 
     with pytest.raises(TypeError, match="abstract method"):
         Half()
+
+
+def _plain_toml(v) -> bool:
+    if isinstance(v, dict):
+        return all(isinstance(k, str) and _plain_toml(x) for k, x in v.items())
+    if isinstance(v, list):
+        return all(_plain_toml(x) for x in v)
+    return isinstance(v, (str, int, float, bool))
+
+
+@pytest.mark.parametrize("protocol", ["default_protocol.toml", "dp_protocol.toml"])
+def test_checked_tables_hold_protocol_data_and_typed_objects_travel_apart(protocol):
+    """The kinds put the loaded ship, sea, vessel, layout and weather into the checked
+    table dict under ``_ship``, ``_sea``, ``_vessel``...; they travel as the typed
+    ``CheckedTrial.resolved`` now, and the table holds what the protocol file says."""
+    from shiphandling.experiments import kinds
+    from shiphandling.experiments.protocol import load_protocol
+
+    study = load_protocol(ROOT / "experiments" / "data" / protocol)
+    checked = [t for b in study.blocks for t in b.trials]
+    assert checked and all(isinstance(t, kinds.CheckedTrial) for t in checked)
+    for t in checked:
+        assert _plain_toml(t.table) and not any(k.startswith("_") for k in t.table), t.table
+        assert t.resolved is not None and not isinstance(t.resolved, dict)
+    spec = study.trials_for("P1")[0]
+    first = next(t for b in study.blocks for t in b.trials if t.table["name"] == spec.trial)
+    if spec.kind == "course":
+        assert (spec.ship, spec.sea) == (first.resolved.ship, first.resolved.sea)
+    else:
+        assert (spec.vessel, spec.layout) == (first.resolved.vessel, first.resolved.layout)

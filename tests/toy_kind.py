@@ -156,10 +156,10 @@ class FreeRunKind(kinds.TrialKind):
         if "ship" not in t:
             raise ProtocolError(f"{where}: missing key 'ship'")
         number(where, "rudder_deg", t["rudder_deg"])
-        return dict(t, _ship=load_ship(t["ship"]))
+        return kinds.CheckedTrial(t, load_ship(t["ship"]))
 
     def build_spec(self, ctx):
-        return FreeRunSpec(**ctx.common(), ship=ctx.table["_ship"],
+        return FreeRunSpec(**ctx.common(), ship=ctx.resolved,
                            rudder_rad=float(ctx.table["rudder_deg"]) * DEG)
 
     def columns(self, spec):

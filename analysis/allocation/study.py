@@ -27,6 +27,7 @@ import numpy as np
 from shiphandling.sim.dp.allocation import ConventionalAllocator, ExplicitAllocator, QPAllocator
 from shiphandling.sim.dp.thrusters import ThrusterLayout
 from shiphandling.sim.dp.vessel import ThrusterBank
+from shiphandling.sim.units import wrap_deg
 
 __all__ = ["command_series", "MethodRun", "run_method", "follow_rate_limited",
            "count_regions_by_sampling", "face_samples", "compare_allocators", "COMPARED_SECTORS"]
@@ -35,7 +36,11 @@ COMPARED_SECTORS = (90.0, 60.0)
 """Sector half-widths (deg) of the explicit allocator in the paper's comparison."""
 
 
-def command_series(duration_s: float = 300.0, dt: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+COMMAND_DT = 0.1
+"""Sample time (s) of the allocation comparison's commanded force series."""
+
+
+def command_series(duration_s: float = 300.0, dt: float = COMMAND_DT) -> tuple[np.ndarray, np.ndarray]:
     t = np.arange(0.0, duration_s + 1e-9, dt)
     X = 0.6 * np.sin(2 * np.pi * t / 60)
     N = -0.5 * np.sin(2 * np.pi * t / 60)
@@ -68,13 +73,13 @@ class MethodRun:
         """Per thruster: the largest |delta_i - delta_i0| commanded while it thrusts (deg);
         at most theta_max for a constrained method, up to 180 for the conventional one."""
         centers = np.degrees([t.center for t in layout.thrusters])
-        rel = (self.angle_deg - centers + 180.0) % 360.0 - 180.0
+        rel = wrap_deg(self.angle_deg - centers)
         on = self.thrust > 1e-9
         return np.max(np.where(on, np.abs(rel), 0.0), axis=0)
 
     def angle_travel_deg(self) -> np.ndarray:
         """Per thruster: total azimuth travel commanded (sum of |wrapped steps|, deg)."""
-        step = (np.diff(self.angle_deg, axis=0) + 180.0) % 360.0 - 180.0
+        step = wrap_deg(np.diff(self.angle_deg, axis=0))
         return np.sum(np.abs(step), axis=0)
 
 

@@ -29,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shiphandling.sim.units import wrap_arg
+
 from .cross_spectra import CrossSpectra, SpectralError, cross_spectra
 from .resolution import FIRST_BIN, Resolution, choose_segment, segment_resolution
 
@@ -47,7 +49,7 @@ class IdentificationError(ValueError):
 def unwrap_from_low(phase: np.ndarray) -> np.ndarray:
     """Unwrap a phase array (rad) so that its first value lies in (-pi, pi]."""
     p = np.unwrap(phase)
-    return p - 2 * np.pi * np.round((p[0] - np.angle(np.exp(1j * p[0]))) / (2 * np.pi))
+    return p - 2 * np.pi * np.round((p[0] - wrap_arg(p[0])) / (2 * np.pi))
 
 
 @dataclass(frozen=True)

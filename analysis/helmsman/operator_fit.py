@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from shiphandling.sim.units import wrap_arg
+
 from .describing_function import DescribingFunction
 
 __all__ = ["McRuerFit", "fit_mcruer", "mcruer_response"]
@@ -77,7 +79,7 @@ def _one_fit(w, G, weight, TN_fixed: float | None):
 
     def residual(p):
         d = np.log(mcruer_response(w, *full(p)) / G)
-        d = d.real + 1j * np.angle(np.exp(1j * d.imag))
+        d = d.real + 1j * wrap_arg(d.imag)
         return np.concatenate([weight * d.real, weight * d.imag])
 
     x0 = [float(np.median(np.abs(G))), 5.0, 1.0, 0.3, 0.2][:free]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from .registry import (  # noqa: F401  (the package's API)
     DEFAULT_KIND,
+    CheckedTrial,
     SpecContext,
     TrialKind,
     UnknownKind,
@@ -29,7 +30,7 @@ from .registry import (  # noqa: F401  (the package's API)
     spec_from_meta,
 )
 
-__all__ = ["TrialKind", "SpecContext", "register", "get", "kinds", "kind_of", "kind_of_meta",
+__all__ = ["TrialKind", "SpecContext", "CheckedTrial", "register", "get", "kinds", "kind_of", "kind_of_meta",
            "nmea_feed",
            "names", "spec_from_meta", "spec_from_dict", "score_columns", "DEFAULT_KIND",
            "UnknownKind"]

@@ -20,7 +20,9 @@ together; ``error_sample`` for kinds with a station screen); the log's afterlife
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 __all__ = ["TrialKind", "SpecContext", "fmt_optional"]
 
@@ -30,16 +32,30 @@ def fmt_optional(v, f: str = ".3f") -> str:
     return "-" if v is None else format(v, f)
 
 
+@dataclass(frozen=True)
+class CheckedTrial:
+    """A protocol trial checked by its kind: the table (defaults filled in) and what it
+    names, resolved into typed objects (a course trial's ship and sea, a DP trial's
+    vessel, layout and weather), handed to :meth:`TrialKind.build_spec` as
+    ``ctx.table`` and ``ctx.resolved``."""
+
+    table: dict
+    resolved: Any = None
+
+
 class SpecContext:
     """Where a protocol trial sits, handed to :meth:`TrialKind.build_spec`: the study
     name, participant, block (name, practice, rest), the 1-based sequence, the trial's
-    checked table, its seed, the study's dt and this kind's parsed virtual operator."""
+    checked table, its seed, the study's dt, this kind's parsed virtual operator and what
+    :meth:`TrialKind.check_trial` resolved (CheckedTrial.resolved)."""
 
     def __init__(self, study: str, participant: str, block: str, practice: bool,
-                 rest_s: float, sequence: int, table: dict, seed: int, dt: float, virtual):
+                 rest_s: float, sequence: int, table: dict, seed: int, dt: float, virtual,
+                 resolved=None):
         self.study, self.participant, self.block = study, participant, block
         self.practice, self.rest_s, self.sequence = practice, rest_s, sequence
         self.table, self.seed, self.dt, self.virtual = table, seed, dt, virtual
+        self.resolved = resolved
 
     def common(self) -> dict:
         """The spec fields every kind has, from this context."""
@@ -95,10 +111,12 @@ class TrialKind(ABC):
         """The kind's headless operator from its protocol table (None if absent)."""
         return None
 
-    def check_trial(self, where: str, table: dict, base: Path) -> dict:
-        """Validate a trial table (defaults filled in) and resolve what it names; the
-        result is handed to :meth:`build_spec` as ``ctx.table``."""
-        return table
+    def check_trial(self, where: str, table: dict, base: Path) -> CheckedTrial | dict:
+        """Validate a trial table (defaults filled in) and resolve what it names: a
+        CheckedTrial (the table and the typed objects it names), or the table alone when
+        it names nothing to load; handed to :meth:`build_spec` as ``ctx.table`` and
+        ``ctx.resolved``."""
+        return CheckedTrial(table)
 
     @abstractmethod
     def build_spec(self, ctx: SpecContext):

@@ -4,9 +4,9 @@ package ``experiments.kinds`` re-exports it and registers the built-in kinds, wh
 
 from __future__ import annotations
 
-from .base import SpecContext, TrialKind
+from .base import CheckedTrial, SpecContext, TrialKind
 
-__all__ = ["TrialKind", "SpecContext", "register", "get", "kinds", "kind_of", "kind_of_meta",
+__all__ = ["TrialKind", "SpecContext", "CheckedTrial", "register", "get", "kinds", "kind_of", "kind_of_meta",
            "nmea_feed",
            "names", "spec_from_meta", "spec_from_dict", "score_columns", "DEFAULT_KIND",
            "UnknownKind"]

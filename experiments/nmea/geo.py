@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+from shiphandling.sim.units import wrap_deg
+
 __all__ = ["WGS84_A", "WGS84_E2", "radii", "plan_to_latlon", "check_origin"]
 
 WGS84_A = 6378137.0
@@ -38,5 +40,5 @@ def plan_to_latlon(north_m: float, east_m: float, lat0_deg: float, lon0_deg: flo
     M, N = radii(lat0_deg)
     lat = lat0_deg + math.degrees(north_m / M)
     lon = lon0_deg + math.degrees(east_m / (N * math.cos(math.radians(lat0_deg))))
-    lon = (lon + 180.0) % 360.0 - 180.0
+    lon = wrap_deg(lon)
     return lat, lon

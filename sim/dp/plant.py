@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import DEFAULT_DT
 from ..units import wrap_angles
 from .controller import DPController, DPObservation
 from .vessel import (
@@ -117,11 +118,12 @@ class DPRun:
         return float(np.sum(self.at_slew_limit) * self.dt / self.at_slew_limit.shape[1])
 
 
-def run_dp(allocator, env: Environment, duration_s: float = 600.0, dt: float = 0.1,
+def run_dp(allocator, env: Environment, duration_s: float = 600.0, dt: float = DEFAULT_DT,
            seed: int = 0, target=(0.0, 0.0, 0.0), eta0=(0.0, 0.0, 0.0),
            params: VesselParams = VesselParams()) -> DPRun:
-    """Closed-loop automatic DP with ``allocator`` (positions of its layout in m),
-    without a log (the trial runner logs the same loop: experiments.kinds.dp.session)."""
+    """Closed-loop automatic DP with ``allocator`` (positions of its layout in m) at the
+    DP trial spec's default step (sim.core.DEFAULT_DT), without a log (the trial runner
+    logs the same loop: experiments.kinds.dp.session)."""
     n = int(round(duration_s / dt))
     plant = DPPlant(params, allocator, env, dt, eta0)
     ctrl = DPController(params, dt)

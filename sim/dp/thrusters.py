@@ -27,7 +27,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..units import DEG
+from ..units import DEG, wrapped_deg
 
 __all__ = ["Thruster", "ThrusterLayout", "LayoutError", "check_sector"]
 
@@ -157,7 +157,7 @@ class ThrusterLayout:
         thrust = np.hypot(tx, ty)
         centers = np.array([t.center for t in self.thrusters])
         theta = np.where(thrust > 1e-12, np.arctan2(ty, tx), 0.0)   # idle: the centre direction
-        ang = np.degrees(np.angle(np.exp(1j * (centers + theta))))
+        ang = wrapped_deg(centers + theta)
         return thrust, ang
 
     def sector_violation(self, T_ex: np.ndarray) -> np.ndarray:

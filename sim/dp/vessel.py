@@ -35,6 +35,7 @@ import numpy as np
 
 from ..disturbance import DisturbanceSpectrum, random_phase_series
 from ..sea_spectra import davenport_gust_spectrum
+from ..units import wrap_arg
 from .thrusters import ThrusterLayout
 
 __all__ = ["VesselParams", "VesselError", "Environment", "ThrusterBank", "Vessel",
@@ -221,12 +222,11 @@ class ThrusterBank:
     def follow(self, thrust_cmd: np.ndarray, angle_cmd: np.ndarray, dt: float) -> None:
         """Move towards the commands (thrust in N, angles in rad) for one step."""
         cmd = np.minimum(np.asarray(thrust_cmd, float), self.thrust_limit)
-        wrap = lambda a: np.angle(np.exp(1j * a))  # noqa: E731
-        rel_cur, rel_tgt = wrap(self.angle - self.centers), wrap(np.asarray(angle_cmd) - self.centers)
+        rel_cur, rel_tgt = wrap_arg(self.angle - self.centers), wrap_arg(np.asarray(angle_cmd) - self.centers)
         inside = (np.abs(rel_cur) <= self.theta_max + 1e-9) & (np.abs(rel_tgt) <= self.theta_max + 1e-9)
         # inside its sector a thruster turns within the sector (never through the
         # forbidden side, even for a 180 deg flip); otherwise the shorter way round
-        turn = np.where(inside, rel_tgt - rel_cur, wrap(rel_tgt - rel_cur))
+        turn = np.where(inside, rel_tgt - rel_cur, wrap_arg(rel_tgt - rel_cur))
         turn = np.where(cmd < self.hold_fraction * self.thrust_limit, 0.0, turn)
         limit = self.slew * dt
         self.at_slew_limit = np.abs(turn) > limit + 1e-12

@@ -17,6 +17,8 @@ import math
 import numpy as np
 import pygame
 
+from shiphandling.sim.units import wrap_deg
+
 from .instruments import COLORS, static_layer, text
 
 __all__ = ["draw_plan_view", "draw_offset_radar", "draw_force_bars", "draw_thruster_table",
@@ -298,7 +300,7 @@ def draw_thruster_table(surface, rect: pygame.Rect, names, thrust, angle, thrust
         yy = y + row * (i + 1)
         slew = bool(at_slew_limit[i])
         col = DP_COLORS["slew"] if slew else COLORS["white"]
-        deg = lambda a: (math.degrees(a) + 180) % 360 - 180  # noqa: E731
+        deg = lambda a: wrap_deg(math.degrees(a))  # noqa: E731
         cells = (name + ("  SLEW" if slew else ""), f"{100 * thrust[i] / thrust_limit[i]:5.1f}",
                  f"{deg(angle[i]):+6.1f}", f"{deg(angle_cmd[i]):+6.1f}")
         for x, cell in zip(cols, cells):

@@ -18,6 +18,8 @@ from functools import lru_cache
 
 import pygame
 
+from shiphandling.sim.units import wrap_deg
+
 __all__ = ["COLORS", "text", "static_layer", "draw_compass", "draw_wheel", "draw_rudder_indicator",
            "draw_rot_indicator", "draw_forward_view", "draw_status", "draw_heading_error",
            "draw_banner", "LANDMARKS", "set_min_text", "min_text"]
@@ -345,7 +347,7 @@ def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: f
             x = rect.centerx + (k * spacing + offset - heading_deg) * px
             pygame.draw.line(surface, col, (x - w, y), (x + w, y), thick)
     for bearing, kind, size in LANDMARKS:
-        rel = ((bearing - heading_deg + 180) % 360) - 180
+        rel = wrap_deg(bearing - heading_deg)
         if abs(rel) > fov_deg / 2 + 10:
             continue
         x = rect.centerx + rel * px
@@ -366,7 +368,7 @@ def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: f
     strip = pygame.Rect(rect.left, rect.top, rect.w, max(min_text() * 2, int(rect.h * 0.11)))
     pygame.draw.rect(surface, (20, 30, 45), strip)
     for d in range(0, 360, 5):
-        rel = ((d - heading_deg + 180) % 360) - 180
+        rel = wrap_deg(d - heading_deg)
         if abs(rel) <= fov_deg / 2:
             x = rect.centerx + rel * px
             tall = d % 10 == 0
@@ -376,7 +378,7 @@ def draw_forward_view(surface, rect: pygame.Rect, heading_deg: float, fov_deg: f
                 text(surface, f"{d:03d}", (x, strip.top + 2), strip.h * 0.5, COLORS["white"],
                      anchor="midtop")
     if course_deg is not None:
-        rel = ((course_deg - heading_deg + 180) % 360) - 180
+        rel = wrap_deg(course_deg - heading_deg)
         x = rect.centerx + max(-fov_deg / 2, min(fov_deg / 2, rel)) * px
         y = strip.bottom
         pygame.draw.polygon(surface, COLORS["setpoint"],

@@ -14,7 +14,7 @@ from dataclasses import asdict
 
 import pygame
 
-from shiphandling.sim.units import DEG
+from shiphandling.sim.units import DEG, wrap_deg
 
 from .calibration import Calibration
 from .live import JOYSTICK_MOVE, LiveInput
@@ -70,7 +70,7 @@ class HumanHelm(LiveInput):
             self._drag_angle = None
         elif ev.type == pygame.MOUSEMOTION and self._drag_angle is not None and wheel_rect is not None:
             a = self._angle(ev.pos, wheel_rect)
-            delta = (a - self._drag_angle + 180) % 360 - 180
+            delta = wrap_deg(a - self._drag_angle)
             self._drag_angle = a
             self._use("mouse")
             self._set(self.helm_deg + delta * self.helm_max / 270.0)

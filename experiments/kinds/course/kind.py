@@ -4,7 +4,7 @@ waves (Hasegawa ch. 2); protocol keys, spec, session, replay, analysis and repor
 from __future__ import annotations
 
 import math
-
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -12,17 +12,28 @@ import numpy as np
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import legacy_wind_f_deg, load_ship
 from shiphandling.sim.sea_spectra import SpectrumError
-from shiphandling.sim.ship import ShipParamError
+from shiphandling.sim.sea import SeaState
+from shiphandling.sim.ship import ShipParamError, ShipParams
 from shiphandling.sim.units import DEG
 from shiphandling.specs.course import DEVICES, DISTURBANCE_KINDS, INSTRUMENTS, TrialSpec
 from shiphandling.specs.operators import operator_from_table
 
 from ...checks import ProtocolError, boolean, file_ref, number
-from ..base import SpecContext, TrialKind, fmt_optional
+from ..base import CheckedTrial, SpecContext, TrialKind, fmt_optional
 from .replay import replay_course
 from .session import COLUMNS, CourseSession
 
 __all__ = ["CourseKind", "HELMSMAN_SEED_TAG", "helmsman_rng"]
+
+
+
+@dataclass(frozen=True)
+class CourseResources:
+    """What a course-keeping trial's table names, loaded: its ship and its sea."""
+
+    ship: ShipParams
+    sea: SeaState
+
 
 HELMSMAN_SEED_TAG = 0x48454C4D
 """Third word of a virtual helmsman's seed, after the trial seed and participant number."""
@@ -76,7 +87,7 @@ class CourseKind(TrialKind):
         except ValueError as exc:
             raise ProtocolError(str(exc)) from None
 
-    def check_trial(self, where: str, t: dict, base: Path) -> dict:
+    def check_trial(self, where: str, t: dict, base: Path) -> CheckedTrial:
         if "ship" not in t:
             raise ProtocolError(f"{where}: missing key 'ship'")
         for key in ("rot_indicator", "feedback"):
@@ -111,8 +122,8 @@ class CourseKind(TrialKind):
         else:
             number(where, "course_deg", course, minimum=-360, maximum=360)
         try:
-            return dict(t, _ship=load_ship(file_ref(t["ship"], base)),
-                        _sea=load_sea(file_ref(t["sea"], base)))
+            return CheckedTrial(t, CourseResources(load_ship(file_ref(t["ship"], base)),
+                                                   load_sea(file_ref(t["sea"], base))))
         except (ShipParamError, SpectrumError) as exc:
             raise ProtocolError(f"{where}: {exc}") from None
 
@@ -122,7 +133,8 @@ class CourseKind(TrialKind):
         schedule = (((0.0, float(course) * DEG),) if not isinstance(course, list)
                     else tuple((float(a), float(b) * DEG) for a, b in course))
         return TrialSpec(
-            **ctx.common(), ship=t["_ship"], sea=t["_sea"], disturbance=t["disturbance"],
+            **ctx.common(), ship=ctx.resolved.ship, sea=ctx.resolved.sea,
+            disturbance=t["disturbance"],
             multisine_band=tuple(float(v) for v in t["multisine_band"]),
             multisine_lines=t["multisine_lines"], course_schedule=schedule,
             rot_indicator=bool(t["rot_indicator"]), operator=_for_participant(ctx),

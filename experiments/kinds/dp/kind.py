@@ -4,23 +4,36 @@ thruster-driven vessel on station with a chosen allocator (Ioki & Kajiwara)."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from shiphandling.shipdata.dp import load_dp_layout, load_vessel, load_weather
 from shiphandling.sim.dp.allocation import AllocationError, check_allocator
-from shiphandling.sim.dp.thrusters import LayoutError
-from shiphandling.sim.dp.vessel import VesselError
+from shiphandling.sim.dp.thrusters import LayoutError, ThrusterLayout
+from shiphandling.sim.dp.vessel import Environment, VesselError, VesselParams
 from shiphandling.sim.ship import ShipParamError
 from shiphandling.sim.units import DEG
 from shiphandling.specs.dp import DP_DEVICES, DPTrialSpec, allocator_for
 from shiphandling.specs.operators import dp_operator_from_table
 
 from ...checks import ProtocolError, boolean, number
-from ..base import SpecContext, TrialKind, fmt_optional
+from ..base import CheckedTrial, SpecContext, TrialKind, fmt_optional
 from .replay import replay_dp, with_allocator
 from .session import DPSession, dp_columns, dp_commander_for
 
 __all__ = ["DPKind", "DP"]
+
+
+@dataclass(frozen=True)
+class DPResources:
+    """What a DP trial's table names, loaded: vessel, thruster layout (its sector applied),
+    weather, and the start offset and target poses (north m, east m, heading rad)."""
+
+    vessel: VesselParams
+    layout: ThrusterLayout
+    weather: Environment
+    start_offset: tuple[float, float, float]
+    target: tuple[float, float, float]
 
 
 def _pose(where: str, key: str, value) -> tuple[float, float, float]:
@@ -67,7 +80,7 @@ class DPKind(TrialKind):
         except ValueError as exc:
             raise ProtocolError(str(exc)) from None
 
-    def check_trial(self, where: str, t: dict, base: Path) -> dict:
+    def check_trial(self, where: str, t: dict, base: Path) -> CheckedTrial:
         from ...checks import file_ref
 
         boolean(where, "feedback", t["feedback"])
@@ -93,16 +106,16 @@ class DPKind(TrialKind):
             allocator_for(t["allocator"], layout)
         except (VesselError, LayoutError, AllocationError, ShipParamError) as exc:
             raise ProtocolError(f"{where}: {exc}") from None
-        return dict(t, _vessel=vessel, _layout=layout, _weather=weather,
-                    _start_offset=_pose(where, "start_offset", t["start_offset"]),
-                    _target=_pose(where, "target", t["target"]))
+        return CheckedTrial(t, DPResources(vessel, layout, weather,
+                                           _pose(where, "start_offset", t["start_offset"]),
+                                           _pose(where, "target", t["target"])))
 
     def build_spec(self, ctx: SpecContext) -> DPTrialSpec:
-        t = ctx.table
-        return DPTrialSpec(**ctx.common(), vessel=t["_vessel"], layout=t["_layout"],
-                           allocator=t["allocator"], weather=t["_weather"],
-                           sector_deg=t.get("sector_deg"), target=t["_target"],
-                           start_offset=t["_start_offset"], operator=ctx.virtual,
+        t, r = ctx.table, ctx.resolved
+        return DPTrialSpec(**ctx.common(), vessel=r.vessel, layout=r.layout,
+                           allocator=t["allocator"], weather=r.weather,
+                           sector_deg=t.get("sector_deg"), target=r.target,
+                           start_offset=r.start_offset, operator=ctx.virtual,
                            blind=t["blind"])
 
     # -------------------------------------------------------------- running
