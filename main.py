@@ -4,7 +4,7 @@ Thin layer: parses arguments, calls ``experiments`` / ``analysis``, prints.
 Exit codes: 0 ok, 1 a check failed (or a trial was skipped), 2 bad input,
 130 interrupted (Ctrl-C; a trial in progress is kept as aborted, see interrupted_line),
 143 and 129 for SIGTERM and SIGHUP, which end a command the same way.
-User errors never print a traceback.
+User errors never print a traceback; bugs always do (cli.user_errors tells them apart).
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from shiphandling.cli import (
     trials,
 )
 from shiphandling.cli.common import CheckFailed
+from shiphandling.cli.user_errors import is_user_error
 from shiphandling.experiments.held_signals import Terminated, terminate_as_interrupt
 
 __all__ = ["main", "build_parser"]
@@ -111,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
               "(or '[all]')", file=sys.stderr)
         return 2
     except (ValueError, OSError) as exc:    # a KeyError is a bug: its traceback shows
+        if not is_user_error(exc):          # and so is a ValueError of numpy or scipy
+            raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

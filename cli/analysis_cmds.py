@@ -42,11 +42,17 @@ def analyze_and_print(paths, report: str | None, as_json: bool, options=None,
     once with a count. Exit 1 when a trial was skipped or its rows contradict its
     sidecar, 2 when the catalogue could not be written."""
     from shiphandling.analysis.helmsman.trial import AnalysisOptions
-    from shiphandling.experiments import kinds
     from shiphandling.experiments.analyze import analyze_paths
 
     res = analyze_paths(paths, report_dir=report, options=options or AnalysisOptions(),
                         quiet=quiet or as_json, redraw=redraw)
+    return print_analysis(res, as_json, verbose)
+
+
+def print_analysis(res, as_json: bool, verbose: bool = True) -> int:
+    """Print an experiments.analyze result as analyze_and_print does; its exit code."""
+    from shiphandling.experiments import kinds
+
     for f in res.failures:
         print(f"skipped: {f}", file=sys.stderr)
     for f in res.flagged:

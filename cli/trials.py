@@ -9,7 +9,7 @@ from shiphandling.specs.identity import MAX_DURATION_S, MAX_PARTICIPANTS
 from shiphandling.specs.operators import SIMULATED_KINDS
 
 from . import trials_import
-from .analysis_cmds import analyze_and_print
+from .analysis_cmds import print_analysis
 from .common import CheckFailed, _print_json, number
 
 
@@ -63,30 +63,17 @@ def _print_nmea(r: dict) -> None:
 def simulate_and_print(specs, out, as_json: bool, rerun_changed: bool = False,
                        wait_s: float = 0.0, nmea=None, speed: float = 0.0,
                        collect: list | None = None, group_size: int | None = None) -> int:
-    """Run ``specs`` into ``out`` - together on the batched core where they can
-    (experiments.grouped), else one after another; a trial another process is writing is
-    reported busy and the others go on (exit 1 at the end). With ``collect`` the results
-    are appended there and nothing is printed."""
-    from shiphandling.experiments.batch import one_blas_thread
-    from shiphandling.experiments.grouped import GROUP_SIZE, iter_specs
-    from shiphandling.experiments.trial_run import run_trial
-    from shiphandling.specs.identity import check_path_lengths
+    """Run ``specs`` into ``out`` (experiments.batch.simulate_specs) and print a result per
+    trial as it ends (or JSON at the end); exit 1 when one did not complete (another
+    process was writing it). With ``collect`` the results are appended there and nothing
+    is printed."""
+    from shiphandling.experiments.batch import simulate_specs
 
-    check_path_lengths(out, [s.key for s in specs])      # before anything runs
-    if nmea is not None or speed > 0:      # rows go out as they are made: one by one
-        done = ((i, run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea,
-                              speed=speed)) for i, s in enumerate(specs))
-    else:
-        done = iter_specs(specs, out, rerun_changed, wait_s, group_size or GROUP_SIZE)
     quiet = collect is not None
-    by_index = {}
-    with one_blas_thread():
-        for i, r in done:
-            by_index[i] = r
-            if not as_json and not quiet:
-                _print_result(specs[i], r)
+    shown = None if as_json or quiet else (lambda i, r: _print_result(specs[i], r))
     results = [] if collect is None else collect
-    results += [by_index[i] for i in sorted(by_index)]      # in spec order
+    results += simulate_specs(specs, out, rerun_changed, wait_s, nmea=nmea, speed=speed,
+                              group_size=group_size, on_result=shown)
     if as_json and not quiet:
         _print_json(results)
     return 1 if any(r["status"] != "complete" for r in results) else 0
@@ -160,13 +147,22 @@ def scores_and_print(specs, args) -> int:
         _print_json(rows)
         return 0
     for r in rows[:20]:
-        print(f"{r['key']}: rms heading error {r['rms_heading_deg']:.3f} deg, rms rudder "
-              f"{r['rms_rudder_deg']:.3f} deg")
+        print(score_line(r))
     if len(rows) > 20:
         print(f"... and {len(rows) - 20} more")
     print(f"{len(rows)} trials scored without per-sample logs -> {path}"
           + (f" (the earlier table is now {previous.name})" if previous else ""))
     return 0
+
+
+def score_line(row: dict) -> str:
+    """``KEY: <the kind's first two scores>`` (its monitor_summary: for course keeping
+    "rms heading error 1.234 deg, rms rudder 2.345 deg")."""
+    from shiphandling.experiments import kinds
+
+    shown = [f"{label} {row[key]:.3f} {unit}".rstrip()
+             for label, key, unit in kinds.get(row["kind"]).monitor_summary[:2] if key in row]
+    return f"{row['key']}: {', '.join(shown)}"
 
 
 def cmd_replay(args) -> int:
@@ -386,44 +382,34 @@ def cmd_trial(args) -> int:
 
 def cmd_run(args) -> int:
     """The main job: the default protocol, at the station or headless."""
-    from shiphandling.experiments.batch import batch_specs
-    from shiphandling.experiments.protocol import DEFAULT_PROTOCOL, load_protocol
+    from shiphandling.experiments.main_job import default_people, run_main_job
 
     if _display_available() and not args.headless:
         print("display found: opening the helm station with the default protocol "
               "(use --headless for a virtual helmsman)")
         return run_station(None, None, args.out)
-    people = ([args.participant] if args.participant else
-              [f"virtual-{k}" for k in range(1, args.participants + 1)])
-    specs = batch_specs(load_protocol(DEFAULT_PROTOCOL()), people, _operator_table(args))
-    from pathlib import Path
-
+    people = default_people(args.participant, args.participants)
+    job_args = (args.out, people, _operator_table(args), args.rerun_changed, args.wait)
     if args.json:
-        from shiphandling.analysis.helmsman.trial import AnalysisOptions
-        from shiphandling.experiments.analyze import analyze_paths
-
-        trials: list = []
-        rc = simulate_and_print(specs, args.out, True, args.rerun_changed, args.wait,
-                                collect=trials)
-        res = analyze_paths([args.out], report_dir=str(Path(args.out) / "report"),
-                            options=AnalysisOptions()) if not rc else None
-        _print_json({"trials": trials, "report": str(res.report) if res and res.report else None,
+        job = run_main_job(*job_args)
+        res = job.analysis
+        _print_json({"trials": job.trials,
+                     "report": str(res.report) if res and res.report else None,
                      "analyses": [a.to_dict(arrays=False) for a in res.analyses] if res else []})
-        return rc or (1 if res.failures or res.flagged else 0)
+        return job.exit_code
+
+    def simulated(job):
+        if not args.verbose:
+            _print_run_tally(job.specs, job.trials, args.out)
+        if job.complete:
+            print(f"analysing {args.out} ...")
+
     print(f"no display (or --headless): running the default study with {len(people)} virtual "
           f"helmsm{'e' if len(people) > 1 else 'a'}n")
-    if args.verbose:
-        rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait)
-    else:
-        done: list = []
-        rc = simulate_and_print(specs, args.out, False, args.rerun_changed, args.wait,
-                                collect=done)
-        _print_run_tally(specs, done, args.out)
-    if rc:
-        return rc
-    print(f"analysing {args.out} ...")
-    return analyze_and_print([args.out], str(Path(args.out) / "report"), as_json=False,
-                             verbose=args.verbose)
+    job = run_main_job(*job_args, on_result=_print_result if args.verbose else None,
+                       after_simulation=simulated)
+    return print_analysis(job.analysis, as_json=False, verbose=args.verbose) if job.complete \
+        else job.exit_code
 
 
 def register(sub) -> None:

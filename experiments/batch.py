@@ -39,7 +39,7 @@ from .progress import Progress
 from .protocol import Study
 from .workers import init_worker, stop_workers, worker_task
 
-__all__ = ["participant_ids", "batch_specs", "run_batch", "run_spec_dicts", "SINGLE_THREAD_ENV",
+__all__ = ["simulate_specs", "participant_ids", "batch_specs", "run_batch", "run_spec_dicts", "SINGLE_THREAD_ENV",
            "MAX_PARTICIPANTS", "check_operators", "one_blas_thread", "run_scores",
            "score_spec_dicts", "check_scores_only", "SCORES"]
 
@@ -118,6 +118,32 @@ def one_blas_thread():
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=1)
+
+
+def simulate_specs(specs: list, out, rerun_changed: bool = False, wait_s: float = 0.0,
+                   nmea=None, speed: float = 0.0, group_size: int | None = None,
+                   on_result=None) -> list[dict]:
+    """Run ``specs`` into ``out`` with their logs: together on the batched core where they
+    can (experiments.grouped.iter_specs), else one after another (with ``nmea`` or a
+    real-time ``speed`` rows go out as they are made: one by one). ``on_result(i, row)``
+    as each trial ends; returns the result rows in spec order. A trial another process
+    is writing is reported busy and the others go on."""
+    from .grouped import GROUP_SIZE, iter_specs
+    from .trial_run import run_trial
+
+    check_path_lengths(out, [s.key for s in specs])      # before anything runs
+    if nmea is not None or speed > 0:
+        done = ((i, run_trial(s, out, rerun_changed=rerun_changed, wait_s=wait_s, nmea=nmea,
+                              speed=speed)) for i, s in enumerate(specs))
+    else:
+        done = iter_specs(specs, out, rerun_changed, wait_s, group_size or GROUP_SIZE)
+    by_index = {}
+    with one_blas_thread():
+        for i, r in done:
+            by_index[i] = r
+            if on_result is not None:
+                on_result(i, r)
+    return [by_index[i] for i in sorted(by_index)]
 
 
 def run_spec_dicts(spec_dicts: list[dict], study_dir: str, rerun_changed: bool = False,

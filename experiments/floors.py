@@ -32,7 +32,7 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("study", ("station_settings", "protocol", "catalogue", "participants", "follow",
                "replay")),
     ("trial", ("lifecycle", "trial_run", "grouped", "foreign")),
-    ("runs", ("batch", "analyze", "export", "report_cache", "kinds.conformance")),
+    ("runs", ("batch", "analyze", "export", "report_cache", "kinds.conformance", "main_job")),
     ("limits", ("limits", "limits.runner", "limits.study")),
 )
 
