@@ -43,16 +43,25 @@ CATALOGUE_FILE = "catalogue.sqlite"
 LIST_COLUMNS = ("participant", "sequence", "block", "trial", "attempt", "ship", "sea",
                 "status", "n_samples", "problems", "path")
 """What ``trials list`` shows of every trial; kinds add theirs (TrialKind.list_columns)."""
-_FIELDS = ("key", "study", "participant", "block", "sequence", "trial", "ship", "sea",
-           "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator",
-           "trial_key", "attempt", "fingerprint", "problems", "tlx_raw", "tlx_weighted",
-           "handling_rating")
+_IDENTITY = ("key", "study", "participant", "block", "sequence", "trial", "ship", "sea",
+             "practice", "status", "path", "start_utc", "end_utc", "n_samples", "kind")
+_AFTER_KINDS = ("trial_key", "attempt", "fingerprint", "problems", "tlx_raw", "tlx_weighted",
+                "handling_rating")
 
-_SCHEMA = """
+
+def _fields() -> tuple[str, ...]:
+    """The row's columns: identity, the kinds' own columns (TrialKind.catalogue_columns,
+    after ``kind`` as before they were the kinds'), attempts, integrity, questionnaires."""
+    return (*_IDENTITY, *kinds.catalogue_columns(), *_AFTER_KINDS)
+
+
+def _schema() -> str:
+    own = "".join(f"{c} {t}, " for c, t in kinds.catalogue_columns().items())
+    return f"""
 CREATE TABLE IF NOT EXISTS trials (
     key TEXT PRIMARY KEY, study TEXT, participant TEXT, block TEXT, sequence INTEGER,
     trial TEXT, ship TEXT, sea TEXT, practice INTEGER, status TEXT, path TEXT,
-    start_utc TEXT, end_utc TEXT, n_samples INTEGER, kind TEXT, allocator TEXT,
+    start_utc TEXT, end_utc TEXT, n_samples INTEGER, kind TEXT, {own}
     scores_json TEXT, updated_utc TEXT
 )"""
 
@@ -105,7 +114,7 @@ def holders_of(path: Path) -> list[str]:
 def _wanted_columns() -> dict[str, str]:
     """Columns every catalogue must have beyond the base schema: identity of attempts,
     integrity, and the kinds' scores (older catalogues gain them when opened)."""
-    return {"kind": "TEXT", "allocator": "TEXT", "trial_key": "TEXT", "attempt": "INTEGER",
+    return {"kind": "TEXT", **kinds.catalogue_columns(), "trial_key": "TEXT", "attempt": "INTEGER",
             "fingerprint": "TEXT", "problems": "TEXT", "tlx_raw": "REAL",
             "tlx_weighted": "REAL", "handling_rating": "REAL",
             **{c: "REAL" for c in kinds.score_columns()}}
@@ -170,7 +179,7 @@ class Catalogue:
                                wait)
             if ok != "ok":
                 raise sqlite3.DatabaseError(f"integrity check: {ok}")
-            _retry_locked(lambda: self._write(_SCHEMA), wait)
+            _retry_locked(lambda: self._write(_schema()), wait)
             _retry_locked(self._add_missing_columns, wait)
         except sqlite3.Error as exc:
             self._db.close()
@@ -253,7 +262,7 @@ class Catalogue:
         return {
             "key": path, "study": spec.study, "participant": spec.participant,
             "block": spec.block, "sequence": spec.sequence, "trial": spec.trial,
-            **kinds.kind_of(spec).catalogue_fields(spec),
+            **kinds.catalogue_fields(spec),
             "practice": int(bool(spec.practice)),
             "status": effective_status(trial_dir, meta), "path": path,
             "start_utc": meta.get("start_utc"), "end_utc": meta.get("end_utc"),
@@ -270,16 +279,17 @@ class Catalogue:
         ``clear_scores`` drops the row's scores (a new attempt starts, or the log just
         ended: scores stored before were of another attempt or of a partial log)."""
         row = self.row_for(trial_dir, meta, problems)
-        cols = ", ".join(_FIELDS)
-        marks = ", ".join("?" for _ in _FIELDS)
-        update = ", ".join(f"{c} = excluded.{c}" for c in _FIELDS[1:])
+        fields = _fields()
+        cols = ", ".join(fields)
+        marks = ", ".join("?" for _ in fields)
+        update = ", ".join(f"{c} = excluded.{c}" for c in fields[1:])
         if clear_scores:
             update += ", scores_json = NULL, " + ", ".join(f"{c} = NULL"
                                                            for c in kinds.score_columns())
         self._guard(self._write,
                     f"INSERT INTO trials ({cols}, updated_utc) VALUES ({marks}, ?) "
                     f"ON CONFLICT(key) DO UPDATE SET {update}, updated_utc = excluded.updated_utc",
-                    [row[c] for c in _FIELDS] + [utc_now()])
+                    [row.get(c) for c in fields] + [utc_now()])
         return row
 
     def is_current(self, trial_dir: Path, meta: dict) -> bool:

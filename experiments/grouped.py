@@ -191,5 +191,5 @@ def score_specs(specs: list, size: int = SCORE_GROUP_SIZE, tolerance_deg: float 
         for i, spec, scores in zip(run, group, kind.score_together(group, tolerance_deg)):
             rows[i] = {"key": spec.key, "participant": spec.participant, "block": spec.block,
                        "sequence": spec.sequence, "trial": spec.trial, "kind": spec.kind,
-                       **kind.catalogue_fields(spec), "seed": spec.seed, **scores}
+                       **kinds.catalogue_fields(spec), "seed": spec.seed, **scores}
     return rows

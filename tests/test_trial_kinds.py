@@ -168,3 +168,56 @@ def test_checked_tables_hold_protocol_data_and_typed_objects_travel_apart(protoc
         assert (spec.ship, spec.sea) == (first.resolved.ship, first.resolved.sea)
     else:
         assert (spec.vessel, spec.layout) == (first.resolved.vessel, first.resolved.layout)
+
+
+OLD_CATALOGUE_COLUMNS = [
+    "key", "study", "participant", "block", "sequence", "trial", "ship", "sea", "practice",
+    "status", "path", "start_utc", "end_utc", "n_samples", "kind", "allocator", "scores_json",
+    "updated_utc"]
+"""The base schema's columns when ``allocator`` was written into it (before 2026-12)."""
+
+
+def _columns(study):
+    import sqlite3
+
+    from shiphandling.experiments.catalogue import Catalogue
+
+    with Catalogue(study):
+        pass
+    con = sqlite3.connect(study / "catalogue.sqlite")
+    try:
+        return [r[1] for r in con.execute("PRAGMA table_info(trials)")]
+    finally:
+        con.close()
+
+
+def test_kind_specific_catalogue_columns_are_the_kinds(registry, tmp_path):
+    """The catalogue wrote the DP-only ``allocator`` column itself; a kind's own columns
+    are its ``catalogue_columns`` now: the catalogue names none, a new catalogue keeps the
+    old order, and a kind that declares a column gets it (filled, or empty for the
+    others)."""
+    from shiphandling.experiments import catalogue
+
+    reg, toy = registry
+    assert "allocator" not in (ROOT / "experiments" / "catalogue.py").read_text()
+    assert reg.get("dp").catalogue_columns == {"allocator": "TEXT"}
+    cols = _columns(tmp_path / "a")
+    assert cols[:len(OLD_CATALOGUE_COLUMNS)] == OLD_CATALOGUE_COLUMNS
+    assert set(cols) - set(OLD_CATALOGUE_COLUMNS) == set(catalogue._wanted_columns()) - {
+        "kind", "allocator"}
+
+    class Berths(toy.FreeRunKind):
+        name = "berths"
+        catalogue_columns = {"berth": "TEXT"}
+
+        def catalogue_fields(self, spec):
+            return {**super().catalogue_fields(spec), "berth": "north quay"}
+
+    reg.register(Berths())
+    assert "berth" in _columns(tmp_path / "b")
+    from shiphandling.experiments.protocol import load_protocol
+
+    course = load_protocol(ROOT / "experiments" / "data" / "default_protocol.toml").trials_for("P1")[0]
+    fields = reg.catalogue_fields(course)
+    assert list(fields)[:3] == ["ship", "sea", "allocator"]        # the rows' old order
+    assert fields["berth"] is None and fields["allocator"] is None and fields["ship"] == course.ship.name

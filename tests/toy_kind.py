@@ -203,7 +203,7 @@ class FreeRunKind(kinds.TrialKind):
         return f"<h2>free runs ({len(analyses)})</h2>"
 
     def catalogue_fields(self, spec):
-        return {"ship": spec.ship.name, "sea": "calm", "allocator": None}
+        return {"ship": spec.ship.name, "sea": "calm"}
 
 
 kinds.register(FreeRunKind())

@@ -17,6 +17,8 @@ from .registry import (  # noqa: F401  (the package's API)
     CheckedTrial,
     SpecContext,
     TrialKind,
+    catalogue_columns,
+    catalogue_fields,
     UnknownKind,
     get,
     kind_of,
@@ -30,7 +32,7 @@ from .registry import (  # noqa: F401  (the package's API)
     spec_from_meta,
 )
 
-__all__ = ["TrialKind", "SpecContext", "CheckedTrial", "register", "get", "kinds", "kind_of", "kind_of_meta",
+__all__ = ["TrialKind", "SpecContext", "CheckedTrial", "register", "catalogue_columns", "catalogue_fields", "get", "kinds", "kind_of", "kind_of_meta",
            "nmea_feed",
            "names", "spec_from_meta", "spec_from_dict", "score_columns", "DEFAULT_KIND",
            "UnknownKind"]

@@ -88,6 +88,9 @@ class TrialKind(ABC):
     """``module:Class`` of the station screen (imported by ui only)."""
     score_columns: tuple[str, ...] = ()
     """Catalogue columns this kind's analysis fills (REAL)."""
+    catalogue_columns: dict[str, str] = {}
+    """The kind's own catalogue columns (name -> SQL type), filled by
+    :meth:`catalogue_fields` (DP: its ``allocator``)."""
     list_columns: tuple[str, ...] = ()
     """Extra catalogue columns ``trials list`` shows for this kind."""
     replay_options: frozenset[str] = frozenset()
@@ -202,5 +205,6 @@ class TrialKind(ABC):
         return None
 
     def catalogue_fields(self, spec) -> dict:
-        """``ship``, ``sea`` and ``allocator`` of the catalogue row (None if none)."""
-        return {"ship": None, "sea": None, "allocator": None}
+        """``ship``, ``sea`` and the kind's :attr:`catalogue_columns` of the catalogue row
+        (None where there is none)."""
+        return {"ship": None, "sea": None}

@@ -71,9 +71,10 @@ def check_kind(kind: TrialKind, folder: Path) -> list[str]:
         problems.append(f"the protocol built a spec of kind {spec.kind!r}")
     if kinds.spec_from_dict(spec.to_dict()) != spec:
         problems.append("the spec does not survive to_dict -> spec_from_dict (its sidecar)")
-    if not isinstance(kind.catalogue_fields(spec), dict) or \
-            set(kind.catalogue_fields(spec)) != {"ship", "sea", "allocator"}:
-        problems.append("catalogue_fields must give exactly ship, sea and allocator")
+    fields = kind.catalogue_fields(spec)
+    if not isinstance(fields, dict) or set(fields) != {"ship", "sea", *kind.catalogue_columns}:
+        problems.append("catalogue_fields must give exactly ship, sea and the kind's "
+                        f"catalogue_columns {sorted(kind.catalogue_columns)}")
     study = folder / "study"
     done = run_trial(spec, study)
     log = read_trial(Path(done["path"]))

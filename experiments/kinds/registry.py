@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from .base import CheckedTrial, SpecContext, TrialKind
 
-__all__ = ["TrialKind", "SpecContext", "CheckedTrial", "register", "get", "kinds", "kind_of", "kind_of_meta",
+__all__ = ["TrialKind", "SpecContext", "CheckedTrial", "register", "catalogue_columns", "catalogue_fields", "get", "kinds", "kind_of", "kind_of_meta",
            "nmea_feed",
            "names", "spec_from_meta", "spec_from_dict", "score_columns", "DEFAULT_KIND",
            "UnknownKind"]
@@ -77,6 +77,22 @@ def nmea_feed(spec, columns, settings):
     if settings is None:
         return None
     return kind_of(spec).nmea_feed(spec, tuple(columns), settings)
+
+
+def catalogue_columns() -> dict[str, str]:
+    """Every registered kind's own catalogue columns (name -> SQL type), in registration
+    order."""
+    out: dict[str, str] = {}
+    for k in _REGISTRY.values():
+        out.update({c: t for c, t in k.catalogue_columns.items() if c not in out})
+    return out
+
+
+def catalogue_fields(spec) -> dict:
+    """A spec's catalogue fields: ``ship``, ``sea`` and every kind's own column (None
+    where the spec's kind has none), filled by its kind (TrialKind.catalogue_fields)."""
+    return {"ship": None, "sea": None, **dict.fromkeys(catalogue_columns()),
+            **kind_of(spec).catalogue_fields(spec)}
 
 
 def score_columns() -> list[str]:

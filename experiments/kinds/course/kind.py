@@ -250,7 +250,7 @@ class CourseKind(TrialKind):
         return CourseFeed(columns, spec, settings)
 
     def catalogue_fields(self, spec: TrialSpec) -> dict:
-        return {"ship": spec.ship.name, "sea": spec.sea.name, "allocator": None}
+        return {"ship": spec.ship.name, "sea": spec.sea.name}
 
 
 COURSE = CourseKind()

@@ -68,6 +68,7 @@ class DPKind(TrialKind):
     monitor_channels = (("position offset (m)", ("position_offset_m",)),
                         ("heading offset (deg)", ("heading_offset_deg",)))
     monitor_score = ("rms position offset (m)", "position_offset_m")
+    catalogue_columns = {"allocator": "TEXT"}
     monitor_summary = (("rms position", "rms_position_m", "m"),
                        ("thrust cost", "thrust_cost", ""),
                        ("slew-limited time", "slew_limit_s", "s"),
