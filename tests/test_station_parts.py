@@ -104,3 +104,16 @@ def test_a_trial_screen_and_every_page_draw_from_a_context_without_a_station(tmp
     # every between-trial state the station can be in has a page (the form and the
     # questionnaires draw themselves)
     assert set(GUARDED) - {State.FORM, State.QUESTIONNAIRE} <= drawn
+
+
+def test_no_drawing_function_takes_a_dozen_arguments():
+    """draw_plan_view took 14 parameters, six of them the thrusters' readout one by one;
+    they travel as one ThrusterReadout now."""
+    wide = {}
+    for f in sorted((ROOT / "ui").rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.FunctionDef) and node.name.startswith("draw"):
+                n = len(node.args.args) + len(node.args.kwonlyargs)
+                if n > 11:
+                    wide[f"{f.name}:{node.name}"] = n
+    assert not wide, wide
