@@ -107,8 +107,8 @@ def test_a_trial_screen_and_every_page_draw_from_a_context_without_a_station(tmp
 
 
 def test_no_drawing_function_takes_a_dozen_arguments():
-    """draw_plan_view took 14 parameters, six of them the thrusters' readout one by one;
-    they travel as one ThrusterReadout now."""
+    """draw_plan_view took 14 parameters, six of them the thrusters' state one by one;
+    they read the DP session's view now."""
     wide = {}
     for f in sorted((ROOT / "ui").rglob("*.py")):
         for node in ast.walk(ast.parse(f.read_text())):

@@ -13,16 +13,19 @@ Angles come in radians (state) and are shown in degrees.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pygame
 
 from shiphandling.sim.units import wrap_deg
 
+if TYPE_CHECKING:
+    from shiphandling.experiments.kinds.dp.session import DPView
+
 from .instruments import COLORS, static_layer, text
 
-__all__ = ["ThrusterReadout", "draw_plan_view", "draw_offset_radar", "draw_force_bars", "draw_thruster_table",
+__all__ = ["draw_plan_view", "draw_offset_radar", "draw_force_bars", "draw_thruster_table",
            "draw_environment", "dp_layout", "DP_COLORS"]
 
 DP_COLORS = {"sea": (22, 48, 72), "grid": (40, 70, 98), "hull": (196, 200, 206),
@@ -56,30 +59,13 @@ def _screen_dir(angle: float) -> tuple[float, float]:
     return math.sin(angle), -math.cos(angle)
 
 
-class ThrusterReadout(NamedTuple):
-    """What the thrusters do now, per thruster: thrust (N) and force direction (rad),
-    actual and commanded, whether each is at its slew limit, and its thrust limit (N)."""
-
-    thrust: np.ndarray
-    angle: np.ndarray
-    thrust_cmd: np.ndarray
-    angle_cmd: np.ndarray
-    at_slew_limit: np.ndarray
-    thrust_limit: np.ndarray
-
-    @classmethod
-    def of(cls, view) -> "ThrusterReadout":
-        """From a DP session's view (experiments.kinds.dp.session)."""
-        return cls(view.thrust, view.angle, view.thrust_cmd, view.angle_cmd,
-                   view.at_slew_limit, view.thrust_limit)
-
-
 def draw_plan_view(surface, rect: pygame.Rect, hull: np.ndarray, thrusters, eta, target,
-                   readout: ThrusterReadout, trail=(), half_width_m: float = 45.0) -> None:
+                   view: DPView, trail=(), half_width_m: float = 45.0) -> None:
     """The vessel (``hull`` polygon, body m) at ``eta`` = (north, east, psi) around the
     ``target``; ``thrusters`` are sim.dp.thrusters.Thruster (positions, sectors), drawn
-    with what they do (``readout``)."""
-    thrust, angle, thrust_cmd, angle_cmd, at_slew_limit, thrust_limit = readout
+    with what they do now (the session's ``view``: thrusts, angles, slew limits)."""
+    thrust, angle, thrust_cmd, angle_cmd = view.thrust, view.angle, view.thrust_cmd, view.angle_cmd
+    at_slew_limit, thrust_limit = view.at_slew_limit, view.thrust_limit
     s = min(rect.w, rect.h) / (2 * half_width_m)
     cx, cy = rect.center
     fs = max(11, int(rect.h * 0.022))
@@ -299,10 +285,12 @@ def draw_force_bars(surface, rect: pygame.Rect, tau_cmd, tau_act, tau_max, label
              fs, COLORS["white"], anchor="midleft")
 
 
-def draw_thruster_table(surface, rect: pygame.Rect, names, readout: ThrusterReadout,
+def draw_thruster_table(surface, rect: pygame.Rect, names, view: DPView,
                         allocator_label: str) -> None:
-    """One row per thruster: thrust (% of its maximum), azimuth actual and commanded, slew flag."""
-    thrust, angle, _, angle_cmd, at_slew_limit, thrust_limit = readout
+    """One row per thruster of the session's ``view``: thrust (% of its maximum), azimuth
+    actual and commanded, slew flag."""
+    thrust, angle, angle_cmd = view.thrust, view.angle, view.angle_cmd
+    at_slew_limit, thrust_limit = view.at_slew_limit, view.thrust_limit
     fs = max(12, int(rect.h * 0.075))
     cols = (0.03, 0.36, 0.56, 0.8)
 

@@ -14,7 +14,6 @@ from collections import deque
 import pygame
 
 from ..drawing.dp_view import (
-    ThrusterReadout,
     dp_layout,
     draw_environment,
     draw_force_bars,
@@ -66,9 +65,8 @@ class DPScreen(TrialScreen):
         if obs.t - self._last_trail_t >= TRAIL_EVERY_S:
             self.trail.append((float(obs.eta[0]), float(obs.eta[1])))
             self._last_trail_t = obs.t
-        readout = ThrusterReadout.of(view)
         draw_plan_view(surface, r["plan"], self.hull, spec.layout.thrusters, obs.eta, obs.target,
-                       readout, self.trail, self.half_width_m)
+                       view, self.trail, self.half_width_m)
         w = spec.weather
         draw_environment(surface, r["plan"], view.wind_mps, w.wind_from_deg, view.current_mps,
                          w.current_to_deg, obs.nu, obs.eta[2])
@@ -77,6 +75,6 @@ class DPScreen(TrialScreen):
                           [(a - obs.target[0], b - obs.target[1]) for a, b in self.trail])
         draw_force_bars(surface, r["bars"], view.tau_cmd, view.tau_act, spec.vessel.tau_max)
         draw_thruster_table(surface, r["thrusters"], [t.name for t in spec.layout.thrusters],
-                            readout, "" if spec.blind else spec.allocator_label)
+                            view, "" if spec.blind else spec.allocator_label)
         self.draw_status(surface, r["status"], view.time_left_s, paused, label, "input")
         self.draw_device_note(surface, r["plan"], obs.t, top=True)
