@@ -3,7 +3,6 @@ pull-out) on a ship with their IMO verdict, and the IMO table for every preset."
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 

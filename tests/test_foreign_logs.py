@@ -3,7 +3,6 @@ as a trial with the helmsman of operator kind ``external``; it is then listed, a
 exported and replayed like any other, and nothing can run a trial with that kind."""
 import json
 
-import numpy as np
 import pandas as pd
 import pytest
 from helpers import run_cli, write_protocol

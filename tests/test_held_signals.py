@@ -4,7 +4,6 @@ import json
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from helpers import (ROOT, ctrl_c_as_in_a_terminal, run_cli, wait_for_cpu, wait_until,

@@ -7,7 +7,6 @@ The third spectrum is ``measurements/resonant_sea.toml``, a narrow swell."""
 import sys, json, itertools
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
-import numpy as np
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1]))
 from synthetic_operators import simulate_many
 from test_identification_quality import _true_loop as true_loop
