@@ -13,6 +13,9 @@ from shiphandling.sim.dp.plant import run_dp
 
 LAYOUT = load_dp_layout("dp60")
 ENVS = {"calm": load_weather("calm"), "moderate": load_weather("moderate")}
+DT = 0.1
+"""The step these 15-minute checks run at: twice a trial's (sim.core.DEFAULT_DT, run_dp's
+default), which halves their time; test_dp_trials holds run_dp at a trial's step."""
 
 
 def test_dp60_layout_is_table_1_scaled_to_the_vessel():
@@ -26,7 +29,7 @@ METHODS = [("conventional", 90), ("qp", 60), ("explicit", 60), ("explicit", 90)]
 @pytest.mark.parametrize("method,theta", METHODS)
 def test_automatic_dp_holds_station(env, method, theta):
     alloc = make_allocator(method, LAYOUT.with_theta_max(math.radians(theta)))
-    r = run_dp(alloc, ENVS[env], 900.0, eta0=(3.0, -2.0, math.radians(5)))
+    r = run_dp(alloc, ENVS[env], 900.0, dt=DT, eta0=(3.0, -2.0, math.radians(5)))
     late = slice(r.t.size // 2, None)
     pos = r.position_error((0, 0, 0))[late]
     hdg = r.heading_error_deg((0, 0, 0))[late]
@@ -40,10 +43,10 @@ def test_automatic_dp_holds_station(env, method, theta):
 
 def test_conventional_allocation_slews_more_in_calm_weather():
     """The paper's motivation: unconstrained azimuths flip often in weak disturbances."""
-    conv = run_dp(make_allocator("conventional", LAYOUT), ENVS["calm"], 900.0,
+    conv = run_dp(make_allocator("conventional", LAYOUT), ENVS["calm"], 900.0, dt=DT,
                   eta0=(3.0, -2.0, 0.1))
     sect = run_dp(make_allocator("explicit", LAYOUT.with_theta_max(math.radians(60))),
-                  ENVS["calm"], 900.0, eta0=(3.0, -2.0, 0.1))
+                  ENVS["calm"], 900.0, dt=DT, eta0=(3.0, -2.0, 0.1))
     assert conv.time_at_slew_limit_s() > 3 * sect.time_at_slew_limit_s()
 
 
