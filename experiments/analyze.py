@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -244,6 +245,15 @@ def _draw_pages(res: AnalyzeResult, done: list[Path], todo: list[int], options,
         bar.close()
 
 
+def can_fork_safely() -> bool:
+    """Whether report workers may be forked from this process: the platform forks and no
+    other thread runs here. A thread that holds a lock when the process forks leaves it
+    held for ever in the child (measured: a forked page worker hung in matplotlib, its
+    parent running pytest-xdist's reader thread and tqdm's monitor thread, on a machine
+    whose cores were busy); then the workers are spawned and analyse their trials again."""
+    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+
+
 _FORKED: tuple = ()
 """(analyses, report folder) the forked page workers draw from (inherited, not sent)."""
 
@@ -268,7 +278,8 @@ def _forked_sections(expected: list[str]) -> list[str]:
 def _draw(res, done, todo, options, report_dir, workers, bar, expected):
     """The pages ``todo``, in ``workers`` processes when there is enough to share.
 
-    Where the platform can fork, forked workers inherit the imports and the analyses
+    Where the platform can fork and this process runs no other thread
+    (:func:`can_fork_safely`), forked workers inherit the imports and the analyses
     already made (and start their own figures and fonts: analysis.report.plotting.
     forget_inherited_figures), and one of them draws the study page's figures alongside
     (also when a single page is new); elsewhere spawned workers re-analyse each trial
@@ -283,7 +294,7 @@ def _draw(res, done, todo, options, report_dir, workers, bar, expected):
             pages[i] = None
         bar.advance(pages[i] is not None)
 
-    fork = "fork" in multiprocessing.get_all_start_methods()
+    fork = can_fork_safely()
     shared = len(todo) > 2 or (fork and todo and len(done) > 2)
     if workers <= 1 or not shared:
         for i in todo:

@@ -20,12 +20,22 @@ def progress_wanted(quiet: bool = False, stream=None) -> bool:
     return bool(getattr(stream, "isatty", lambda: False)())
 
 
+def _no_monitor_thread() -> None:
+    """tqdm's monitor thread (it only tunes how often a bar redraws) would make every
+    command multi-threaded, and a multi-threaded process forks no workers safely
+    (experiments.analyze.can_fork_safely)."""
+    from tqdm import tqdm
+
+    tqdm.monitor_interval = 0
+
+
 class Progress:
     """``Progress(total, label)``; ``advance(ok, n)`` per finished item; ``close()``."""
 
     def __init__(self, total: int, label: str = "trials", stream=None, quiet: bool = False):
         from tqdm import tqdm
 
+        _no_monitor_thread()
         self.total, self.done, self.failed = total, 0, 0
         self.label = label
         stream = stream or sys.stderr
