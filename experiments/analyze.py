@@ -254,6 +254,11 @@ def can_fork_safely() -> bool:
     return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
 
 
+SPAWNED_PAGES_MIN = 16
+"""Spawned page workers (their own imports, each trial analysed again) pay off from about
+this many pages (measured: 20 pages 14.5 s with two spawned workers against 16.2 s drawn
+here; 5 pages 8.3 s against 5.5 s); fewer are drawn in this process."""
+
 _FORKED: tuple = ()
 """(analyses, report folder) the forked page workers draw from (inherited, not sent)."""
 
@@ -283,7 +288,7 @@ def _draw(res, done, todo, options, report_dir, workers, bar, expected):
     already made (and start their own figures and fonts: analysis.report.plotting.
     forget_inherited_figures), and one of them draws the study page's figures alongside
     (also when a single page is new); elsewhere spawned workers re-analyse each trial
-    from its folder."""
+    from its folder (from SPAWNED_PAGES_MIN pages up; fewer are drawn here)."""
     pages: dict[int, Path | None] = {}
 
     def one(i):
@@ -295,7 +300,8 @@ def _draw(res, done, todo, options, report_dir, workers, bar, expected):
         bar.advance(pages[i] is not None)
 
     fork = can_fork_safely()
-    shared = len(todo) > 2 or (fork and todo and len(done) > 2)
+    shared = (len(todo) > 2 or (todo and len(done) > 2)) if fork else \
+        len(todo) >= SPAWNED_PAGES_MIN
     if workers <= 1 or not shared:
         for i in todo:
             one(i)
