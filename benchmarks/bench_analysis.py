@@ -87,8 +87,10 @@ def drawing_floor(study: Path, report_dir: Path) -> tuple[float, float, float, i
 
 def trust_tests_seconds(frame, spec, n: int = 10) -> list[tuple[str, float]]:
     """Per-trial seconds of the tests that decide whether the loop measures are trusted
-    (issue 32): linearity and stationarity, on the analysed part of the log."""
+    (issue 32): linearity and stationarity, and the local estimate of the loop at the
+    crossover, on the analysed part of the log."""
     from shiphandling.analysis.helmsman.linearity import linearity_test
+    from shiphandling.analysis.helmsman.local_loop import local_loop
     from shiphandling.analysis.helmsman.stationarity import stationarity_test
 
     part = frame[frame["t_s"] >= spec.run_in_s]
@@ -97,7 +99,9 @@ def trust_tests_seconds(frame, spec, n: int = 10) -> list[tuple[str, float]]:
     d = part["helm_cmd_rad"].to_numpy()
     out = []
     for name, fn in (("linearity", lambda: linearity_test(e, d, spec.dt)),
-                     ("stationarity", lambda: stationarity_test(i, e, d, spec.dt))):
+                     ("stationarity", lambda: stationarity_test(i, e, d, spec.dt)),
+                     ("local loop estimate", lambda: local_loop(i, e, d, spec.dt, spec.ship,
+                                                                0.15, 30.0))):
         fn()
         t0 = time.perf_counter()
         for _ in range(n):

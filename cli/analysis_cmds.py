@@ -91,7 +91,7 @@ def cmd_analyze(args) -> int:
 
     set_figure_output(args.figure_format, args.dpi)
     options = AnalysisOptions(method=args.method, segment_s=args.segment_s,
-                              overlap=args.overlap, prewhiten=args.prewhiten,
+                              loop_estimator=args.loop_estimator, overlap=args.overlap, prewhiten=args.prewhiten,
                               include_flagged=tuple(args.include_flagged))
     return analyze_and_print(args.logdir, args.report, args.json, options, args.quiet,
                              redraw=args.redraw)
@@ -146,6 +146,12 @@ def register(sub) -> None:
                      "trial length and the ship; see docs/analysis.md)")
     est.add_argument("--overlap", type=number(minimum=0, maximum=0.95), default=0.75,
                      help="Welch segment overlap, 0-0.95 (default 0.75)")
+    est.add_argument("--loop-estimator", choices=("local", "band"), default="local",
+                     help="where crossover, margin and lead come from: local (default), a "
+                     "local polynomial model of G_H at the crossover over the whole record, "
+                     "with delta-method intervals; band: the describing function's bins and "
+                     "their confidence band (the estimate before 2026-12; biased low by the "
+                     "Welch window). Not used by fc")
     est.add_argument("--prewhiten", action="store_true",
                      help="flatten the disturbance spectrum first (a narrow sea peak)")
     a.set_defaults(func=cmd_analyze)

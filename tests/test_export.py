@@ -167,6 +167,9 @@ _NOT_COLUMNS = {
     ("scores", "rms_heading_deg"), ("scores", "rms_rudder_deg"),    # columns of the catalogue
     ("linearity", "nonlinear"), ("stationarity", "time_varying"),   # flag_nonlinear, flag_time_varying
     ("estimator_options", "include_flagged"),
+    *[("local_loop", k, end) for k in ("crossover_ci_rad_s", "phase_margin_ci_deg",
+                                       "helmsman_lead_ci_deg")
+      for end in (0, 1)],                  # the reported intervals when identified
 }
 
 

@@ -1,10 +1,12 @@
 """Identification you can trust (issue 17): operators whose describing function is
 known analytically (tests/synthetic_operators.py), each in 20 seeds of trials the
 project's simulator runs (the seeds of a case together on its batched core, checked
-against the per-trial life cycle below), analysed as `analyze` would. Slow: 280
-trials, generated once for the module by two processes (about 25 s)."""
+against the per-trial life cycle below), analysed as `analyze` would. Slow: 360
+trials (heavy sea; the broadband heavy-120 and a resonant swell for the loop measures),
+generated once for the module by two processes (about 35 s)."""
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +17,10 @@ from shiphandling.sim.frequency import plant_response
 pytestmark = pytest.mark.slow
 
 SEEDS = range(20)
-CASES = {           # name -> (operator, ship, duration s, remnant deg)
+SWELL = str(Path(__file__).parent / "measurements" / "resonant_sea.toml")
+"""A narrow long-period swell with light wind: a resonant disturbance peak, unlike the
+shipped seas."""
+CASES = {           # name -> (operator, ship, duration s, remnant deg[, sea; heavy])
     "mcruer-10": ("mcruer", "A10-10", 600.0, 0.0),
     "pid-10": ("pid", "A10-10", 600.0, 0.0),
     "mcruer-20": ("mcruer", "A10-10", 1200.0, 0.0),
@@ -27,6 +32,10 @@ CASES = {           # name -> (operator, ship, duration s, remnant deg)
     "slow-ship-low-gain": ("mcruer-low-gain", "A40-10", 600.0, 0.0),
     "mcruer-low-snr": ("mcruer", "A10-10", 600.0, 5.0),
     "drifting": ("drifting", "A10-10", 600.0, 1.25),
+    "pid-broadband": ("pid", "E10-10", 600.0, 1.0, "heavy-120"),
+    "mcruer-broadband": ("mcruer", "E10-10", 600.0, 1.0, "heavy-120"),
+    "mcruer-swell": ("mcruer", "E10-10", 600.0, 0.0, SWELL),
+    "pid-swell-remnant": ("pid", "E10-10", 600.0, 1.0, SWELL),
     **{form: (form, "A10-10", 600.0, 1.0) for form in NONLINEAR_FORMS},
 }
 LINEAR = ("mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-remnant", "pid-remnant",
@@ -34,15 +43,16 @@ LINEAR = ("mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-remnant", "pid-r
 
 
 def _case(args):
-    op, ship, dur, seeds, rem = args
+    op, ship, dur, seeds, rem, sea = args
     return [{k: v for k, v in r.items() if k != "frame"}
-            for r in simulate_many(op, ship, dur, seeds, rem, "heavy")]
+            for r in simulate_many(op, ship, dur, seeds, rem, sea)]
 
 
 @pytest.fixture(scope="module")
 def trials():
-    jobs = {name: (op, ship, dur, SEEDS if not name.startswith("slow-ship") else range(10), rem)
-            for name, (op, ship, dur, rem) in CASES.items()}
+    jobs = {name: (op, ship, dur, SEEDS if not name.startswith("slow-ship") else range(10), rem,
+                   (*sea, "heavy")[0])
+            for name, (op, ship, dur, rem, *sea) in CASES.items()}
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(2, mp_context=ctx) as pool:
         return dict(zip(jobs, pool.map(_case, jobs.values())))
@@ -123,20 +133,65 @@ def test_20_minute_trials_resolve_lower_and_better_than_10_minute_ones(trials, o
     assert worst(long_) < worst(short), (worst(long_), worst(short))
 
 
-@pytest.mark.parametrize("case", ["mcruer-10", "pid-10", "mcruer-20", "pid-20"])
-def test_phase_margin_and_lead_unbiased_over_20_seeds(trials, case):
-    """Mean error of the phase margin and of the helmsman's lead under 1 deg; the
-    band's intervals hold the true values in at least 90 % of the seeds."""
-    wc, pm, lead = _true_loop(trials[case][0])
-    pm_err, lead_err, inside = [], [], []
-    for r in trials[case]:
+def _loop_errors(case_trials):
+    """Per reported trial (not withheld): (crossover relative error, margin error deg,
+    lead error deg) and whether each interval holds the truth; the truth."""
+    truth = _true_loop(case_trials[0])
+    errors, inside = [], []
+    for r in case_trials:
         loop = r["analysis"].loop
-        pm_err.append(loop.phase_margin_deg - pm)
-        lead_err.append(loop.helmsman_lead_deg - lead)
-        lo, hi = loop.phase_margin_ci_deg
-        inside.append(lo <= pm <= hi)
-    assert abs(np.mean(pm_err)) < 1.0 and abs(np.mean(lead_err)) < 1.0, (pm_err, lead_err)
-    assert np.mean(inside) >= 0.9
+        if loop is None or not np.isfinite(loop.crossover_rad_s):
+            continue
+        values = (loop.crossover_rad_s, loop.phase_margin_deg, loop.helmsman_lead_deg)
+        cis = (loop.crossover_ci_rad_s, loop.phase_margin_ci_deg, loop.helmsman_lead_ci_deg)
+        errors.append((values[0] / truth[0] - 1, values[1] - truth[1], values[2] - truth[2]))
+        inside.append([lo <= t <= hi for (lo, hi), t in zip(cis, truth)])
+    return np.array(errors), np.array(inside), truth
+
+
+@pytest.mark.parametrize("case", ["mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-swell"])
+def test_noiseless_loop_measures_unbiased_with_intervals_that_hold(trials, case):
+    """Issue 32 item 3, noiseless operators on the heavy sea and on a resonant swell: mean
+    margin and lead error under 0.5 deg and crossover error under 1 % over 20 seeds
+    (the Welch bins gave up to -3 deg on E10-10 and +5 %), every trial reported, and the
+    intervals hold the truth in at least 90 % of the seeds."""
+    errors, inside, _ = _loop_errors(trials[case])
+    assert len(errors) >= 19, case
+    assert abs(errors[:, 0].mean()) < 0.01, errors[:, 0]
+    assert np.abs(errors[:, 1:].mean(axis=0)).max() < 0.5, errors[:, 1:]
+    assert inside.mean(axis=0).min() >= 0.9, inside.mean(axis=0)
+
+
+@pytest.mark.parametrize("case", ["mcruer-remnant", "pid-remnant", "pid-broadband",
+                                  "mcruer-broadband"])
+def test_loop_measures_with_remnant_unbiased_and_covered(trials, case):
+    """Issue 32 items 3-4 with a remnant, on the heavy sea (A10-10) and the broadband
+    heavy-120 sea (E10-10, where the Welch bins put the PID margin 8.9 deg low): the
+    mean margin error within 0.5 deg plus 2.5 standard errors of the mean, the crossover
+    within 1 % plus 2.5 standard errors, at least 14 of 20 trials reported, and the
+    intervals hold the truth in at least 85 % of them (17 of 20: a 90 % rate is
+    consistent with that at 20 seeds)."""
+    errors, inside, _ = _loop_errors(trials[case])
+    assert len(errors) >= 14, (case, len(errors))
+    se = errors.std(axis=0, ddof=1) / np.sqrt(len(errors))
+    assert abs(errors[:, 0].mean()) < 0.01 + 2.5 * se[0], (errors[:, 0].mean(), se[0])
+    assert abs(errors[:, 1].mean()) < 0.5 + 2.5 * se[1], (errors[:, 1].mean(), se[1])
+    assert inside.mean(axis=0).min() >= 0.85, inside.mean(axis=0)
+
+
+def test_a_loop_the_remnant_drives_is_withheld_not_reported_as_a_margin(trials):
+    """A resonant swell hardly excites the loop at the crossover, and a 1 deg remnant
+    then drives the helm: every estimator (Welch's too) reads |L| = 1, a margin 26-30
+    deg low. Such trials are withheld (``loop_unidentified``, or ``interval_unbounded``)
+    in at least 18 of 20, and any margin still reported has an interval that holds the
+    truth."""
+    rs = trials["pid-swell-remnant"]
+    withheld = [r for r in rs if r["analysis"].withheld]
+    assert len(withheld) >= 18, len(withheld)
+    for r in withheld:
+        assert {"loop_unidentified", "interval_unbounded"} & set(r["analysis"].flags)
+    _, inside, _ = _loop_errors(rs)
+    assert inside.size == 0 or inside.all(), inside
 
 
 @pytest.mark.parametrize("case", ["mcruer-remnant", "pid-remnant"])
@@ -186,7 +241,9 @@ def test_a_loop_number_is_never_printed_without_its_interval_or_beyond_180_deg(t
     """Issue 32 item 4: over every trial of the module, a crossover, margin or lead in
     the JSON has its interval, and margins and leads lie within +-180 deg; the rest
     are withheld with a flag. The low signal-to-noise operator (remnant about the
-    rudder's rms), which printed a bare margin in 19 of 20 trials, withholds most."""
+    rudder's rms), which printed a bare margin in 19 of 20 trials, 14 of them more than
+    5 deg off, either withholds a margin or gives one whose interval holds the truth
+    (in at least 85 % of those given)."""
     for case, rs in trials.items():
         for r in rs:
             d = r["analysis"].to_dict(arrays=False)
@@ -199,11 +256,12 @@ def test_a_loop_number_is_never_printed_without_its_interval_or_beyond_180_deg(t
             for value in ("phase_margin_deg", "helmsman_lead_deg"):
                 assert d[value] is None or abs(d[value]) <= 180, (case, d[value])
             if d["withheld"]:
-                assert {"nonlinear", "interval_unbounded", "implausible_loop"} & set(d["flags"])
-    low = [r["analysis"] for r in trials["mcruer-low-snr"]]
+                assert {"nonlinear", "interval_unbounded", "loop_unidentified",
+                        "implausible_loop"} & set(d["flags"])
     share = np.mean([5.0 / r["rudder_rms_deg"] for r in trials["mcruer-low-snr"]])
     assert 0.7 < share < 1.3, share
-    assert sum("interval_unbounded" in a.flags for a in low) >= 10
+    _, inside, _ = _loop_errors(trials["mcruer-low-snr"])
+    assert inside.size == 0 or inside[:, 1].mean() >= 0.85, inside
 
 
 def test_a_gain_that_doubles_during_the_trial_is_flagged_with_its_drift(trials):

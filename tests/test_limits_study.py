@@ -135,7 +135,9 @@ def test_loss_criterion_is_the_running_rms():
 @pytest.mark.slow
 def test_identified_crossover_lies_near_the_least_lag_frequency():
     """Simulated trials of the median person, identified by (2.6) from their
-    histories, cross over within 15 % of omega_theta_c on several ships."""
+    histories, cross over within 15 % of omega_theta_c on several ships; a trial whose
+    loop the analysis cannot bound is withheld with its flag instead (at most one of
+    the four: on A10-10 the margin's interval spans about +-45 deg)."""
     from shiphandling.experiments.limits.study import identify
 
     sea = load_sea("heavy-120")
@@ -144,10 +146,16 @@ def test_identified_crossover_lies_near_the_least_lag_frequency():
     ships = [load_ship("A10-4"), load_ship("A10-10"), chart_ship(10, 15), chart_ship(5, 6)]
     cells = [_cell(s, sea, median, duration=1200, run_in=30) for s in ships]
     r = run_cells(cells, keep=tuple(range(len(cells))))
+    withheld = 0
     for j, c in enumerate(cells):
         got = identify(c, r.histories[j])
         wc, w0 = got["identified_crossover_radps"], got["omega_theta_c_radps"]
+        if wc is not None and np.isnan(wc):
+            assert {"loop_unidentified", "interval_unbounded"} & set(got["flags"]), got
+            withheld += 1
+            continue
         assert wc is not None and abs(wc / w0 - 1) < 0.15, (c.ship.name, wc, w0)
+    assert withheld <= 1
 
 
 # ---------------------------------------------------------------------- CLI

@@ -206,8 +206,13 @@ def test_a_relay_helmsman_is_left_out_of_the_loop_statistics_and_said_so(tmp_pat
         a.options = AnalysisOptions(include_flagged=("nonlinear",))
     rows = trial_rows(relay)        # the relay has no bounded interval either: still out
     assert rows.set_index("participant").loc["P4", "excluded"] == "interval_unbounded"
-    for a in relay:
+    for a in relay:                 # nor does the local estimate identify its loop
         a.options = AnalysisOptions(include_flagged=("nonlinear", "interval_unbounded"))
+    assert trial_rows(relay).set_index("participant").loc["P4", "excluded"] == \
+        "loop_unidentified"
+    for a in relay:
+        a.options = AnalysisOptions(include_flagged=("nonlinear", "interval_unbounded",
+                                                     "loop_unidentified"))
     rows = trial_rows(relay)
     table = condition_table(participant_means(rows)).set_index("measure")
     assert table.loc["phase_margin_deg", "n_participants"] == 4

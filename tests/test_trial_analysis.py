@@ -7,7 +7,7 @@ from helpers import run_cli
 
 from shiphandling.analysis.helmsman.chart import difficulty_grid, k_nd_for_width
 from shiphandling.analysis.helmsman.scores import course_keeping_scores, rudder_reversals
-from shiphandling.analysis.helmsman.trial import analyze_trial
+from shiphandling.analysis.helmsman.trial import AnalysisOptions, analyze_trial
 from shiphandling.experiments import kinds
 from shiphandling.experiments.catalogue import Catalogue
 from shiphandling.shipdata.ships import load_ship
@@ -226,7 +226,9 @@ def test_the_default_study_is_steered_by_human_limited_participants(study):
 
     table = pd.read_csv(conditions)
     lead_row = table[(table.ship == "E10-20") & (table.measure == "helmsman_lead_deg")].iloc[0]
-    assert lead_row.n_participants == 4 and lead_row["mean"] == pytest.approx(np.mean(leads))
+    assert len(leads) >= 2                 # the rest withheld, each with its reason
+    assert lead_row.n_participants == len(leads)
+    assert lead_row["mean"] == pytest.approx(np.mean(leads))
 
 
 def test_run_ends_with_a_per_ship_summary_and_condensed_notes(study):
@@ -300,7 +302,8 @@ def test_python_control_margins_agree_with_the_project_on_the_default_study(stud
     """describing_function_frd / measured_loop_frd passed every Welch bin up to Nyquist:
     control.margin found margins of -0.9 to +0.5 deg at 11-53 rad/s on every main trial
     of the default study (the noise outside the band crossing |L| = 1). On the analysed
-    band it finds the project's crossover and margin, within the project's intervals."""
+    band it finds the crossover and margin the project reads from the same bins
+    (``loop_estimator="band"``), within their intervals."""
     import control
 
     from shiphandling.analysis.control_interop import measured_loop_frd
@@ -311,10 +314,12 @@ def test_python_control_margins_agree_with_the_project_on_the_default_study(stud
     for folder in sorted(study.glob("*/0*-main-*")):
         log = read_trial(folder)
         spec = spec_from_meta(log.meta)
-        a = analyze_trial(log.frame, spec, log.meta)
+        a = analyze_trial(log.frame, spec, log.meta,
+                          options=AnalysisOptions(loop_estimator="band"))
         loop = a.loop
         if loop.phase_margin_ci_deg is None or loop.crossover_ci_rad_s is None:
             continue
+        assert loop.estimator == "band"
         _, pm, _, wcp = control.margin(measured_loop_frd(a.df, spec.ship))
         lo, hi = loop.phase_margin_ci_deg
         assert lo - 1e-6 <= pm <= hi + 1e-6, (folder.name, pm, loop.phase_margin_deg, lo, hi)

@@ -136,6 +136,12 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
     return _save(fig, path)
 
 
+def _with_ci(value: float, ci, digits: int = 1) -> str:
+    """'30.0 [29.9, 30.1]' (no brackets without an interval)."""
+    text = f"{value:.{digits}f}"
+    return text + (f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]" if ci else "")
+
+
 def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
     """|L| and phase of L = G_H G_G G_S with crossover and phase margin; plant phase."""
     fig, ax = page_figure("course open loop", path, 2, 1, figsize=(8, 6.5), sharex=True,
@@ -161,10 +167,14 @@ def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
     if lp and np.isfinite(lp.crossover_rad_s):
         for x in ax:
             x.axvline(lp.crossover_rad_s, color="tab:red", lw=1, ls="--")
-        ax[1].annotate(f"crossover {lp.crossover_rad_s:.3f} rad/s\nphase margin "
-                       f"{lp.phase_margin_deg:.1f} deg\nhelmsman lead {lp.helmsman_lead_deg:.1f} deg",
-                       xy=(lp.crossover_rad_s, -180 + lp.phase_margin_deg), xytext=(0.6, 0.72),
+        ax[1].annotate(f"crossover {_with_ci(lp.crossover_rad_s, lp.crossover_ci_rad_s, 3)} "
+                       f"rad/s\nphase margin {_with_ci(lp.phase_margin_deg, lp.phase_margin_ci_deg)}"
+                       f" deg\nhelmsman lead {_with_ci(lp.helmsman_lead_deg, lp.helmsman_lead_ci_deg)}"
+                       f" deg\n({'local estimate' if lp.estimator == 'local' else 'from the bins'}"
+                       ", 95 % intervals)",
+                       xy=(lp.crossover_rad_s, -180 + lp.phase_margin_deg), xytext=(0.6, 0.66),
                        textcoords="axes fraction", fontsize=8,
+                       bbox=dict(facecolor="white", edgecolor="0.7", alpha=0.9),
                        arrowprops=dict(arrowstyle="->", color="tab:red"))
     elif getattr(a, "withheld", None):
         ax[0].text(0.98, 0.95, "crossover, margin and lead withheld:\n"

@@ -22,6 +22,9 @@ QUALITY_FLAGS = {
     "crossover_imprecise": "the gain around the crossover is not resolved to +-1 dB",
     "interval_unbounded": "a confidence interval of the loop measures cannot be bounded; "
                           "they are withheld",
+    "loop_unidentified": "the local estimate at the crossover does not identify the loop "
+                         "(a flat |L|: the helm follows the remnant; or no local crossing); "
+                         "the loop measures are withheld",
     "implausible_loop": "a measured margin beyond +-180 deg or a crossover outside the band; "
                         "never reported as a number",
 }

@@ -2,7 +2,8 @@
 
 A trial flagged as not identifiable (``EXCLUDING_FLAGS``, the flags of
 analysis.helmsman.trial: nonlinear, time-varying, too short, crossover outside or at the
-edge of the band, no bounded interval, an impossible value) or without a crossover is left
+edge of the band, no bounded interval, a loop the local estimate does not identify, an
+impossible value) or without a crossover is left
 out of them, with the reason; its scores still count. ``include_flagged`` (``analyze
 --include-flagged FLAG``) lets chosen flags in; a loop withheld for them then enters with
 its values as measured. No numpy here: the command line's parser lists the flags. Used by the study statistics (study_stats), the terminal summary
@@ -21,7 +22,7 @@ LOOP_MEASURES = ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg")
 
 EXCLUDING_FLAGS = ("nonlinear", "time_varying", "trial_too_short", "crossover_below_band",
                    "crossover_above_band", "crossover_at_band_edge", "interval_unbounded",
-                   "implausible_loop")
+                   "loop_unidentified", "implausible_loop")
 """Flags (analysis.helmsman.trial) that leave a trial out of the loop measures."""
 INCLUDABLE_FLAGS = tuple(f for f in EXCLUDING_FLAGS if f != "implausible_loop")
 """What ``--include-flagged`` accepts (a margin beyond +-180 deg never enters)."""
@@ -45,7 +46,7 @@ def exclusion_reason(d: dict, include_flagged=()) -> str | None:
     return None
 
 
-WITHHOLDING_FLAGS = ("nonlinear", "interval_unbounded")
+WITHHOLDING_FLAGS = ("nonlinear", "interval_unbounded", "loop_unidentified")
 """Flags for which analysis.helmsman.trial withholds the loop that ``include_flagged`` can
 let in (with the values as measured); an impossible value (``implausible_loop``) never
 enters."""

@@ -46,9 +46,10 @@ SWEEP_FIGURES = {"required_lead_at_half_loss_deg": "half lost at {:.1f} deg",
 CROSSOVER_TOLERANCE = 0.30
 """Claim 3 holds when the median |identified / omega_theta_c - 1| is at most this."""
 UNTRUSTED_FLAGS = {"trial_too_short", "crossover_below_band", "crossover_above_band",
-                   "nonlinear", "interval_unbounded", "implausible_loop"}
+                   "nonlinear", "interval_unbounded", "loop_unidentified",
+                   "implausible_loop"}
 """An identified crossover carrying one of these flags is left out of claim 3 (the last
-three: analyze withholds it, analysis.helmsman.trial)."""
+four: analyze withholds it, analysis.helmsman.trial)."""
 
 
 def _rho(x, y) -> float:

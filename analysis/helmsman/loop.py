@@ -18,7 +18,7 @@ lead is smallest.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -28,7 +28,8 @@ from shiphandling.sim.units import DEG
 
 from .describing_function import DescribingFunction
 
-__all__ = ["LoopMeasures", "loop_measures", "crossover", "MIN_LEAD_TOLERANCE_DEG", "LOCAL_BINS"]
+__all__ = ["LoopMeasures", "loop_measures", "crossover", "MIN_LEAD_TOLERANCE_DEG", "LOCAL_BINS",
+           "with_local_estimate"]
 
 LOCAL_BINS = 3
 """Bins either side of the crossing that the local quadratics are fitted to."""
@@ -91,6 +92,12 @@ class LoopMeasures:
     helmsman_lead_ci_deg: tuple | None = None
     crossover_position: str = "inside"
     crossover_resolved: bool | None = None
+    estimator: str = "band"
+    """Where omega_c, margin, lead and their intervals come from: "band" (the
+    describing function's bins, intervals from its confidence band) or "local" (the
+    local polynomial model of analysis.helmsman.local_loop)."""
+    loop_slope: float | None = None
+    """d log|L| / d log omega at the crossing (local estimate only)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -135,11 +142,31 @@ def loop_measures(df: DescribingFunction, ship: ShipParams) -> LoopMeasures:
     if not np.isfinite(wc):
         return LoopMeasures(float("nan"), float("nan"), float("nan"), float("nan"),
                             pc.theta_c / DEG, pc.omega, None, crossover_position=where)
-    required = -(float(plant_phase(ship, wc)) + np.pi)
-    excess = required / DEG - (-pc.theta_c / DEG)
     ci_w, ci_pm, ci_lead = _band_extremes(df, m, plant_mag, plant_ph)
     k = int(np.searchsorted(w, wc))
     near = df.resolved[m][max(k - 1, 0):k + 1]
-    return LoopMeasures(wc, pm, lead, required / DEG, pc.theta_c / DEG, pc.omega,
-                        bool(excess < MIN_LEAD_TOLERANCE_DEG), ci_w, ci_pm, ci_lead, where,
-                        bool(near.size and near.all()))
+    return LoopMeasures(wc, pm, lead, *_required_lead(ship, wc, pc), ci_w, ci_pm, ci_lead,
+                        where, bool(near.size and near.all()))
+
+
+def _required_lead(ship: ShipParams, wc: float, pc) -> tuple:
+    """(required lead deg, theta_c deg, omega_theta_c, at the minimum?) at omega_c."""
+    required = -(float(plant_phase(ship, wc)) + np.pi)
+    excess = required / DEG - (-pc.theta_c / DEG)
+    return required / DEG, pc.theta_c / DEG, pc.omega, bool(excess < MIN_LEAD_TOLERANCE_DEG)
+
+
+def with_local_estimate(loop: LoopMeasures, local, ship: ShipParams) -> LoopMeasures:
+    """``loop`` with omega_c, margin, lead and their intervals from an identified
+    local estimate (analysis.helmsman.local_loop.LocalLoop); the band's position and
+    resolution stay."""
+    pc = phase_compensation(ship)
+    req, theta_c, omega_tc, at_min = _required_lead(ship, local.crossover_rad_s, pc)
+    return replace(loop, crossover_rad_s=local.crossover_rad_s,
+                   phase_margin_deg=local.phase_margin_deg,
+                   helmsman_lead_deg=local.helmsman_lead_deg,
+                   required_lead_at_crossover_deg=req, crossover_at_min_lead=at_min,
+                   crossover_ci_rad_s=local.crossover_ci_rad_s,
+                   phase_margin_ci_deg=local.phase_margin_ci_deg,
+                   helmsman_lead_ci_deg=local.helmsman_lead_ci_deg,
+                   estimator="local", loop_slope=local.loop_slope)

@@ -61,6 +61,15 @@ def _estimator_table(d: dict) -> str:
                  f"<td>{_fmt(st.get('drift_db'))} +- {_fmt(st.get('drift_se_db'))} dB over "
                  f"{st.get('n_bins')} frequencies (flagged beyond {_fmt(st.get('z'))} standard "
                  f"errors and {_fmt(st.get('min_drift_db'))} dB)</td></tr>")
+    local = d.get("local_loop") or {}
+    if d.get("loop_estimator") or local:
+        how = ("local polynomial model at the crossover, " f"{local.get('lines')} DFT lines"
+               if d.get("loop_estimator") == "local" else "the describing function's bins")
+        rows += (f"<tr><th class='l'>crossover, margin and lead from</th><td>{how}</td></tr>")
+    if local:
+        rows += (f"<tr><th class='l'>slope of |L| at the crossover</th>"
+                 f"<td>{_fmt(local.get('loop_slope'))} (crossover model: -1; not identified "
+                 "if flatter than -0.5)</td></tr>")
     if d.get("withheld"):
         rows += (f"<tr><th class='l'>withheld</th><td>crossover, margin and lead: "
                  f"{html.escape(d['withheld']['crossover_rad_s'])}</td></tr>")

@@ -3,7 +3,8 @@ access here).
 
 Order: scores (always), then the helmsman's describing function (2.6) (the Fourier
 method for multisine trials, else Welch cross-spectra, or as chosen), loop measures
-with their intervals, a McRuer fit, a linearity test, and the quality flags. Whatever
+with their intervals (from the describing function's bins, then, unless fc or
+``loop_estimator="band"``, from the local polynomial model at the crossover), a McRuer fit, a linearity test, and the quality flags. Whatever
 cannot be estimated is explained in ``notes`` and the rest is still reported.
 
 Flags (codes in ``flags``, each with a sentence in ``notes``): ``low_coherence``
@@ -22,7 +23,9 @@ with the reason in ``withheld`` and a flag, and the values as measured stay in
 ``loop_as_measured`` (the JSON's ``loop_as_measured``): ``nonlinear`` (the describing
 function is only an equivalent linear gain: a relay helmsman's margin ranges over tens
 of degrees from seed to seed), ``interval_unbounded`` (the band's extremes lose the
-crossing, so no interval bounds it), ``implausible_loop`` (a margin or lead beyond
+crossing, so no interval bounds it), ``loop_unidentified`` (the local estimate at
+the crossover, analysis.helmsman.local_loop, finds |L| flat there or no crossing),
+``implausible_loop`` (a margin or lead beyond
 +-180 deg).
 """
 
@@ -50,13 +53,21 @@ from .describing_function import (
     multisine_describing_function,
 )
 from .linearity import LinearityTest, linearity_test
-from .loop import LoopMeasures, crossover, loop_measures
+from .local_loop import LocalLoop, local_loop
+from .loop import LoopMeasures, crossover, loop_measures, with_local_estimate
 from .operator_fit import McRuerFit, fit_mcruer
 from .resolution import crossover_segment, needed_trial_s
 from .scores import Scores, course_keeping_scores
 from .stationarity import StationarityTest, stationarity_test
 
-__all__ = ["TrialAnalysis", "analyze_trial", "AnalysisOptions", "METHODS", "LOW_COHERENCE"]
+__all__ = ["TrialAnalysis", "analyze_trial", "AnalysisOptions", "METHODS", "LOW_COHERENCE",
+           "LOOP_ESTIMATORS"]
+
+LOOP_ESTIMATORS = ("local", "band")
+"""Where crossover, margin and lead come from (not for fc, which reads them from the
+multisine's lines): ``local`` (default), the local polynomial model at the crossover
+(analysis.helmsman.local_loop), or ``band``, the describing function's bins with the
+band's intervals (the estimate before issue 32; biased low by the Welch window)."""
 
 METHODS = ("auto", "welch", "multitaper", "fc")
 """Estimators: ``auto`` (fc on a multisine trial, else welch), Welch cross-spectra,
@@ -84,11 +95,15 @@ class AnalysisOptions:
     fit: bool = True
     prewhiten: bool = False
     segment_s: float | None = None
+    loop_estimator: str = "local"
     include_flagged: tuple[str, ...] = ()
     """Flags whose trials still enter the study's loop measures (analysis.helmsman.
     inclusion; not an estimator setting: the trial's own analysis is the same)."""
 
     def __post_init__(self):
+        if self.loop_estimator not in LOOP_ESTIMATORS:
+            raise ValueError(f"--loop-estimator {self.loop_estimator!r}: choose from "
+                             f"{', '.join(LOOP_ESTIMATORS)}")
         unknown = [f for f in self.include_flagged if f not in INCLUDABLE_FLAGS]
         if unknown:
             raise ValueError(f"--include-flagged {', '.join(unknown)}: not a flag that can be "
@@ -97,7 +112,7 @@ class AnalysisOptions:
     def to_dict(self) -> dict:
         return {"method": self.method, "segment_s": self.segment_s, "overlap": self.overlap,
                 "window": self.window, "prewhiten": self.prewhiten, "band": list(self.band),
-                "confidence": self.confidence}
+                "confidence": self.confidence, "loop_estimator": self.loop_estimator}
 
 
 @dataclass
@@ -115,6 +130,8 @@ class TrialAnalysis:
     df: DescribingFunction | None = None
     spectra: CrossSpectra | None = None
     loop: LoopMeasures | None = None
+    local: LocalLoop | None = None
+    local_failure: str = ""
     fit: McRuerFit | None = None
     linearity: LinearityTest | None = None
     stationarity: StationarityTest | None = None
@@ -162,6 +179,9 @@ class TrialAnalysis:
             "helmsman_lead_ci_deg": loop.get("helmsman_lead_ci_deg"),
             "crossover_position": loop.get("crossover_position"),
             "crossover_resolved": loop.get("crossover_resolved"),
+            "loop_estimator": loop.get("estimator"),
+            "loop_slope": loop.get("loop_slope"),
+            "local_loop": self.local.to_dict() if self.local else None,
             "rms_heading_deg": self.scores.rms_heading_deg,
             "rms_rudder_deg": self.scores.rms_rudder_deg,
             "coherence_mean": self.df.coherence_mean() if self.df else None,
@@ -261,6 +281,8 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
     _fit(out, options)
     if method == "welch" and options.segment_s is None and options.nperseg is None:
         _adapt_to_a_low_crossover(out, i, e, d, dt, options)
+    if method != "fc" and options.loop_estimator == "local":
+        _local_estimate(out, i, e, d, dt, options)
     out.linearity = linearity_test(e, d, dt)
     out.stationarity = stationarity_test(i, e, d, dt, options.band, options.confidence)
     _raise_flags(out, spec)
@@ -279,6 +301,9 @@ def _withhold_untrusted(out: TrialAnalysis) -> None:
     reasons = {}
     if "nonlinear" in out.flags:
         reasons["nonlinear"] = "the helmsman is not linear"
+    if out.local_failure:
+        reasons["loop_unidentified"] = "the local estimate does not identify the loop"
+        out.flag("loop_unidentified", out.local_failure)
     if loop.phase_margin_ci_deg is None:
         reasons["interval_unbounded"] = "no interval bounds them"
         out.flag("interval_unbounded", "the confidence band is too wide to bound the "
@@ -287,6 +312,11 @@ def _withhold_untrusted(out: TrialAnalysis) -> None:
         reasons["implausible_loop"] = "a margin or lead beyond +-180 deg"
         out.flag("implausible_loop", f"the measured margin ({loop.phase_margin_deg:.0f} deg) or "
                  f"lead ({loop.helmsman_lead_deg:.0f} deg) lies beyond +-180 deg")
+    lo, hi = out.df.band
+    if not lo <= loop.crossover_rad_s <= hi:
+        reasons["implausible_loop"] = "a crossover outside the analysed band"
+        out.flag("implausible_loop", f"the crossover ({loop.crossover_rad_s:.3f} rad/s) lies "
+                 f"outside the analysed band ({lo:.3f}-{hi:.3f} rad/s)")
     if not reasons:
         return
     nan = float("nan")
@@ -299,6 +329,25 @@ def _withhold_untrusted(out: TrialAnalysis) -> None:
                      f"({'; '.join(reasons.values())}); as measured they were "
                      f"{loop.crossover_rad_s:.3f} rad/s, {loop.phase_margin_deg:.1f} deg and "
                      f"{loop.helmsman_lead_deg:.1f} deg (loop_as_measured in the JSON)")
+
+
+def _local_estimate(out: TrialAnalysis, i, e, d, dt, options: AnalysisOptions) -> None:
+    """Crossover, margin, lead and intervals from the local polynomial model, started
+    from the band's crossover; ``local_failure`` says why when it does not identify
+    the loop (analysis.helmsman.local_loop)."""
+    loop = out.loop
+    if not np.isfinite(loop.crossover_rad_s):
+        return
+    out.local = local_loop(i, e, d, dt, out.ship, loop.crossover_rad_s,
+                           loop.helmsman_lead_deg, options.confidence)
+    if out.local is None:
+        out.local_failure = (f"the local model of G_H around {loop.crossover_rad_s:.3f} rad/s "
+                             "never crosses |L| = 1, so the crossing the describing "
+                             "function's bins show is not confirmed")
+    elif not out.local.identified:
+        out.local_failure = out.local.reason
+    else:
+        out.loop = with_local_estimate(loop, out.local, out.ship)
 
 
 def _fit(out: TrialAnalysis, options: AnalysisOptions) -> None:

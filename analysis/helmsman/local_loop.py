@@ -1,0 +1,223 @@
+"""Crossover, phase margin and helmsman lead from a local polynomial model of G_H at
+the crossover (issue 32 items 3-4), with delta-method intervals.
+
+Why not the Welch bins: a Welch estimate averages G_H over the window's main lobe
+(several bins of a 216-s segment), and near the crossover, where the loop's phase
+changes fastest, that smoothing biased the margin low by up to 8.6 deg and the
+crossover by up to 10 % (measured over 3 seas x 2 ships x 2 operator forms x 20 seeds,
+tests/measurements/identification_accuracy.py, variant "band").
+
+Here the full record's DFT lines j within +-R of the crossover line are used (R lines
+span ``HALF_WIDTH`` of the crossover frequency)
+(the closed-loop form of (2.6), delta* = G_H e + remnant, with the disturbance i as
+instrument)::
+
+    D_j = (g0 + g1 r + g2 r^2) E_j + (c0 + c1 r) + N_j,   r = (j - j_c) / R
+
+where the second term takes up the leakage of a record that is not periodic (the
+local polynomial method of Pintelon and Schoukens) and Z_j = (I_j, r I_j, r^2 I_j,
+1, r) are the instruments. The crossing solves |G_H(r) G_G G_S| = 1 on the local
+model; margin and lead follow as in analysis.helmsman.loop. The intervals propagate
+the instrumental-variable covariance of g through the measures' Jacobian (Student t
+on the residual's real degrees of freedom), with the difference from a model one order
+richer (cubic G_H, quadratic leakage) added in quadrature: what the polynomials'
+approximation may cost, which dominates when the remnant is small.
+
+Identifiability. Where the disturbance hardly excites the loop at the crossover and
+the helmsman's remnant drives the helm, any estimator, this one and Welch's alike,
+tends to -1/(G_G G_S): a loop of |L| = 1 at every frequency with no margin. Measured
+on a narrow swell with 1-2 deg of remnant, the margins came out 26-30 deg low. Such a
+loop is flat around the crossing, where the crossover model (ch. 2.3.2; |L| close to
+omega_c / omega) falls by a decade per decade; so a crossing whose local |L| falls by
+less than ``MIN_LOOP_SLOPE`` decades per decade is reported as not identified. So is
+a crossing within R lines of zero frequency, one whose interval leaves the window the
+local model describes, and a margin whose interval reaches beyond +-180 deg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.stats import t as student_t
+
+from shiphandling.sim.frequency import plant_phase, plant_response
+from shiphandling.sim.ship import ShipParams
+
+__all__ = ["LocalLoop", "local_loop", "HALF_WIDTH", "MIN_HALF_WIDTH_LINES",
+           "MIN_LOOP_SLOPE"]
+
+HALF_WIDTH = 0.45
+"""Half-width of the local model's window relative to the crossover frequency: R = 6
+DFT lines of a 9-minute record (a 10-minute trial after its run-in) at 0.15 rad/s;
+longer records use more lines over the same band, so their intervals shrink instead of
+their window, and a slow ship's low crossover gets a window of its own scale."""
+MIN_HALF_WIDTH_LINES = 6
+"""R is never fewer lines than this (the fit has 5 complex parameters)."""
+
+G_ORDER, LEAKAGE_ORDER = 2, 1
+"""Polynomial orders (in r) of G_H and of the leakage term."""
+
+MIN_LOOP_SLOPE = -0.5
+"""d log|L| / d log omega at the crossing above which (flatter than half the crossover
+model's -1) the loop is not identified (module docstring)."""
+
+_GRID = np.linspace(-1.0, 1.0, 401)
+
+
+@dataclass(frozen=True)
+class LocalLoop:
+    """The local estimate: measures, their [lo, hi] intervals (None when the Jacobian
+    loses the crossing), |L|'s log-log slope at the crossing, the window's DFT lines
+    and the residual's real degrees of freedom; ``identified`` False with ``reason``
+    when the measures cannot be trusted."""
+
+    crossover_rad_s: float
+    phase_margin_deg: float
+    helmsman_lead_deg: float
+    crossover_ci_rad_s: tuple | None
+    phase_margin_ci_deg: tuple | None
+    helmsman_lead_ci_deg: tuple | None
+    loop_slope: float
+    lines: int
+    dof: int
+    identified: bool
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _window(kc: int, n_lines: int, R: int) -> tuple[int, int, int]:
+    kc = min(max(kc, R + 1), n_lines - R - 1)
+    return kc, kc - R, kc + R + 1
+
+
+def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
+    """(kc, g, covariance of g, real dof) of the local IV model (module docstring)."""
+    kc, lo, hi = _window(kc, I.size, R)
+    r = (np.arange(lo, hi) - kc) / R
+    P = np.vander(r, order + 1, increasing=True)
+    T = np.vander(r, leakage + 1, increasing=True)
+    X = np.hstack([E[lo:hi, None] * P, T])
+    Z = np.hstack([I[lo:hi, None] * P, T])
+    A = Z.conj().T @ X
+    g = np.linalg.solve(A, Z.conj().T @ D[lo:hi])
+    eta = D[lo:hi] - X @ g
+    dof = (hi - lo) - X.shape[1]
+    s2 = float(np.sum(np.abs(eta) ** 2)) / dof
+    Ai = np.linalg.inv(A)
+    C = s2 * Ai @ (Z.conj().T @ Z) @ Ai.conj().T
+    k = order + 1
+    return kc, g[:k], C[:k, :k], 2 * dof
+
+
+def _measures(g, kc, R, dw, ship, lead_ref):
+    """(r0, omega_c, margin deg, lead deg, slope) of the crossing nearest the window's
+    centre, or None when the local |L| does not cross 1 downwards."""
+    w = dw * (kc + _GRID * R)
+    G = np.polyval(g[::-1], _GRID)
+    lm = np.log(np.abs(G * plant_response(ship, w)))
+    idx = np.flatnonzero((lm[:-1] >= 0) & (lm[1:] < 0))
+    if idx.size == 0:
+        return None
+    k = int(idx[np.argmin(np.abs(_GRID[idx]))])
+    f = lm[k] / (lm[k] - lm[k + 1])
+    r0 = _GRID[k] + f * (_GRID[k + 1] - _GRID[k])
+    wc = dw * (kc + r0 * R)
+    lead = float(np.angle(np.polyval(g[::-1], r0)))
+    lead += 2 * np.pi * np.round((lead_ref - lead) / (2 * np.pi))
+    margin = 180 + np.degrees(lead + float(plant_phase(ship, wc)))
+    slope = (lm[k + 1] - lm[k]) / (np.log(w[k + 1]) - np.log(w[k]))
+    return r0, wc, margin, np.degrees(lead), slope
+
+
+def _real_covariance(C: np.ndarray) -> np.ndarray:
+    """Covariance of (Re g0, Im g0, Re g1, ...) from the complex covariance of a
+    circular estimate."""
+    n = C.shape[0]
+    S = np.zeros((2 * n, 2 * n))
+    S[0::2, 0::2] = S[1::2, 1::2] = C.real / 2
+    S[0::2, 1::2] = -C.imag / 2
+    S[1::2, 0::2] = C.imag / 2
+    return S
+
+
+def _standard_errors(g, C, kc, R, dw, ship, base):
+    """Delta-method standard errors of (omega_c, margin, lead, slope), or None when a
+    perturbed model loses the crossing."""
+    h = 1e-6 * max(float(np.abs(g).max()), 1e-12)
+    J = np.zeros((base.size, 2 * g.size))
+    for p in range(2 * g.size):
+        gp = g.copy()
+        gp[p // 2] += h if p % 2 == 0 else 1j * h
+        mp = _measures(gp, kc, R, dw, ship, np.radians(base[2]))
+        if mp is None:
+            return None
+        J[:, p] = (np.array(mp[1:]) - base) / h
+    return np.sqrt(np.maximum(np.diag(J @ _real_covariance(C) @ J.T), 0.0))
+
+
+def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
+               lead_start_deg: float, confidence: float = 0.95) -> LocalLoop | None:
+    """The local estimate around ``omega_start`` (the Welch crossover), the window
+    re-centred on the crossing up to four times; None when the record is too short
+    for the window or the local model never crosses |L| = 1."""
+    n = min(len(i), len(e), len(d))
+    if not np.isfinite(omega_start) or omega_start <= 0:
+        return None
+    dw = 2 * np.pi / (max(n, 1) * dt)
+    R = max(MIN_HALF_WIDTH_LINES, int(round(HALF_WIDTH * omega_start / dw)))
+    if n // 2 < 2 * R + 3:
+        return None
+    I, E, D = (np.fft.rfft(np.asarray(x[:n], float) - np.mean(x[:n])) for x in (i, e, d))
+    kc = int(round(omega_start / dw))
+    lead_ref = np.radians(lead_start_deg if np.isfinite(lead_start_deg) else 0.0)
+    for _ in range(4):
+        kc, g, C, dof = _iv_fit(I, E, D, kc, R)
+        m = _measures(g, kc, R, dw, ship, lead_ref)
+        if m is None:
+            return None
+        if abs(m[0]) <= 0.5:
+            break
+        kc = int(round(m[1] / dw))
+    base = np.array(m[1:])
+    wc, margin, lead, slope = (float(v) for v in base)
+    sd = _standard_errors(g, C, kc, R, dw, ship, base)
+    allowance = _model_allowance(I, E, D, kc, R, dw, ship, base)
+    reason = ""
+    if sd is None or allowance is None:
+        reason = "a model within the estimate's uncertainty loses the crossing"
+        ci = [None, None, None]
+    else:
+        q = float(student_t.ppf(0.5 + confidence / 2, dof))
+        half = np.hypot(q * sd, allowance)
+        ci = [(float(b - w), float(b + w)) for b, w in zip(base[:3], half[:3])]
+        if slope > MIN_LOOP_SLOPE:
+            reason = (f"the measured |L| falls by only {-slope:.2f} decades per decade at the "
+                      f"crossing (under {-MIN_LOOP_SLOPE:g}; the crossover model's is 1): the "
+                      "helm there follows the helmsman's own remnant more than the "
+                      "disturbance, and such a loop reads as |L| = 1 with no margin "
+                      "whatever the helmsman")
+        elif wc < dw * (R + 1):
+            reason = (f"the crossing ({wc:.3f} rad/s) lies within the local model's "
+                      f"{R} lines of zero frequency, where a local model of this record "
+                      "does not hold")
+        elif max(abs(ci[1][0]), abs(ci[1][1])) > 180:
+            reason = (f"the margin's interval ({ci[1][0]:.0f} to {ci[1][1]:.0f} deg) reaches "
+                      "beyond +-180 deg and bounds nothing")
+        elif ci[0][0] < dw * (kc - R) or ci[0][1] > dw * (kc + R):
+            reason = (f"the crossover's interval ({ci[0][0]:.3f}-{ci[0][1]:.3f} rad/s) reaches "
+                      f"beyond the {dw * (kc - R):.3f}-{dw * (kc + R):.3f} rad/s the local "
+                      "model describes")
+    return LocalLoop(wc, margin, lead, *ci, slope, 2 * R + 1, int(dof), not reason, reason)
+
+
+def _model_allowance(I, E, D, kc, R, dw, ship, base):
+    """|measures of the model one order richer (cubic G_H, quadratic leakage) - those
+    of the chosen one|: what the local polynomials' approximation may cost, added to
+    the interval in quadrature (it dominates when the remnant is small); None when the
+    richer model loses the crossing."""
+    _, g3, _, _ = _iv_fit(I, E, D, kc, R, order=G_ORDER + 1, leakage=LEAKAGE_ORDER + 1)
+    m3 = _measures(g3, kc, R, dw, ship, np.radians(base[2]))
+    return None if m3 is None else np.abs(np.array(m3[1:]) - base)
