@@ -12,6 +12,7 @@ from shiphandling.sim.frequency import plant_phase, plant_response
 
 from ..report.notes import mark_notes
 from ..report.plotting import page_figure, pyplot, save_figure
+from ..report.rounding import with_interval
 from .trial import TrialAnalysis
 
 __all__ = ["plot_time_histories", "plot_spectra", "plot_describing_function",
@@ -136,10 +137,10 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
     return _save(fig, path)
 
 
-def _with_ci(value: float, ci, digits: int = 1) -> str:
-    """'30.0 [29.9, 30.1]' (no brackets without an interval)."""
-    text = f"{value:.{digits}f}"
-    return text + (f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]" if ci else "")
+def _with_ci(value: float, ci) -> str:
+    """'30.0 [29.9, 30.1]', rounded to the interval (analysis.report.rounding); the value
+    alone without an interval."""
+    return " ".join(p for p in with_interval(value, *(ci or (None, None))) if p)
 
 
 def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
@@ -167,7 +168,7 @@ def plot_open_loop(a: TrialAnalysis, path: Path | None = None):
     if lp and np.isfinite(lp.crossover_rad_s):
         for x in ax:
             x.axvline(lp.crossover_rad_s, color="tab:red", lw=1, ls="--")
-        ax[1].annotate(f"crossover {_with_ci(lp.crossover_rad_s, lp.crossover_ci_rad_s, 3)} "
+        ax[1].annotate(f"crossover {_with_ci(lp.crossover_rad_s, lp.crossover_ci_rad_s)} "
                        f"rad/s\nphase margin {_with_ci(lp.phase_margin_deg, lp.phase_margin_ci_deg)}"
                        f" deg\nhelmsman lead {_with_ci(lp.helmsman_lead_deg, lp.helmsman_lead_ci_deg)}"
                        f" deg\n({'local estimate' if lp.estimator == 'local' else 'from the bins'}"

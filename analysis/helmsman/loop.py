@@ -145,23 +145,23 @@ def loop_measures(df: DescribingFunction, ship: ShipParams) -> LoopMeasures:
     ci_w, ci_pm, ci_lead = _band_extremes(df, m, plant_mag, plant_ph)
     k = int(np.searchsorted(w, wc))
     near = df.resolved[m][max(k - 1, 0):k + 1]
-    return LoopMeasures(wc, pm, lead, *_required_lead(ship, wc, pc), ci_w, ci_pm, ci_lead,
-                        where, bool(near.size and near.all()))
+    required, at_min = _required_lead(ship, wc, pc.theta_c / DEG)
+    return LoopMeasures(wc, pm, lead, required, pc.theta_c / DEG, pc.omega, at_min, ci_w,
+                        ci_pm, ci_lead, where, bool(near.size and near.all()))
 
 
-def _required_lead(ship: ShipParams, wc: float, pc) -> tuple:
-    """(required lead deg, theta_c deg, omega_theta_c, at the minimum?) at omega_c."""
-    required = -(float(plant_phase(ship, wc)) + np.pi)
-    excess = required / DEG - (-pc.theta_c / DEG)
-    return required / DEG, pc.theta_c / DEG, pc.omega, bool(excess < MIN_LEAD_TOLERANCE_DEG)
+def _required_lead(ship: ShipParams, wc: float, theta_c_deg: float) -> tuple[float, bool]:
+    """(the lead the ship needs at omega_c, deg; is it within MIN_LEAD_TOLERANCE_DEG of
+    its minimum -theta_c?)."""
+    required = -(float(plant_phase(ship, wc)) + np.pi) / DEG
+    return required, bool(required + theta_c_deg < MIN_LEAD_TOLERANCE_DEG)
 
 
 def with_local_estimate(loop: LoopMeasures, local, ship: ShipParams) -> LoopMeasures:
     """``loop`` with omega_c, margin, lead and their intervals from an identified
     local estimate (analysis.helmsman.local_loop.LocalLoop); the band's position and
     resolution stay."""
-    pc = phase_compensation(ship)
-    req, theta_c, omega_tc, at_min = _required_lead(ship, local.crossover_rad_s, pc)
+    req, at_min = _required_lead(ship, local.crossover_rad_s, loop.theta_c_deg)
     return replace(loop, crossover_rad_s=local.crossover_rad_s,
                    phase_margin_deg=local.phase_margin_deg,
                    helmsman_lead_deg=local.helmsman_lead_deg,

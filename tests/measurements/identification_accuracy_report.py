@@ -2,40 +2,57 @@
 trials reported (not withheld) out of 20, the mean bias of crossover (%), margin and
 lead (deg) with the margin's standard error, the intervals' coverage, and the margin
 interval's median half-width over the seed-to-seed sd; then the worst figures over the
-cases with at least 10 trials reported."""
+cases with at least 10 trials reported. ``case_stats`` is shared with
+identification_accuracy_summary.py."""
 import json
 import sys
 
 import numpy as np
 
-res = json.load(open(sys.argv[1]))
-print(f"{'variant':8s} {'sea':10s} {'ship':7s} {'op':6s} {'min':>3s} {'rem':>3s} {'n':>3s} "
-      f"{'wc bias%':>8s} {'pm bias+-se':>12s} {'ld bias':>7s} {'cov wc/pm/ld':>14s} "
-      f"{'hw/sd pm':>8s}")
-rows = []
-for c in res:
-    sea, ship, op, dur, variant, rem = c["case"]
+
+def case_stats(c: dict) -> dict:
+    """n (reported), of (trials); with at least 2 reported also wc (crossover bias %),
+    pm, ld (margin and lead bias deg), se (the margin bias's standard error), cov_wc,
+    cov_pm, cov_ld (coverage) and hw (median margin half-width / seed sd)."""
     wc0, pm0, ld0 = c["truth"]
     t = [x for x in c["trials"] if x["wc"] is not None and np.isfinite(x["wc"])]
-    head = f"{variant[:8]:8s} {sea.split('/')[-1][:10]:10s} {ship:7s} {op:6s} {dur / 60:3.0f} {rem:3.0f}"
+    out = {"n": len(t), "of": len(c["trials"])}
     if len(t) < 2:
-        print(head, f"{len(t):3d}  (too few reported)")
-        continue
+        return out
     wc, pm, ld = (np.array([x[k] for x in t]) for k in ("wc", "pm", "lead"))
 
     def cov(key, v0):
-        return np.mean([x[key] is not None and x[key][0] <= v0 <= x[key][1] for x in t])
+        return float(np.mean([x[key] is not None and x[key][0] <= v0 <= x[key][1] for x in t]))
 
+    sd = pm.std(ddof=1)
     hw = np.median([(x["pm_ci"][1] - x["pm_ci"][0]) / 2 for x in t if x["pm_ci"] is not None])
-    sd = np.std(pm, ddof=1)
-    row = (100 * (wc.mean() / wc0 - 1), pm.mean() - pm0, ld.mean() - ld0, cov("wc_ci", wc0),
-           cov("pm_ci", pm0), cov("lead_ci", ld0), hw / sd if sd > 0 else np.inf)
-    print(head, f"{len(t):3d} {row[0]:8.2f} {row[1]:6.2f}+-{sd / np.sqrt(len(t)):4.2f} {row[2]:7.2f} "
-          f"{row[3]:4.2f}/{row[4]:4.2f}/{row[5]:4.2f} {row[6]:8.2f}")
-    if len(t) >= 10:
-        rows.append(row)
-a = np.array(rows)
-print(f"over {len(a)} cases with >= 10 reported: max |bias| wc {np.abs(a[:, 0]).max():.2f} %, "
-      f"pm {np.abs(a[:, 1]).max():.2f} deg, lead {np.abs(a[:, 2]).max():.2f} deg; coverage pm "
-      f"{a[:, 4].min():.2f}-{a[:, 4].max():.2f}, wc {a[:, 3].min():.2f}-{a[:, 3].max():.2f}; "
-      f"hw/sd pm median {np.median(a[:, 6]):.2f}, max {a[:, 6].max():.2f}")
+    out.update(wc=100 * (wc.mean() / wc0 - 1), pm=pm.mean() - pm0, se=sd / np.sqrt(len(t)),
+               ld=ld.mean() - ld0, cov_wc=cov("wc_ci", wc0), cov_pm=cov("pm_ci", pm0),
+               cov_ld=cov("lead_ci", ld0), hw=hw / sd if sd > 0 else np.inf)
+    return out
+
+
+if __name__ == "__main__":
+    res = json.load(open(sys.argv[1]))
+    print(f"{'variant':8s} {'sea':10s} {'ship':7s} {'op':6s} {'min':>3s} {'rem':>3s} {'n':>3s} "
+          f"{'wc bias%':>8s} {'pm bias+-se':>12s} {'ld bias':>7s} {'cov wc/pm/ld':>14s} "
+          f"{'hw/sd pm':>8s}")
+    rows = []
+    for c in res:
+        sea, ship, op, dur, variant, rem = c["case"]
+        s = case_stats(c)
+        head = (f"{variant[:8]:8s} {sea.split('/')[-1][:10]:10s} {ship:7s} {op:6s} "
+                f"{dur / 60:3.0f} {rem:3.0f}")
+        if "pm" not in s:
+            print(head, f"{s['n']:3d}  (too few reported)")
+            continue
+        print(head, f"{s['n']:3d} {s['wc']:8.2f} {s['pm']:6.2f}+-{s['se']:4.2f} {s['ld']:7.2f} "
+              f"{s['cov_wc']:4.2f}/{s['cov_pm']:4.2f}/{s['cov_ld']:4.2f} {s['hw']:8.2f}")
+        if s["n"] >= 10:
+            rows.append(s)
+    print(f"over {len(rows)} cases with >= 10 reported: max |bias| wc "
+          f"{max(abs(r['wc']) for r in rows):.2f} %, pm {max(abs(r['pm']) for r in rows):.2f} deg, "
+          f"lead {max(abs(r['ld']) for r in rows):.2f} deg; coverage pm "
+          f"{min(r['cov_pm'] for r in rows):.2f}-{max(r['cov_pm'] for r in rows):.2f}, wc "
+          f"{min(r['cov_wc'] for r in rows):.2f}-{max(r['cov_wc'] for r in rows):.2f}; hw/sd pm "
+          f"median {np.median([r['hw'] for r in rows]):.2f}, max {max(r['hw'] for r in rows):.2f}")

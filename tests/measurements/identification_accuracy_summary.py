@@ -7,23 +7,19 @@ with fewer than 10 trials reported count in 'reported' only."""
 import json
 import sys
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from identification_accuracy_report import case_stats  # noqa: E402
 
 groups = defaultdict(list)
 for c in json.load(open(sys.argv[1])):
     sea, ship, op, dur, variant, rem = c["case"]
-    wc0, pm0, ld0 = c["truth"]
-    t = [x for x in c["trials"] if x["wc"] is not None and np.isfinite(x["wc"])]
-    row = {"n": len(t), "of": len(c["trials"])}
-    if len(t) >= 10:
-        wc, pm, ld = (np.array([x[k] for x in t]) for k in ("wc", "pm", "lead"))
-        sd = pm.std(ddof=1)
-        row.update(wc=100 * (wc.mean() / wc0 - 1), pm=pm.mean() - pm0, se=sd / np.sqrt(len(t)),
-                   ld=ld.mean() - ld0,
-                   cov_pm=np.mean([x["pm_ci"][0] <= pm0 <= x["pm_ci"][1] for x in t]),
-                   cov_wc=np.mean([x["wc_ci"][0] <= wc0 <= x["wc_ci"][1] for x in t]),
-                   hw=np.median([(x["pm_ci"][1] - x["pm_ci"][0]) / 2 for x in t]) / sd)
+    row = case_stats(c)
+    if row["n"] < 10:
+        row = {"n": row["n"], "of": row["of"]}
     groups[(variant, sea.split("/")[-1].replace(".toml", ""), rem)].append(row)
 print("| estimator | sea | remnant | reported | crossover bias, largest | margin bias, largest (+- se) | lead bias, largest | margin / crossover coverage | margin half-width / seed sd, median (max) |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
