@@ -23,6 +23,7 @@ nav:
   - Analysis: analysis.md
   - Export and notebook: export.md
   - Allowable limits: limits.md
+  - Participant models: prediction.md
   - Autopilot: autopilot.md
   - DP and allocation: dp.md
   - Maneuvers: maneuvers.md

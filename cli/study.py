@@ -1,4 +1,5 @@
-"""`study limits`: the allowable limits by simulation (human-limited virtual helmsmen)."""
+"""`study limits`: the allowable limits by simulation (human-limited virtual helmsmen);
+`study predict`: participant models carried to another ship, with their cross-validation."""
 
 from __future__ import annotations
 
@@ -117,6 +118,84 @@ def cmd_limits(args) -> int:
     return 0
 
 
+def cmd_predict(args) -> int:
+    from pathlib import Path
+
+    from shiphandling.analysis.helmsman.prediction_report import write_prediction_page
+    from shiphandling.experiments.participant_study import predict_study
+    from shiphandling.shipdata.seas import load_sea
+    from shiphandling.shipdata.ships import load_ship
+
+    from shiphandling.experiments.catalogue import CATALOGUE_FILE
+
+    study = Path(args.study)
+    if not study.is_dir():
+        raise ValueError(f"{study}: not a study folder")
+    inside = next((p for p in study.resolve().parents if (p / CATALOGUE_FILE).exists()), None)
+    if inside is not None and not (study / CATALOGUE_FILE).exists():
+        raise ValueError(f"{study} is a folder inside the study {inside}; give the study folder "
+                         "(--participant picks one participant)")
+    ship = load_ship(args.ship)
+    sea = load_sea(args.sea) if args.sea else None
+    sp = predict_study(study, ship, sea, draws=args.draws, seed=args.seed,
+                       participant=args.participant, workers=args.workers,
+                       scheduler=args.scheduler)
+    out = Path(args.out) if args.out else study / "report" / "prediction" / f"{ship.name}-{sp.condition.sea.name}"
+    index = write_prediction_page(sp, out)
+    from shiphandling.experiments.participant_study import store_models
+
+    models_file = store_models(study, sp.models)
+    if args.json:
+        from shiphandling.analysis.report.jsonsafe import json_safe
+
+        _print_json(json_safe({**sp.to_dict(), "page": str(index),
+                               "models_file": str(models_file)}))
+        return 0
+    _print_prediction(sp)
+    print(f"page: {index}")
+    print(f"participant models: {models_file}")
+    return 0
+
+
+def _print_prediction(sp) -> None:
+    from shiphandling.analysis.report.rounding import with_interval
+
+    c = sp.condition
+    print(f"prediction on {c.ship.name} in {c.sea.name} ({c.duration_s:g}-s trials, {sp.draws} "
+          "draws per participant; median [95 % interval]):")
+    cols = (("crossover_rad_s", "crossover rad/s", 2), ("phase_margin_deg", "margin deg", 2),
+            ("helmsman_lead_deg", "lead deg", 2), ("rms_heading_deg", "rms heading deg", 2))
+
+    def cell(v, digits):
+        return " ".join(with_interval(v[0], v[1], v[2], digits)).strip()
+
+    rows = [["participant", *(c[1] for c in cols), "P(lost)", "flags"]]
+    for p in sp.predictions:
+        rows.append([p.participant, *(cell(p.values[k], d) for k, _, d in cols),
+                     cell(p.p_lost, 2), ",".join(p.flags) or "-"])
+    pc = sp.per_condition
+    rows.append(["mean", *(cell(pc[k], d) for k, _, d in cols), cell(pc["p_lost"], 2), ""])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    for r in rows:
+        print("  " + "  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
+    for who, m in sp.models.items():
+        if not m.predictable:
+            print(f"  {who}: not predictable: {m.reason}")
+    print("leave-one-ship-out cross-validation (prediction - measurement):")
+    for s in sp.cv_summary:
+        if s["measure"] == "lost_control":
+            print(f"  lost control: {s['n']} trials, Brier score {s['rms_error'] ** 2:.3f}")
+        elif s["n"]:
+            cov = "-" if s["coverage"] is None else f"{100 * s['coverage']:.0f} %"
+            print(f"  {s['measure']}: {s['n']} trials, mean {s['bias']:+.1f} {s['unit']}, rms "
+                  f"{s['rms_error']:.1f} {s['unit']}, {s['within_target']} within "
+                  f"{s['target']:g} {s['unit']}, coverage {cov}")
+        else:
+            print(f"  {s['measure']}: no trial to compare")
+    for p in sp.problems:
+        print(f"  not analysed: {p}")
+
+
 def register(sub) -> None:
     st = sub.add_parser("study", help="simulated studies: the allowable limits",
                         description="Studies run by virtual participants on the batched core.")
@@ -166,3 +245,24 @@ def register(sub) -> None:
     q.add_argument("--quiet", action="store_true",
                    help="no progress bar (it is drawn only on a terminal anyway)")
     q.set_defaults(func=cmd_limits)
+
+    pr = ssub.add_parser(
+        "predict", help="participant models predicted on another ship, cross-validated",
+        description="Fit each participant's operator model to their main trials of STUDY "
+        "(crossover placement, margin aimed at, largest lead, own lag, remnant; ch. 2.3.2), "
+        "predict them on --ship (and --sea) on the batched core, and cross-validate by "
+        "leaving each ship out. Writes a page with the prediction, the cross-validation "
+        "table and figure, and the models (STUDY/report/prediction/SHIP-SEA/ or --out).")
+    pr.add_argument("study", metavar="STUDY", help="study folder")
+    pr.add_argument("--ship", required=True, help="ship to predict (a preset or a TOML file)")
+    pr.add_argument("--sea", help="sea state (default: the study's most common)")
+    pr.add_argument("--participant", help="only this participant")
+    pr.add_argument("--draws", type=number(int, minimum=2, maximum=2000), default=40,
+                    help="virtual trials per participant and condition (default 40)")
+    pr.add_argument("--seed", type=number(int, minimum=0), default=1, help="prediction seed")
+    pr.add_argument("--out", metavar="DIR", help="page folder (default under STUDY/report)")
+    pr.add_argument("--workers", type=number(int, minimum=1, maximum=256), default=1,
+                    help="local worker processes for the predicted trials (default 1)")
+    pr.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://...)")
+    pr.add_argument("--json", action="store_true", help="print JSON")
+    pr.set_defaults(func=cmd_predict)

@@ -165,9 +165,35 @@ def score_line(row: dict) -> str:
     return f"{row['key']}: {', '.join(shown)}"
 
 
+def cmd_model_check(args) -> int:
+    """``replay TRIAL --model``: the fitted operator steers the trial closed loop."""
+    from pathlib import Path
+
+    from shiphandling.analysis.helmsman.trial import AnalysisOptions
+    from shiphandling.experiments.analyze import _analyze_folder
+    from shiphandling.experiments.kinds.course.model_check import check_fitted_model
+
+    other = [o for o, v in (("--check", args.check), ("--ship", args.ship), ("--out", args.out),
+                            ("--allocator", args.allocator), ("--nmea", args.nmea)) if v]
+    if other:
+        raise ValueError(f"--model checks the fitted operator on the recorded trial; it does "
+                         f"not combine with {', '.join(other)}")
+    a, log, _ = _analyze_folder(Path(args.logdir), AnalysisOptions())
+    if a.kind != "course":
+        raise ValueError(f"--model applies to course-keeping logs, not to this {a.kind} log")
+    res = check_fitted_model(a, log, seeds=args.model_seeds)
+    if args.json:
+        _print_json(res.to_dict())
+    else:
+        print("\n".join(res.lines()))
+    return 0
+
+
 def cmd_replay(args) -> int:
     from shiphandling.experiments.replay import replay_log
 
+    if args.model:
+        return cmd_model_check(args)
     nmea = _nmea_settings(args)
     if nmea is not None:
         from shiphandling.experiments import kinds
@@ -460,10 +486,20 @@ def register(sub) -> None:
                         "headings are reproduced (exit 1 beyond 1e-9 deg); --ship replays the "
                         "same helm input on another ship. DP logs: the recorded force commands "
                         "and gust go back through the DP plant; --check verifies positions, "
-                        "headings and azimuths; --allocator/--sector re-allocate them.")
+                        "headings and azimuths; --allocator/--sector re-allocate them. --model "
+                        "lets the operator fitted to the trial steer its own ship and "
+                        "disturbance closed loop and compares it with the record (VAF, "
+                        "scores; docs/prediction.md).")
     rp.add_argument("logdir", help="trial folder (holding trial.json and samples.csv)")
     rp.add_argument("--check", action="store_true", help="verify the recorded headings")
-    rp.add_argument("--ship", help="replay on this ship instead (course keeping)")
+    rp.add_argument("--ship", help="replay the recorded helm on this ship instead (course "
+                    "keeping; open loop: the helm does not react to the new headings)")
+    rp.add_argument("--model", action="store_true",
+                    help="course keeping: the fitted operator (McRuer fit and remnant) steers "
+                    "the trial's own disturbance closed loop; prints VAF and predicted "
+                    "against recorded scores")
+    rp.add_argument("--model-seeds", type=number(int, minimum=1, maximum=100),
+                    default=5, metavar="N", help="remnant seeds of --model (default 5)")
     rp.add_argument("--allocator", choices=ALLOCATORS,
                     help="DP logs: re-allocate the recorded tau with this allocator (open loop)")
     rp.add_argument("--sector", type=number(minimum=0, maximum=90, unit="deg"), metavar="DEG",

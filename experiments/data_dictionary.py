@@ -16,7 +16,8 @@ from __future__ import annotations
 import re
 
 __all__ = ["UNIT_SUFFIXES", "unit_of", "describe", "field", "table_schema", "MISSING_VALUES",
-           "dictionary_markdown", "study_type", "declared_unit", "study_schema"]
+           "dictionary_markdown", "study_type", "declared_unit", "study_schema", "model_schema",
+           "model_columns", "MODELS_FILE"]
 
 UNIT_SUFFIXES = (("_radps", "rad/s"), ("_degps", "deg/s"), ("_degpm", "deg/min"),
                  ("_deg", "deg"), ("_rad_s", "rad/s"), ("_s2_per_rad2", "s^2/rad^2"),
@@ -110,6 +111,38 @@ _STUDY = {
     "env_git_commit": "git commit of the code, when run from a checkout",
     "env_git_dirty": "True when that checkout had uncommitted changes",
 }
+MODELS_FILE = "participant_models.csv"
+"""The participant-model table beside a study (``study predict`` writes it)."""
+_MODELS = {
+    "participant": "participant id",
+    "predictable": "True when a model was fitted (else `reason` says why not)",
+    "reason": "why the participant is not predictable (flagged nonlinear or time_varying, "
+              "fewer than two ships with an identified loop)",
+    "trials": "the participant's main trials", "trials_used": "trials whose loop entered the model",
+    "crossover_scale": "crossover placement s: omega_c = s omega_theta_c (Figs. 2.10-2.15)",
+    "crossover_scale_lo": "2.5 % bound of s for a new trial (parameter error and between-trial spread)",
+    "crossover_scale_hi": "97.5 % bound of s",
+    "margin_aimed_deg": "phase margin aimed at: lead = min(need + margin, largest lead) (ch. 2.3.2)",
+    "margin_aimed_lo_deg": "2.5 % bound of the margin aimed at",
+    "margin_aimed_hi_deg": "97.5 % bound of the margin aimed at",
+    "lead_max_deg": "largest lead the person gives (ch. 2.3.2: about 30, at most 60 deg)",
+    "lead_max_lo_deg": "2.5 % bound of the largest lead",
+    "lead_max_hi_deg": "97.5 % bound of the largest lead (the box's top when never reached)",
+    "lead_limit_observed": "True when some trial shows the person at their lead limit",
+    "margin_observed": "True when some trial shows the person below their lead limit",
+    "largest_lead_shown_deg": "largest lead measured in the trials used",
+    "own_lag_s": "tau + TI + TN of the McRuer fits, median over trials (the delay and lags the band determines)",
+    "remnant_rms_deg": "remnant rms of delta* (closed-loop residual of the McRuer fit), geometric mean over trials",
+    "remnant_omega_radps": "corner of the first-order remnant, median over trials",
+}
+_MODEL_TYPES = {
+    **dict.fromkeys(("predictable", "lead_limit_observed", "margin_observed"), "boolean"),
+    **dict.fromkeys(("trials", "trials_used"), "integer"),
+    **dict.fromkeys([k for k in _MODELS if k not in ("participant", "reason", "predictable",
+                     "lead_limit_observed", "margin_observed", "trials", "trials_used")], "number"),
+}
+"""Types of the participant-model table (``study predict`` writes it beside the study as
+``participant_models.csv``; ``export`` copies it)."""
 _STUDY_TYPES = {
     **dict.fromkeys(("sequence", "attempt"), "integer"),
     **dict.fromkeys(("practice", "env_git_dirty"), "boolean"),
@@ -157,6 +190,8 @@ def describe(name: str) -> str:
         return _SAMPLES[name]
     if name in _STUDY:
         return _STUDY[name]
+    if name in _MODELS:
+        return _MODELS[name]
     if _export_field(name):
         return _export_field(name).description
     raise KeyError(f"column {name!r} has no description in experiments/data_dictionary.py")
@@ -194,6 +229,15 @@ def declared_unit(name: str) -> str:
     """The unit the column tables give a study-table or export column ('' for none)."""
     f = _export_field(name)
     return f.unit if f else _STUDY_UNITS.get(name, "")
+
+
+def model_schema(columns) -> dict:
+    """The Table Schema of the participant-model table."""
+    return table_schema(columns, {c: _MODEL_TYPES.get(c, "string") for c in columns})
+
+
+def model_columns() -> list[str]:
+    return list(_MODELS)
 
 
 def study_schema(columns) -> dict:
@@ -240,7 +284,13 @@ def dictionary_markdown() -> str:
         "catalogue's columns and before the `env_*` columns. Types are fixed, never inferred: "
         "a number absent from every trial of a study is still a number (NaN). A DP trial "
         "has no quality flags: its `flags` and `flag_*` are empty.", "",
-        *typed_head, *_typed_rows(f.name for f in export_columns()), ""])
+        *typed_head, *_typed_rows(f.name for f in export_columns()), "",
+        "## Participant models (`participant_models.csv`)", "",
+        "Written beside the study by `study predict` (docs/prediction.md) and copied by "
+        "`export`: one row per participant.", "",
+        "| column | type | unit | description |", "| --- | --- | --- | --- |",
+        *[f"| `{n}` | {_MODEL_TYPES.get(n, 'string')} | {unit_of(n) or '-'} | "
+          f"{describe(n).replace('|', chr(92) + '|')} |" for n in _MODELS], ""])
 
 
 def _typed_rows(names) -> list[str]:

@@ -13,6 +13,8 @@
   description in its field metadata; the .mat file holds one struct ``trials`` (a field
   per column: ``struct2table(trials)`` in MATLAB; booleans as 1/0/NaN, text and times as
   cell arrays of char) and the structs ``trials_units`` and ``trials_descriptions``.
+- ``participant_models.csv`` (and the other formats) when ``study predict`` stored the
+  participants' operator models beside the study (docs/prediction.md).
 - ``samples/<participant>__<trial folder>.csv`` (and ``.parquet`` / ``.mat``) for the trials
   asked for with ``samples``: their per-sample logs as recorded.
 - ``datapackage.json``: a Frictionless Data package describing every file written (the
@@ -33,7 +35,8 @@ import numpy as np
 import pandas as pd
 
 from .catalogue import Catalogue
-from .data_dictionary import declared_unit, describe, sample_types, study_schema, study_type, table_schema
+from .data_dictionary import (MODELS_FILE, declared_unit, describe, model_schema, sample_types,
+                              study_schema, study_type, table_schema)
 from .export_fields import export_columns, flat_fields
 from .provenance import ENV_COLUMNS, environment, flat_environment
 from .trial_log import SAMPLES, TrialLogError, read_sidecar, read_trial, software_version
@@ -206,6 +209,28 @@ def _resources(name: str, stem: str, formats, schema: dict, description: str) ->
     return out
 
 
+def _models_table(study_dir: Path) -> pd.DataFrame | None:
+    """The participant models ``study predict`` stored beside the study, typed by the
+    data dictionary (None when there are none)."""
+    path = study_dir / MODELS_FILE
+    if not path.exists():
+        return None
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    types = {f["name"]: f["type"] for f in model_schema(list(frame.columns))["fields"]}
+    out = pd.DataFrame(index=frame.index)
+    for c in frame.columns:
+        v = frame[c].replace("", None)
+        if types[c] == "number":
+            out[c] = pd.to_numeric(v, errors="coerce").astype("float64")
+        elif types[c] == "integer":
+            out[c] = pd.to_numeric(v, errors="coerce").astype("Int64")
+        elif types[c] == "boolean":
+            out[c] = v.map({"True": True, "False": False}).astype("boolean")
+        else:
+            out[c] = v.astype("string")
+    return out
+
+
 def export_study(study_dir: Path, out_dir: Path, formats=("csv",), samples=()) -> dict:
     """Write the study table and the ``samples`` trials (keys as in the table, or
     ``["all"]``) into ``out_dir`` in ``formats``; returns what was written."""
@@ -232,6 +257,13 @@ def export_study(study_dir: Path, out_dir: Path, formats=("csv",), samples=()) -
                          "trials.csv (e.g. virtual-1/02-main-A10-10)")
     resources = _resources("trials", "trials", formats, study_schema(list(table.columns)),
                            "one row per trial attempt")
+    models = _models_table(study_dir)
+    if models is not None:
+        written += _write(models, out_dir / "participant_models", formats, study=False)
+        resources += _resources("participant-models", "participant_models", formats,
+                                model_schema(list(models.columns)),
+                                "one row per participant: the operator model `study predict` "
+                                "fitted (docs/prediction.md)")
     for key in keys:
         log = read_trial(study_dir / key)
         stem = out_dir / "samples" / key.replace("/", "__")

@@ -13,7 +13,9 @@ this and that every module has a floor). A new module is placed in a floor here.
   foreign imports;
 - ``runs``: what runs or reads many trials (batch, analyze, export, report cache, the
   kind conformance check);
-- ``limits``: the batched limits study.
+- ``limits``: the batched limits study;
+- ``prediction``: participant models carried to other ships on the limits study's
+  batched core (prediction, participant_study).
 """
 
 from __future__ import annotations
@@ -28,12 +30,14 @@ FLOORS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("log", ("binding", "trial_log", "recorded", "session", "data_dictionary")),
     ("kinds", ("kinds", "kinds.base", "kinds.registry", "kinds.course", "kinds.course.kind",
                "kinds.course.batch_run", "kinds.course.replay", "kinds.course.session",
-               "kinds.dp", "kinds.dp.kind", "kinds.dp.replay", "kinds.dp.session")),
+               "kinds.dp", "kinds.dp.kind", "kinds.dp.replay", "kinds.dp.session",
+               "kinds.course.model_check")),
     ("study", ("station_settings", "protocol", "catalogue", "participants", "follow",
                "replay")),
     ("trial", ("lifecycle", "trial_run", "grouped", "foreign")),
     ("runs", ("batch", "analyze", "export", "report_cache", "kinds.conformance", "main_job")),
     ("limits", ("limits", "limits.runner", "limits.study")),
+    ("prediction", ("prediction", "participant_study")),
 )
 
 

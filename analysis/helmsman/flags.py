@@ -6,7 +6,7 @@ cannot reach a trial's JSON without a column and words of its own."""
 
 from __future__ import annotations
 
-__all__ = ["QUALITY_FLAGS"]
+__all__ = ["QUALITY_FLAGS", "PREDICTION_FLAGS", "NEED_EXTRAPOLATION_DEG", "IMPRECISE_HALF_WIDTH"]
 
 QUALITY_FLAGS = {
     "low_coherence": "coherence of disturbance and helm command under 0.5 at part of the band",
@@ -29,3 +29,32 @@ QUALITY_FLAGS = {
                         "never reported as a number",
 }
 """Flag code -> its meaning (the notes of a trial say it with the figures)."""
+
+NEED_EXTRAPOLATION_DEG = 5.0
+"""deg: a prediction whose ship needs this much more (or less) lead than any ship the
+participant's model was fitted on is ``need_extrapolated``."""
+
+IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 10.0,
+                        "helmsman_lead_deg": 10.0}
+"""Half-widths of a prediction's 95 % interval beyond which it is ``prediction_imprecise``
+(relative for the crossover): twice issue 36's accuracy targets."""
+
+PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
+    "lead_beyond_shown": "the ship asks for more lead than the participant ever showed and "
+                         "their lead limit was not reached in any trial: the prediction rests "
+                         "on the model's assumed range for it (up to 60 deg, ch. 2.3.2)",
+    "margin_not_shown": "no trial showed the participant below their lead limit, so the margin "
+                        "they aim at is unknown, and this ship would be steered below the limit",
+    "need_extrapolated": "the ship needs a lead outside the range of the ships the model was "
+                         f"fitted on (by more than {NEED_EXTRAPOLATION_DEG:g} deg)",
+    "outcome_uncertain": "between 5 and 95 % of the predicted trials lose control: the rms "
+                         "heading error mixes kept and lost trials and its median says little",
+    "remnant_uncertain": "the participant's remnant, read from the McRuer fit's residual, has "
+                         "its corner inside the operator's band (below 1 rad/s), where the "
+                         "residual also holds what the fit misses: the predicted rms heading "
+                         "error may be too high",
+    "prediction_imprecise": "the crossover's interval is wider than +-20 %, or the margin's or "
+                            "lead's than +-10 deg: the participant's trials do not pin the model "
+                            "down (few identified trials, wide intervals); read the interval, "
+                            "not the median",
+}

@@ -36,7 +36,7 @@ from ..workers import init_worker, stop_workers
 from .grid import DEFAULT_L_OVER_V, DEFAULT_WIDTHS, chart_ships
 from .runner import Cell, LossCriterion, cell_row, cell_spec, run_cells
 
-__all__ = ["LimitsSpec", "LimitsResult", "build_cells", "run_limits", "history_frame",
+__all__ = ["LimitsSpec", "LimitsResult", "build_cells", "run_limits", "history_frame", "chunk_cells", "run_chunks",
            "MAX_CHUNK"]
 
 MAX_CHUNK = 1200
@@ -144,12 +144,12 @@ def identify(cell: Cell, h: dict) -> dict:
             "flags": list(getattr(a, "flags", []) or [])}
 
 
-def _chunks(cells: list[Cell], workers: int) -> list[list[int]]:
+def chunk_cells(cells: list[Cell], workers: int) -> list[list[int]]:
     size = max(1, min(MAX_CHUNK, math.ceil(len(cells) / max(workers, 1))))
     return [list(range(i, min(i + size, len(cells)))) for i in range(0, len(cells), size)]
 
 
-def _execute(cells, chunks, keep_of, loss, workers, scheduler, progress):
+def run_chunks(cells, chunks, keep_of, loss, workers, scheduler, progress):
     """(rows by cell index, identification by cell index) from every chunk."""
     rows: dict[int, dict] = {}
     ident: dict[int, dict] = {}
@@ -223,10 +223,10 @@ def run_limits(spec: LimitsSpec, out_dir: Path, workers: int = 1, scheduler=None
     out_dir.mkdir(parents=True, exist_ok=True)
     cells = build_cells(spec)
     ident_idx = set(_identify_index(cells))
-    chunks = _chunks(cells, workers)
+    chunks = chunk_cells(cells, workers)
     keep_of = lambda idx: tuple(k for k, j in enumerate(idx) if j in ident_idx)  # noqa: E731
     bar = Progress(len(cells), "virtual trials") if progress else None
-    rows, ident = _execute(cells, chunks, keep_of, spec.loss, workers, scheduler, bar)
+    rows, ident = run_chunks(cells, chunks, keep_of, spec.loss, workers, scheduler, bar)
     if bar:
         bar.close()
     trials = pd.DataFrame([rows[j] for j in range(len(cells))])
@@ -255,7 +255,7 @@ def _sensitivity(spec: LimitsSpec, workers: int, scheduler) -> dict[float, pd.Da
             continue
         other = replace(spec, styles=("linear",), lead_limit_mean_deg=mean)
         cells = build_cells(other)
-        rows, _ = _execute(cells, _chunks(cells, workers), lambda idx: (), other.loss, workers,
+        rows, _ = run_chunks(cells, chunk_cells(cells, workers), lambda idx: (), other.loss, workers,
                            scheduler, None)
         out[mean] = summarise_ships(pd.DataFrame([rows[j] for j in range(len(cells))]))
     return out

@@ -85,12 +85,15 @@ class ReplayResult:
         return {"log": str(self.log), "ship": self.ship, "recorded_ship": self.recorded_ship,
                 "n_samples": self.n_samples, "status": self.status,
                 "max_abs_diff_deg": self.max_abs_diff_deg,
+                "open_loop": self.ship != self.recorded_ship,
                 "rms_heading_angle_deg": rms_angle, "rms_heading_deg": rms_angle,
                 "warnings": list(self.warnings)}
 
     def lines(self) -> list[str]:
         d = self.to_dict()
-        on = "" if self.ship == self.recorded_ship else f" (recorded on {self.recorded_ship})"
+        on = "" if self.ship == self.recorded_ship else (f" (recorded on {self.recorded_ship}; open loop: the "
+                                                           "recorded helm, which does not react to these "
+                                                           "headings; replay --model for a closed-loop model)")
         rms = "-" if d["rms_heading_angle_deg"] is None else f"{d['rms_heading_angle_deg']:.4f}"
         return [f"replayed {d['n_samples']} samples of {d['log']} (status {d['status']}) on "
                 f"{d['ship']}{on}",
