@@ -169,7 +169,7 @@ def cmd_model_check(args) -> int:
     """``replay TRIAL --model``: the fitted operator steers the trial closed loop."""
     from pathlib import Path
 
-    from shiphandling.analysis.helmsman.trial import AnalysisOptions
+    from shiphandling.analysis.helmsman.trial import AnalysisOptions, TrialAnalysis
     from shiphandling.experiments.analyze import _analyze_folder
     from shiphandling.experiments.kinds.course.model_check import check_fitted_model
 
@@ -179,7 +179,7 @@ def cmd_model_check(args) -> int:
         raise ValueError(f"--model checks the fitted operator on the recorded trial; it does "
                          f"not combine with {', '.join(other)}")
     a, log, _ = _analyze_folder(Path(args.logdir), AnalysisOptions())
-    if a.kind != "course":
+    if not isinstance(a, TrialAnalysis):        # the course-keeping analysis
         raise ValueError(f"--model applies to course-keeping logs, not to this {a.kind} log")
     res = check_fitted_model(a, log, seeds=args.model_seeds)
     if args.json:

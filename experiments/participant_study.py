@@ -21,7 +21,7 @@ import numpy as np
 
 from shiphandling.analysis.helmsman.participant_model import (
     ParticipantModel, TrialEvidence, evidence_of, fit_participant, without_ship)
-from shiphandling.analysis.helmsman.trial import AnalysisOptions
+from shiphandling.analysis.helmsman.trial import AnalysisOptions, TrialAnalysis
 
 from .analyze import _analyze_folder, find_trials
 from .data_dictionary import MODELS_FILE
@@ -47,7 +47,7 @@ def study_evidence(study: Path) -> tuple[dict[str, list[TrialEvidence]], list[st
         except (TrialLogError, ValueError, KeyError, TypeError) as exc:
             problems.append(f"{folder}: {exc}")
             continue
-        if a.kind != "course" or a.spec.practice:
+        if not isinstance(a, TrialAnalysis) or a.spec.practice:   # course keeping only
             continue
         by[a.spec.participant].append(evidence_of(a))
     return dict(by), problems

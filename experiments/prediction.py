@@ -21,7 +21,7 @@ control: the rms heading error is a mixture of kept and lost trials, and its med
 says little; measured on planted participants, such medians were up to 6 times off) and
 ``remnant_uncertain`` (the model's remnant corner lies in the operator's band, where the
 residual also holds fit error: the rms may be too high), ``prediction_imprecise`` (the crossover's interval wider than +-20 % or the margin's or
-lead's than +-10 deg, twice issue 36's targets: the trials do not pin the model down).
+lead's than +-8 deg, 1.6 times issue 36's targets: the trials do not pin the model down).
 """
 
 from __future__ import annotations

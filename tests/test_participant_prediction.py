@@ -63,7 +63,10 @@ def test_loss_of_control_is_predicted_where_it_is_certain(held_out):
 
 
 def test_the_intervals_hold_the_truth_of_most_held_out_ships(held_out):
-    rows = _inside(held_out)
+    """Over every prediction made (flagged or not: choosing the sharp ones would select
+    the intervals that happened to come out narrow), the 95 % intervals hold the truth
+    of at least 85 % (the measurement of docs/prediction.md: 91-100 %)."""
+    rows = [r for r in held_out if r["predictable"]]
     for name in ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg"):
         inside = [r["prediction"][name][1] <= r["truth"][name] <= r["prediction"][name][2]
                   for r in rows]
@@ -209,3 +212,27 @@ def test_the_models_are_stored_beside_the_study_and_exported(default_study, tmp_
     back = pd.read_parquet(tmp_path / "x" / "participant_models.parquet")
     assert list(back.columns) == list(fields) and back["margin_aimed_deg"].dtype == "float64"
     assert back["margin_aimed_deg"].tolist() == pytest.approx(stored["margin_aimed_deg"].tolist())
+
+
+def test_the_study_page_links_the_predictions(default_study):
+    assert run_cli("study", "predict", default_study, "--ship", "E10-20", "--draws", "4").returncode == 0
+    p = run_cli("analyze", default_study, "--report", default_study / "report")
+    assert p.returncode in (0, 1), p.stderr          # 1: the lost trials' flags
+    page = (default_study / "report" / "index.html").read_text()
+    assert "prediction/E10-20-heavy/index.html" in page
+    assert (default_study / "report" / "prediction" / "E10-20-heavy" / "index.html").exists()
+
+
+def test_local_workers_predict_the_same_trials():
+    """The predicted trials of local worker processes are those of one process, to the bit."""
+    from shiphandling.analysis.helmsman.participant_model import fit_participant
+    from shiphandling.experiments.prediction import Condition, predict
+
+    people, sea = people_of(2), sea_of("heavy")
+    ev = planted_trials(people, ships_of(FAMILY[:3]), sea)
+    requests = [(fit_participant(ev[p.id], p.id), Condition(ships_of(["E10-15"])[0], sea))
+                for p in people]
+    one, two = predict(requests, 6), predict(requests, 6, workers=2)
+    for a, b in zip(one, two):
+        assert (a.samples["rms_heading_deg"] == b.samples["rms_heading_deg"]).all()
+        assert a.values == b.values and a.flags == b.flags

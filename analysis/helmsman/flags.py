@@ -34,10 +34,13 @@ NEED_EXTRAPOLATION_DEG = 5.0
 """deg: a prediction whose ship needs this much more (or less) lead than any ship the
 participant's model was fitted on is ``need_extrapolated``."""
 
-IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 10.0,
-                        "helmsman_lead_deg": 10.0}
+IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 8.0,
+                        "helmsman_lead_deg": 8.0}
 """Half-widths of a prediction's 95 % interval beyond which it is ``prediction_imprecise``
-(relative for the crossover): twice issue 36's accuracy targets."""
+(relative for the crossover). Chosen on docs/prediction.md's measurement: with +-10 deg,
+6 of 135 unflagged predictions missed issue 36's 5-deg target (inputs biased by poorly
+identified trials); with +-8 deg none of 123 did; checked on a held-out population and
+seas there."""
 
 PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
     "lead_beyond_shown": "the ship asks for more lead than the participant ever showed and "
@@ -54,7 +57,7 @@ PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
                          "residual also holds what the fit misses: the predicted rms heading "
                          "error may be too high",
     "prediction_imprecise": "the crossover's interval is wider than +-20 %, or the margin's or "
-                            "lead's than +-10 deg: the participant's trials do not pin the model "
+                            "lead's than +-8 deg: the participant's trials do not pin the model "
                             "down (few identified trials, wide intervals); read the interval, "
                             "not the median",
 }

@@ -128,7 +128,10 @@ def _measures(g, kc, R, dw, ship, lead_ref):
     lead = float(np.angle(np.polyval(g[::-1], r0)))
     lead += 2 * np.pi * np.round((lead_ref - lead) / (2 * np.pi))
     margin = 180 + np.degrees(lead + float(plant_phase(ship, wc)))
-    slope = (lm[k + 1] - lm[k]) / (np.log(w[k + 1]) - np.log(w[k]))
+    if w[k] > 0:
+        slope = (lm[k + 1] - lm[k]) / (np.log(w[k + 1]) - np.log(w[k]))
+    else:            # a window reaching 0 rad/s: the crossing near zero is refused anyway
+        slope = float("nan")
     return r0, wc, margin, np.degrees(lead), slope
 
 
