@@ -34,7 +34,7 @@ from scipy.stats import norm
 
 from shiphandling.analysis.helmsman.loss_of_control import LossCriterion
 from shiphandling.analysis.helmsman.flags import (IMPRECISE_HALF_WIDTH, NEED_EXTRAPOLATION_DEG,
-                                                  PREDICTION_FLAGS)
+                                                  PREDICTION_FLAGS, RMS_SPREAD_UNCERTAIN)
 from shiphandling.analysis.helmsman.participant_model import ParticipantModel
 from shiphandling.sim.frequency import plant_phase, plant_response
 from shiphandling.sim.human_operators import adapt
@@ -133,7 +133,9 @@ def _flags(model: ParticipantModel, laws, ship: ShipParams, p_lost: float,
         flags.append("margin_not_shown")
     if need > max(needs) + NEED_EXTRAPOLATION_DEG or need < min(needs) - NEED_EXTRAPOLATION_DEG:
         flags.append("need_extrapolated")
-    if OUTCOME_UNCERTAIN[0] < p_lost < OUTCOME_UNCERTAIN[1]:
+    _, rms_lo, rms_hi = values["rms_heading_deg"]
+    if (OUTCOME_UNCERTAIN[0] < p_lost < OUTCOME_UNCERTAIN[1]
+            or rms_hi > RMS_SPREAD_UNCERTAIN * rms_lo):
         flags.append("outcome_uncertain")
     if model.remnant_uncertain:
         flags.append("remnant_uncertain")

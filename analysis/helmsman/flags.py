@@ -6,7 +6,8 @@ cannot reach a trial's JSON without a column and words of its own."""
 
 from __future__ import annotations
 
-__all__ = ["QUALITY_FLAGS", "PREDICTION_FLAGS", "NEED_EXTRAPOLATION_DEG", "IMPRECISE_HALF_WIDTH"]
+__all__ = ["QUALITY_FLAGS", "PREDICTION_FLAGS", "NEED_EXTRAPOLATION_DEG", "IMPRECISE_HALF_WIDTH",
+           "RMS_SPREAD_UNCERTAIN"]
 
 QUALITY_FLAGS = {
     "low_coherence": "coherence of disturbance and helm command under 0.5 at part of the band",
@@ -42,6 +43,12 @@ IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 8.0,
 identified trials); with +-8 deg none of 123 did; checked on a held-out population and
 seas there."""
 
+RMS_SPREAD_UNCERTAIN = 5.0
+"""A prediction whose rms heading error's 97.5 % point exceeds this multiple of its 2.5 %
+point is ``outcome_uncertain``. Chosen on docs/prediction.md's measurement: the two
+unflagged rms predictions off by more than 20 % (52 % and 34 %) spanned factors of 23 and
+7, the 40 within 20 % at most 5; on the held-out run the one miss (49 %) spanned 13."""
+
 PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
     "lead_beyond_shown": "the ship asks for more lead than the participant ever showed and "
                          "their lead limit was not reached in any trial: the prediction rests "
@@ -50,8 +57,9 @@ PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
                         "they aim at is unknown, and this ship would be steered below the limit",
     "need_extrapolated": "the ship needs a lead outside the range of the ships the model was "
                          f"fitted on (by more than {NEED_EXTRAPOLATION_DEG:g} deg)",
-    "outcome_uncertain": "between 5 and 95 % of the predicted trials lose control: the rms "
-                         "heading error mixes kept and lost trials and its median says little",
+    "outcome_uncertain": "between 5 and 95 % of the predicted trials lose control, or their rms "
+                         "heading errors span more than a factor of 5 (some come close to "
+                         "losing it): the rms heading error's median says little",
     "remnant_uncertain": "the participant's remnant, read from the McRuer fit's residual, has "
                          "its corner inside the operator's band (below 1 rad/s), where the "
                          "residual also holds what the fit misses: the predicted rms heading "
