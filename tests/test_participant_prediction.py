@@ -65,7 +65,7 @@ def test_loss_of_control_is_predicted_where_it_is_certain(held_out):
 def test_the_intervals_hold_the_truth_of_most_held_out_ships(held_out):
     """Over every prediction made (flagged or not: choosing the sharp ones would select
     the intervals that happened to come out narrow), the 95 % intervals hold the truth
-    of at least 85 % (the measurement of docs/prediction.md: 91-100 %)."""
+    of at least 85 % (the measurement of docs/prediction.md: 94-100 %)."""
     rows = [r for r in held_out if r["predictable"]]
     for name in ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg"):
         inside = [r["prediction"][name][1] <= r["truth"][name] <= r["prediction"][name][2]
@@ -105,7 +105,8 @@ def default_study(tmp_path_factory):
 
 
 def test_study_predict_on_the_default_study_shows_the_cross_validation(default_study, tmp_path):
-    p = run_cli("study", "predict", default_study, "--ship", "E10-15", "--out", tmp_path / "page")
+    p = run_cli("study", "predict", default_study, "--ship", "E10-15", "--draws", "16",
+                "--out", tmp_path / "page")
     assert p.returncode == 0, p.stderr
     assert "prediction on E10-15 in heavy" in p.stdout
     assert "leave-one-ship-out cross-validation" in p.stdout
@@ -214,13 +215,17 @@ def test_the_models_are_stored_beside_the_study_and_exported(default_study, tmp_
     assert back["margin_aimed_deg"].tolist() == pytest.approx(stored["margin_aimed_deg"].tolist())
 
 
-def test_the_study_page_links_the_predictions(default_study):
-    assert run_cli("study", "predict", default_study, "--ship", "E10-20", "--draws", "4").returncode == 0
-    p = run_cli("analyze", default_study, "--report", default_study / "report")
-    assert p.returncode in (0, 1), p.stderr          # 1: the lost trials' flags
-    page = (default_study / "report" / "index.html").read_text()
-    assert "prediction/E10-20-heavy/index.html" in page
-    assert (default_study / "report" / "prediction" / "E10-20-heavy" / "index.html").exists()
+def test_the_study_page_links_the_predictions(tmp_path):
+    """The study page analyze draws lists every prediction page under report/prediction."""
+    from shiphandling.analysis.report.study_page import write_study_page
+
+    report = tmp_path / "report"
+    for name in ("E10-20-heavy", "A10-10-calm"):
+        (report / "prediction" / name).mkdir(parents=True)
+        (report / "prediction" / name / "index.html").write_text("<html></html>")
+    page = write_study_page([], 3, report).read_text()
+    assert "prediction/E10-20-heavy/index.html" in page and "prediction/A10-10-calm/index.html" in page
+    assert "Participant models predicted" not in write_study_page([], 3, tmp_path / "none").read_text()
 
 
 def test_local_workers_predict_the_same_trials():

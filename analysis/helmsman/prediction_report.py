@@ -83,7 +83,7 @@ def _model_rows(models) -> list[list]:
                     _cell(m.lead_max_deg[1], m.lead_max_deg[0], m.lead_max_deg[2])
                     + ("" if m.lead_limit_observed else " (limit not reached)"),
                     f"{m.own_lag_s:.2f}", f"{m.remnant_rms_deg:.2f}",
-                    ""])
+                    "remnant uncertain (corner below 1 rad/s)" if m.remnant_uncertain else ""])
     return out
 
 
