@@ -158,7 +158,7 @@ def cmd_predict(args) -> int:
 
 
 def _print_prediction(sp) -> None:
-    from shiphandling.analysis.report.rounding import with_interval
+    from shiphandling.analysis.report.rounding import interval_text
 
     c = sp.condition
     print(f"prediction on {c.ship.name} in {c.sea.name} ({c.duration_s:g}-s trials, {sp.draws} "
@@ -167,7 +167,7 @@ def _print_prediction(sp) -> None:
             ("helmsman_lead_deg", "lead deg", 2), ("rms_heading_deg", "rms heading deg", 2))
 
     def cell(v, digits):
-        return " ".join(with_interval(v[0], v[1], v[2], digits)).strip()
+        return interval_text(v[0], v[1], v[2], digits)
 
     rows = [["participant", *(c[1] for c in cols), "P(lost)", "flags"]]
     for p in sp.predictions:

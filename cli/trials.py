@@ -170,7 +170,7 @@ def cmd_model_check(args) -> int:
     from pathlib import Path
 
     from shiphandling.analysis.helmsman.trial import AnalysisOptions, TrialAnalysis
-    from shiphandling.experiments.analyze import _analyze_folder
+    from shiphandling.experiments.analyze import analyze_folder
     from shiphandling.experiments.kinds.course.model_check import check_fitted_model
 
     other = [o for o, v in (("--check", args.check), ("--ship", args.ship), ("--out", args.out),
@@ -178,7 +178,7 @@ def cmd_model_check(args) -> int:
     if other:
         raise ValueError(f"--model checks the fitted operator on the recorded trial; it does "
                          f"not combine with {', '.join(other)}")
-    a, log, _ = _analyze_folder(Path(args.logdir), AnalysisOptions())
+    a, log, _ = analyze_folder(Path(args.logdir), AnalysisOptions())
     if not isinstance(a, TrialAnalysis):        # the course-keeping analysis
         raise ValueError(f"--model applies to course-keeping logs, not to this {a.kind} log")
     res = check_fitted_model(a, log, seeds=args.model_seeds)

@@ -25,7 +25,7 @@ from .report_cache import ReportCache, trial_stamp
 from .trial_log import SIDECAR, TrialLogError, read_trial
 from .workers import init_worker, stop_workers
 
-__all__ = ["find_trials", "analyze_paths", "AnalyzeResult"]
+__all__ = ["find_trials", "analyze_paths", "analyze_folder", "AnalyzeResult"]
 
 
 def find_trials(paths) -> list[Path]:
@@ -78,7 +78,7 @@ def _key_of(folder: Path) -> tuple[Path | None, str]:
     return study, str(folder.resolve().relative_to(study.resolve())) if study else str(folder)
 
 
-def _analyze_folder(folder: Path, options: AnalysisOptions):
+def analyze_folder(folder: Path, options: AnalysisOptions):
     """(analysis, log, study folder) of one trial folder, of any kind."""
     log = read_trial(folder)
     if log.status == "running":
@@ -113,7 +113,7 @@ def _write_page(a, report_dir: Path) -> Path:
 
 def _report_page(folder: str, options: AnalysisOptions, report_dir: str) -> str:
     """Worker: re-analyse one trial (fast) and draw its page (the slow part)."""
-    a, _, _ = _analyze_folder(Path(folder), options)
+    a, _, _ = analyze_folder(Path(folder), options)
     return str(_write_page(a, Path(report_dir)))
 
 
@@ -166,7 +166,7 @@ def analyze_paths(paths, report_dir: Path | None = None,
             bar.advance()
             continue
         try:
-            a, log, study = _analyze_folder(folder, options)
+            a, log, study = analyze_folder(folder, options)
         except Exception as exc:  # one bad trial never stops the study
             res.failures.append(_problem(folder, exc))
             bar.advance(ok=False)

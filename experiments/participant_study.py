@@ -23,7 +23,7 @@ from shiphandling.analysis.helmsman.participant_model import (
     ParticipantModel, TrialEvidence, evidence_of, fit_participant, without_ship)
 from shiphandling.analysis.helmsman.trial import AnalysisOptions, TrialAnalysis
 
-from .analyze import _analyze_folder, find_trials
+from .analyze import analyze_folder, find_trials
 from .data_dictionary import MODELS_FILE
 from .prediction import DEFAULT_DRAWS, MEASURES, Condition, Prediction, predict, wilson
 from .trial_log import TrialLogError
@@ -43,7 +43,7 @@ def study_evidence(study: Path) -> tuple[dict[str, list[TrialEvidence]], list[st
     by, problems = defaultdict(list), []
     for folder in find_trials([study]):
         try:
-            a, _, _ = _analyze_folder(folder, AnalysisOptions())
+            a, _, _ = analyze_folder(folder, AnalysisOptions())
         except (TrialLogError, ValueError, KeyError, TypeError) as exc:
             problems.append(f"{folder}: {exc}")
             continue

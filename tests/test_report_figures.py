@@ -12,7 +12,7 @@ import shiphandling.analysis.report.plotting as plotting
 from shiphandling.analysis.dp.figures import dp_trial_figures
 from shiphandling.analysis.helmsman.figures import trial_figures
 from shiphandling.analysis.helmsman.trial import AnalysisOptions
-from shiphandling.experiments.analyze import _analyze_folder
+from shiphandling.experiments.analyze import analyze_folder
 from shiphandling.experiments.batch import batch_specs
 from shiphandling.experiments.trial_run import run_trial
 from shiphandling.experiments.notes import add_note
@@ -49,7 +49,7 @@ def _analyses(tmp_path, text, notes=False):
     folders = [Path(run_trial(s, tmp_path / "s")["path"]) for s in specs]
     if notes:
         add_note(folders[0], "helmsman distracted", 100.0 if specs[0].kind == "course" else 30.0)
-    return [_analyze_folder(f, AnalysisOptions())[0] for f in folders]
+    return [analyze_folder(f, AnalysisOptions())[0] for f in folders]
 
 
 def _pixels(paths: dict) -> dict:

@@ -13,7 +13,7 @@ import pandas as pd
 from ..report.html import page, table
 from ..report.jsonsafe import json_safe
 from ..report.plotting import pyplot, save_figure
-from ..report.rounding import with_interval
+from ..report.rounding import interval_text
 from .flags import PREDICTION_FLAGS
 
 __all__ = ["write_prediction_page", "plot_cross_validation"]
@@ -25,7 +25,7 @@ _LABELS = {"crossover_rad_s": ("crossover", "rad/s"), "phase_margin_deg": ("phas
 def _cell(mid, lo, hi, digits=2) -> str:
     if mid is None or not np.isfinite(mid):
         return "-"
-    return " ".join(with_interval(mid, lo, hi, digits)).strip()
+    return interval_text(mid, lo, hi, digits)
 
 
 def plot_cross_validation(rows: list[dict], path: Path | None):

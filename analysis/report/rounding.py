@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["decimals_for", "with_interval", "rounded"]
+__all__ = ["decimals_for", "with_interval", "interval_text", "rounded"]
 
 
 def decimals_for(half_width: float, digits: int = 2, most: int = 6) -> int:
@@ -34,3 +34,8 @@ def with_interval(mean: float, lo: float, hi: float, digits: int = 2,
         return rounded(mean, fallback_decimals), ""
     d = decimals_for(0.5 * (hi - lo), digits)
     return rounded(mean, d), f"[{rounded(lo, d)}, {rounded(hi, d)}]"
+
+
+def interval_text(mean: float, lo: float, hi: float, digits: int = 2) -> str:
+    """``"mean [lo, hi]"`` in one string, rounded as :func:`with_interval` rounds."""
+    return " ".join(with_interval(mean, lo, hi, digits)).strip()
