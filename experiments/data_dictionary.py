@@ -133,13 +133,19 @@ _MODELS = {
     "largest_lead_shown_deg": "largest lead measured in the trials used",
     "own_lag_s": "tau + TI + TN of the McRuer fits, median over trials (the delay and lags the band determines)",
     "remnant_rms_deg": "remnant rms of delta* (closed-loop residual of the McRuer fit), geometric mean over trials",
+    "remnant_rms_lo_deg": "2.5 % bound of the remnant rms for a new trial (spread over trials)",
+    "remnant_rms_hi_deg": "97.5 % bound of the remnant rms",
     "remnant_omega_radps": "corner of the first-order remnant, median over trials",
+    "remnant_uncertain": "True when that corner lies below 1 rad/s, in the operator's band, where "
+                         "the fit's residual also holds fit error (the rms may be too high)",
 }
 _MODEL_TYPES = {
-    **dict.fromkeys(("predictable", "lead_limit_observed", "margin_observed"), "boolean"),
+    **dict.fromkeys(("predictable", "lead_limit_observed", "margin_observed",
+                     "remnant_uncertain"), "boolean"),
     **dict.fromkeys(("trials", "trials_used"), "integer"),
     **dict.fromkeys([k for k in _MODELS if k not in ("participant", "reason", "predictable",
-                     "lead_limit_observed", "margin_observed", "trials", "trials_used")], "number"),
+                     "lead_limit_observed", "margin_observed", "remnant_uncertain", "trials",
+                     "trials_used")], "number"),
 }
 """Types of the participant-model table (``study predict`` writes it beside the study as
 ``participant_models.csv``; ``export`` copies it)."""

@@ -190,7 +190,11 @@ def models_frame(models: dict[str, ParticipantModel]):
                        lead_max_lo_deg=m.lead_max_deg[0], lead_max_hi_deg=m.lead_max_deg[2],
                        lead_limit_observed=m.lead_limit_observed, margin_observed=m.margin_observed,
                        largest_lead_shown_deg=m.largest_lead_shown_deg, own_lag_s=m.own_lag_s,
-                       remnant_rms_deg=m.remnant_rms_deg, remnant_omega_radps=m.remnant_omega_radps)
+                       remnant_rms_deg=m.remnant_rms_deg,
+                       remnant_rms_lo_deg=m.remnant_rms_deg * math.exp(-1.96 * m.remnant_rms_sd_log),
+                       remnant_rms_hi_deg=m.remnant_rms_deg * math.exp(1.96 * m.remnant_rms_sd_log),
+                       remnant_omega_radps=m.remnant_omega_radps,
+                       remnant_uncertain=m.remnant_uncertain)
         rows.append(row)
     return pd.DataFrame(rows).reindex(columns=model_columns())
 
