@@ -35,6 +35,7 @@ CASES = {           # name -> (operator, ship, duration s, remnant deg[, sea; he
     "pid-broadband": ("pid", "E10-10", 600.0, 1.0, "heavy-120"),
     "mcruer-broadband": ("mcruer", "E10-10", 600.0, 1.0, "heavy-120"),
     "mcruer-swell": ("mcruer", "E10-10", 600.0, 0.0, SWELL),
+    "pid-broadband-noiseless": ("pid", "A10-10", 600.0, 0.0, "heavy-120"),
     "pid-swell-remnant": ("pid", "E10-10", 600.0, 1.0, SWELL),
     **{form: (form, "A10-10", 600.0, 1.0) for form in NONLINEAR_FORMS},
 }
@@ -149,12 +150,14 @@ def _loop_errors(case_trials):
     return np.array(errors), np.array(inside), truth
 
 
-@pytest.mark.parametrize("case", ["mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-swell"])
+@pytest.mark.parametrize("case", ["mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-swell",
+                                  "pid-broadband-noiseless"])
 def test_noiseless_loop_measures_unbiased_with_intervals_that_hold(trials, case):
-    """Issue 32 item 3, noiseless operators on the heavy sea and on a resonant swell: mean
-    margin and lead error under 0.5 deg and crossover error under 1 % over 20 seeds
-    (the Welch bins gave up to -3 deg on E10-10 and +5 %), every trial reported, and the
-    intervals hold the truth in at least 90 % of the seeds."""
+    """Issue 32 item 3, noiseless operators on the heavy sea, on a resonant swell and on
+    the broadband heavy-120 sea: mean margin and lead error under 0.5 deg and crossover
+    error under 1 % over 20 seeds (the Welch bins gave up to -3 deg on E10-10 and +5 %;
+    a quadratic local G_H left the PID form +0.9 deg on heavy-120), every trial
+    reported, and the intervals hold the truth in at least 90 % of the seeds."""
     errors, inside, _ = _loop_errors(trials[case])
     assert len(errors) >= 19, case
     assert abs(errors[:, 0].mean()) < 0.01, errors[:, 0]
@@ -177,6 +180,29 @@ def test_loop_measures_with_remnant_unbiased_and_covered(trials, case):
     assert abs(errors[:, 0].mean()) < 0.01 + 2.5 * se[0], (errors[:, 0].mean(), se[0])
     assert abs(errors[:, 1].mean()) < 0.5 + 2.5 * se[1], (errors[:, 1].mean(), se[1])
     assert inside.mean(axis=0).min() >= 0.85, inside.mean(axis=0)
+
+
+REMNANT_CASES = ("mcruer-remnant", "pid-remnant", "pid-broadband", "mcruer-broadband")
+
+
+def test_intervals_with_remnant_are_neither_too_wide_nor_too_narrow(trials):
+    """Issue 32 item 4 over the four remnant cases (two seas, two ships, two forms):
+    the margin intervals hold the truth in 90-99 % of the reported trials pooled (a
+    95 % interval; at 20 seeds one case alone can only read 0.90, 0.95 or 1.00), and
+    their half-width is at most 2.6 times the seed-to-seed standard deviation in the
+    median case and 3 in any (1.96 for an exact 95 % interval; 2.3-2.7 measured here;
+    the exactly identified quadratic model's held the truth in all 74 trials, with
+    2.0-3.9; the issue's 2 is not met with a remnant, see docs/analysis.md)."""
+    hits, reported, ratios = 0, 0, []
+    for case in REMNANT_CASES:
+        rs = trials[case]
+        errors, inside, truth = _loop_errors(rs)
+        hits, reported = hits + int(inside[:, 1].sum()), reported + len(inside)
+        half = [np.diff(r["analysis"].loop.phase_margin_ci_deg)[0] / 2 for r in rs
+                if np.isfinite(r["analysis"].loop.phase_margin_deg)]
+        ratios.append(np.median(half) / errors[:, 1].std(ddof=1))
+    assert 0.90 <= hits / reported <= 0.99, (hits, reported)
+    assert np.median(ratios) <= 2.6 and max(ratios) <= 3.0, ratios
 
 
 def test_a_loop_the_remnant_drives_is_withheld_not_reported_as_a_margin(trials):

@@ -221,3 +221,29 @@ def test_kind_specific_catalogue_columns_are_the_kinds(registry, tmp_path):
     fields = reg.catalogue_fields(course)
     assert list(fields)[:3] == ["ship", "sea", "allocator"]        # the rows' old order
     assert fields["berth"] is None and fields["allocator"] is None and fields["ship"] == course.ship.name
+
+
+def _course_line(**loop):
+    from shiphandling.experiments.kinds.course.kind import CourseKind
+
+    d = {"key": "p/01-main-A10-10", "ship": "A10-10", "theta_c_deg": -13.9,
+         "rms_heading_deg": 1.0, "rms_rudder_deg": 4.0, "coherence_mean": 0.8,
+         "crossover_rad_s": 0.1494, "phase_margin_deg": 30.005, "helmsman_lead_deg": 50.655,
+         "crossover_ci_rad_s": None, "phase_margin_ci_deg": None, "helmsman_lead_ci_deg": None,
+         **loop}
+    return CourseKind().describe(d)
+
+
+def test_a_trial_line_rounds_each_loop_measure_to_its_interval():
+    """The terminal line prints a loop measure to the decimal its interval carries, as
+    the trial and study pages do (analysis.report.rounding): a +-0.016 deg margin
+    interval does not print as '[30.0, 30.0]', a +-8 deg one gives no false decimals,
+    and a measure without an interval keeps one decimal."""
+    narrow = _course_line(phase_margin_ci_deg=[29.989, 30.021])
+    assert "phase margin 30.005 [29.989, 30.021] deg" in narrow, narrow
+    wide = _course_line(phase_margin_ci_deg=[22.0, 38.0], helmsman_lead_ci_deg=[42.7, 58.6])
+    assert "phase margin 30.0 [22.0, 38.0] deg" in wide and "lead 50.7 [42.7, 58.6]" in wide, wide
+    bare = _course_line()
+    assert "phase margin 30.0 deg" in bare and "crossover 0.149 rad/s" in bare, bare
+    withheld = _course_line(crossover_rad_s=None, phase_margin_deg=None, helmsman_lead_deg=None)
+    assert "crossover - rad/s, phase margin - deg" in withheld, withheld

@@ -13,7 +13,8 @@ import numpy as np
 def case_stats(c: dict) -> dict:
     """n (reported), of (trials); with at least 2 reported also wc (crossover bias %),
     pm, ld (margin and lead bias deg), se (the margin bias's standard error), cov_wc,
-    cov_pm, cov_ld (coverage) and hw (median margin half-width / seed sd)."""
+    cov_pm, cov_ld (coverage), hits_wc, hits_pm (trials whose interval holds the truth,
+    for coverage pooled over cases) and hw (median margin half-width / seed sd)."""
     wc0, pm0, ld0 = c["truth"]
     t = [x for x in c["trials"] if x["wc"] is not None and np.isfinite(x["wc"])]
     out = {"n": len(t), "of": len(c["trials"])}
@@ -21,14 +22,18 @@ def case_stats(c: dict) -> dict:
         return out
     wc, pm, ld = (np.array([x[k] for x in t]) for k in ("wc", "pm", "lead"))
 
+    def hits(key, v0):
+        return int(sum(x[key] is not None and x[key][0] <= v0 <= x[key][1] for x in t))
+
     def cov(key, v0):
-        return float(np.mean([x[key] is not None and x[key][0] <= v0 <= x[key][1] for x in t]))
+        return hits(key, v0) / len(t)
 
     sd = pm.std(ddof=1)
     hw = np.median([(x["pm_ci"][1] - x["pm_ci"][0]) / 2 for x in t if x["pm_ci"] is not None])
     out.update(wc=100 * (wc.mean() / wc0 - 1), pm=pm.mean() - pm0, se=sd / np.sqrt(len(t)),
                ld=ld.mean() - ld0, cov_wc=cov("wc_ci", wc0), cov_pm=cov("pm_ci", pm0),
-               cov_ld=cov("lead_ci", ld0), hw=hw / sd if sd > 0 else np.inf)
+               cov_ld=cov("lead_ci", ld0), hits_wc=hits("wc_ci", wc0), hits_pm=hits("pm_ci", pm0),
+               hw=hw / sd if sd > 0 else np.inf)
     return out
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shiphandling.analysis.report.rounding import interval_text
 from shiphandling.shipdata.seas import load_sea
 from shiphandling.shipdata.ships import legacy_wind_f_deg, load_ship
 from shiphandling.sim.sea_spectra import SpectrumError
@@ -210,9 +211,14 @@ class CourseKind(TrialKind):
     def describe(self, d: dict) -> str:
         f = fmt_optional
 
-        def ci(name, fmt):
-            v = d.get(name)
-            return f" [{format(v[0], fmt)}, {format(v[1], fmt)}]" if v else ""
+        def measure(name, fmt):
+            """The value rounded to its interval (analysis.report.rounding), as the trial
+            page and the study page print it; ``fmt`` without one."""
+            v, interval = d.get(name), d.get(name.replace("_deg", "_ci_deg")
+                                              .replace("_rad_s", "_ci_rad_s"))
+            if v is None or not interval or not math.isfinite(v):
+                return f(v, fmt)
+            return interval_text(v, *interval)
 
         flags = f" | flags: {', '.join(d['flags'])}" if d.get("flags") else ""
         if d.get("scores", {}).get("lost_control"):
@@ -221,10 +227,9 @@ class CourseKind(TrialKind):
         if d.get("withheld"):
             flags = f" | loop withheld: {d['withheld']['crossover_rad_s']}" + flags
         return (f"{d['key']}: {d['ship']} theta_c {f(d['theta_c_deg'], '.1f')} deg | "
-                f"crossover {f(d['crossover_rad_s'])}{ci('crossover_ci_rad_s', '.3f')} rad/s, "
-                f"phase margin {f(d['phase_margin_deg'], '.1f')}"
-                f"{ci('phase_margin_ci_deg', '.1f')} deg, helmsman lead "
-                f"{f(d['helmsman_lead_deg'], '.1f')}{ci('helmsman_lead_ci_deg', '.1f')} deg | "
+                f"crossover {measure('crossover_rad_s', '.3f')} rad/s, "
+                f"phase margin {measure('phase_margin_deg', '.1f')} deg, helmsman lead "
+                f"{measure('helmsman_lead_deg', '.1f')} deg | "
                 f"rms heading error {f(d['rms_heading_deg'], '.2f')} deg, rudder "
                 f"{f(d['rms_rudder_deg'], '.2f')} deg | coherence {f(d['coherence_mean'], '.2f')}"
                 f"{flags}")
