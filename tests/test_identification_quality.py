@@ -36,6 +36,7 @@ CASES = {           # name -> (operator, ship, duration s, remnant deg[, sea; he
     "mcruer-broadband": ("mcruer", "E10-10", 600.0, 1.0, "heavy-120"),
     "mcruer-swell": ("mcruer", "E10-10", 600.0, 0.0, SWELL),
     "pid-broadband-noiseless": ("pid", "A10-10", 600.0, 0.0, "heavy-120"),
+    "pid-weak-sea-fast-ship": ("pid", "D5-5", 600.0, 1.0, "standard"),
     "pid-swell-remnant": ("pid", "E10-10", 600.0, 1.0, SWELL),
     **{form: (form, "A10-10", 600.0, 1.0) for form in NONLINEAR_FORMS},
 }
@@ -203,6 +204,20 @@ def test_intervals_with_remnant_are_neither_too_wide_nor_too_narrow(trials):
         ratios.append(np.median(half) / errors[:, 1].std(ddof=1))
     assert 0.90 <= hits / reported <= 0.99, (hits, reported)
     assert np.median(ratios) <= 2.6 and max(ratios) <= 3.0, ratios
+
+
+@pytest.mark.xfail(strict=True, reason="issue 32, open: on a weak sea with a remnant the "
+                   "instrument is weak and every IV variant measured is biased toward the "
+                   "remnant-driven loop (docs/analysis.md, second held-out set)")
+def test_a_weak_sea_with_remnant_on_a_fast_ship_is_covered_or_withheld(trials):
+    """The shipped standard sea, D5-5 (L/V 5), a PID form with a 1 deg remnant, held out
+    from every choice of the estimator: what is reported has intervals that hold the
+    truth in at least 85 % of the trials (as with remnant on the tuned seas). Measured:
+    the crossover's in 58 %, its errors 12-15 % against intervals of a few per cent, the
+    margin 5 deg low. Strict: when a change fixes it, this fails until the mark goes."""
+    _, inside, _ = _loop_errors(trials["pid-weak-sea-fast-ship"])
+    assert len(inside) >= 5, len(inside)
+    assert inside.mean(axis=0).min() >= 0.85, inside.mean(axis=0)
 
 
 def test_a_loop_the_remnant_drives_is_withheld_not_reported_as_a_margin(trials):
