@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from shiphandling.analysis.helmsman.local_loop import (MIN_HALF_WIDTH_LINES, MIN_LOOP_SLOPE,
-                                                       local_loop)
+from shiphandling.analysis.helmsman.local_loop import MIN_HALF_WIDTH_LINES, local_loop
 from shiphandling.shipdata.ships import load_ship
 from shiphandling.sim.frequency import plant_response
 
@@ -72,15 +71,15 @@ def test_noise_widens_the_interval_which_still_holds_the_truth():
     assert np.median(widths) > clean[1] - clean[0]
 
 
-def _loop_record(slope, w0=0.15, n=12000, seed=1, noise=1e-4):
+def _loop_record(slope, w0=0.15, n=12000, seed=1):
     """(i, e, d) of a loop L = -(w0 / omega)^-slope: |L| crosses 1 at w0 with log-log
-    slope ``slope``, a margin of 0 at every frequency, plus white noise on d."""
+    slope ``slope``, a margin of 0 at every frequency."""
     rng = np.random.default_rng(seed)
     e = rng.standard_normal(n) * 0.01
     w = 2 * np.pi * np.fft.rfftfreq(n, DT)
     w = np.where(w > 0, w, w[1])
     d = np.fft.irfft(-np.fft.rfft(e) / plant_response(SHIP, w) * (w0 / w) ** -slope, n)
-    return e, e, d + noise * rng.standard_normal(n)
+    return e, e, d + 1e-4 * rng.standard_normal(n)
 
 
 def test_a_nearly_flat_loop_is_not_identified():
@@ -91,23 +90,11 @@ def test_a_nearly_flat_loop_is_not_identified():
     that decides."""
     flat = local_loop(*_loop_record(-0.1), DT, SHIP, 0.15, 20.0)
     assert flat is not None and not flat.identified
-    assert "decades per decade" in flat.reason and flat.loop_slope == pytest.approx(-0.1, abs=0.05)
+    assert "falls by only" in flat.reason and flat.loop_slope == pytest.approx(-0.1, abs=0.05)
     steep = local_loop(*_loop_record(-1.0), DT, SHIP, 0.15, 20.0)
     assert steep.identified, steep.reason
     assert steep.phase_margin_deg == pytest.approx(0.0, abs=0.5)
     assert steep.crossover_rad_s == pytest.approx(0.15, rel=5e-3)
-
-
-def test_a_slope_past_the_threshold_by_less_than_its_error_is_not_identified():
-    """A loop falling by 0.7 decades per decade is identified when the record is clean;
-    with enough noise that the measured slope (-0.6) clears -0.5 by less than its own
-    standard error, it is not (the remnant-driven loops of a narrow swell slipped
-    through on such slopes)."""
-    clean = local_loop(*_loop_record(-0.7, seed=2), DT, SHIP, 0.15, 20.0)
-    assert clean.identified, clean.reason
-    noisy = local_loop(*_loop_record(-0.7, seed=2, noise=3e-3), DT, SHIP, 0.15, 20.0)
-    assert noisy.loop_slope < MIN_LOOP_SLOPE
-    assert not noisy.identified and "+-" in noisy.reason and "too uncertain" in noisy.reason
 
 
 def test_a_record_too_short_for_the_window_is_refused():

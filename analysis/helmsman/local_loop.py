@@ -12,37 +12,26 @@ span ``HALF_WIDTH`` of the crossover frequency)
 (the closed-loop form of (2.6), delta* = G_H e + remnant, with the disturbance i as
 instrument)::
 
-    D_j = (g0 + g1 r + g2 r^2 + g3 r^3) E_j + (c0 + c1 r) + N_j,   r = (j - j_c) / R
+    D_j = (g0 + g1 r + g2 r^2) E_j + (c0 + c1 r) + N_j,   r = (j - j_c) / R
 
 where the second term takes up the leakage of a record that is not periodic (the
-local polynomial method of Pintelon and Schoukens). The instruments are
-Z_j = (I_j, r I_j, ..., r^5 I_j, 1, r): two more than the unknowns of G_H, so the
-estimate is two-stage least squares rather than an exactly identified IV. The cubic
-G_H took the quadratic's approximation bias away (the noiseless PID form's margin, +0.9
-deg on ``heavy-120``, is within 0.2 deg; 0.42 deg at most on a held-out sea and ships),
-and the two extra instruments narrowed the median interval from 2.7 to 1.9 times the
-seed-to-seed spread, their pooled coverage with a remnant from 0.99-1.00 to 0.97-0.99
-(measured with tests/measurements/identification_accuracy.py; docs/analysis.md). More instruments
-pull the estimate toward least squares, which a remnant biases; two were the most that
-kept that bias inside its standard error.
-
-The crossing solves |G_H(r) G_G G_S| = 1 on the local model; margin and lead follow as
-in analysis.helmsman.loop. The intervals propagate the two-stage covariance of g
-through the measures' Jacobian (Student t on the residual's real degrees of freedom),
-with the difference from a model one order richer (quartic G_H, quadratic leakage)
-added in quadrature: what the polynomials' approximation may cost, which dominates
-when the remnant is small.
+local polynomial method of Pintelon and Schoukens) and Z_j = (I_j, r I_j, r^2 I_j,
+1, r) are the instruments. The crossing solves |G_H(r) G_G G_S| = 1 on the local
+model; margin and lead follow as in analysis.helmsman.loop. The intervals propagate
+the instrumental-variable covariance of g through the measures' Jacobian (Student t
+on the residual's real degrees of freedom), with the difference from a model one order
+richer (cubic G_H, quadratic leakage) added in quadrature: what the polynomials'
+approximation may cost, which dominates when the remnant is small.
 
 Identifiability. Where the disturbance hardly excites the loop at the crossover and
 the helmsman's remnant drives the helm, any estimator, this one and Welch's alike,
 tends to -1/(G_G G_S): a loop of |L| = 1 at every frequency with no margin. Measured
 on a narrow swell with 1-2 deg of remnant, the margins came out 26-30 deg low. Such a
 loop is flat around the crossing, where the crossover model (ch. 2.3.2; |L| close to
-omega_c / omega) falls by a decade per decade; so a crossing whose local |L| does not
-fall by more than ``MIN_LOOP_SLOPE`` decades per decade with one standard error to
-spare is reported as not identified. So is a crossing within R lines of zero frequency,
-one whose interval leaves the window the local model describes, and a margin whose
-interval reaches beyond +-180 deg.
+omega_c / omega) falls by a decade per decade; so a crossing whose local |L| falls by
+less than ``MIN_LOOP_SLOPE`` decades per decade is reported as not identified. So is
+a crossing within R lines of zero frequency, one whose interval leaves the window the
+local model describes, and a margin whose interval reaches beyond +-180 deg.
 """
 
 from __future__ import annotations
@@ -64,19 +53,14 @@ DFT lines of a 9-minute record (a 10-minute trial after its run-in) at 0.15 rad/
 longer records use more lines over the same band, so their intervals shrink instead of
 their window, and a slow ship's low crossover gets a window of its own scale."""
 MIN_HALF_WIDTH_LINES = 6
-"""R is never fewer lines than this (the richer model of the allowance has 8 complex
-parameters and 10 instruments)."""
+"""R is never fewer lines than this (the fit has 5 complex parameters)."""
 
-G_ORDER, LEAKAGE_ORDER = 3, 1
+G_ORDER, LEAKAGE_ORDER = 2, 1
 """Polynomial orders (in r) of G_H and of the leakage term."""
-EXTRA_INSTRUMENTS = 2
-"""Instruments r^k I_j beyond the G_H polynomial's (over-identification; module
-docstring)."""
 
 MIN_LOOP_SLOPE = -0.5
-"""d log|L| / d log omega at the crossing which the measured slope, plus one standard
-error, must stay below (steeper than half the crossover model's -1) for the loop to be
-identified (module docstring)."""
+"""d log|L| / d log omega at the crossing above which (flatter than half the crossover
+model's -1) the loop is not identified (module docstring)."""
 
 _GRID = np.linspace(-1.0, 1.0, 401)
 
@@ -110,24 +94,22 @@ def _window(kc: int, n_lines: int, R: int) -> tuple[int, int, int]:
 
 
 def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
-    """(kc, g, covariance of g, real dof) of the local model (module docstring), by two
-    stage least squares on the instruments r^k I_j, k <= order + EXTRA_INSTRUMENTS."""
+    """(kc, g, covariance of g, real dof) of the local IV model (module docstring)."""
     kc, lo, hi = _window(kc, I.size, R)
     r = (np.arange(lo, hi) - kc) / R
     P = np.vander(r, order + 1, increasing=True)
     T = np.vander(r, leakage + 1, increasing=True)
     X = np.hstack([E[lo:hi, None] * P, T])
-    Z = np.hstack([I[lo:hi, None] * np.vander(r, order + 1 + EXTRA_INSTRUMENTS,
-                                              increasing=True), T])
-    Q, _ = np.linalg.qr(Z)
-    X_hat = Q @ (Q.conj().T @ X)
-    M = np.linalg.inv(X_hat.conj().T @ X_hat)
-    g = M @ (X_hat.conj().T @ D[lo:hi])
+    Z = np.hstack([I[lo:hi, None] * P, T])
+    A = Z.conj().T @ X
+    g = np.linalg.solve(A, Z.conj().T @ D[lo:hi])
     eta = D[lo:hi] - X @ g
     dof = (hi - lo) - X.shape[1]
     s2 = float(np.sum(np.abs(eta) ** 2)) / dof
+    Ai = np.linalg.inv(A)
+    C = s2 * Ai @ (Z.conj().T @ Z) @ Ai.conj().T
     k = order + 1
-    return kc, g[:k], s2 * M[:k, :k], 2 * dof
+    return kc, g[:k], C[:k, :k], 2 * dof
 
 
 def _measures(g, kc, R, dw, ship, lead_ref):
@@ -214,15 +196,12 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
         q = float(student_t.ppf(0.5 + confidence / 2, dof))
         half = np.hypot(q * sd, allowance)
         ci = [(float(b - w), float(b + w)) for b, w in zip(base[:3], half[:3])]
-        if slope + sd[3] > MIN_LOOP_SLOPE:
-            flat = ("the helm there follows the helmsman's own remnant more than the "
-                    "disturbance, and such a loop reads as |L| = 1 with no margin "
-                    "whatever the helmsman")
-            reason = (f"the measured |L| falls by {-slope:.2f} +- {sd[3]:.2f} decades per "
-                      f"decade at the crossing (not clearly over {-MIN_LOOP_SLOPE:g}; the "
-                      "crossover model's is 1): "
-                      + (flat if slope > MIN_LOOP_SLOPE else
-                         "too uncertain to tell from a flat loop, where " + flat))
+        if slope > MIN_LOOP_SLOPE:
+            reason = (f"the measured |L| falls by only {-slope:.2f} decades per decade at the "
+                      f"crossing (under {-MIN_LOOP_SLOPE:g}; the crossover model's is 1): the "
+                      "helm there follows the helmsman's own remnant more than the "
+                      "disturbance, and such a loop reads as |L| = 1 with no margin "
+                      "whatever the helmsman")
         elif wc < dw * (R + 1):
             reason = (f"the crossing ({wc:.3f} rad/s) lies within the local model's "
                       f"{R} lines of zero frequency, where a local model of this record "
@@ -238,7 +217,7 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
 
 
 def _model_allowance(I, E, D, kc, R, dw, ship, base):
-    """|measures of the model one order richer (quartic G_H, quadratic leakage) - those
+    """|measures of the model one order richer (cubic G_H, quadratic leakage) - those
     of the chosen one|: what the local polynomials' approximation may cost, added to
     the interval in quadrature (it dominates when the remnant is small); None when the
     richer model loses the crossing."""
