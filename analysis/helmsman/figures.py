@@ -12,7 +12,7 @@ from shiphandling.sim.frequency import plant_phase, plant_response
 
 from ..report.notes import mark_notes
 from ..report.plotting import page_figure, pyplot, save_figure
-from ..report.rounding import with_interval
+from ..report.rounding import interval_text
 from .trial import TrialAnalysis
 
 __all__ = ["plot_time_histories", "plot_spectra", "plot_describing_function",
@@ -140,7 +140,7 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
 def _with_ci(value: float, ci) -> str:
     """'30.0 [29.9, 30.1]', rounded to the interval (analysis.report.rounding); the value
     alone without an interval."""
-    return " ".join(p for p in with_interval(value, *(ci or (None, None))) if p)
+    return interval_text(value, *(ci or (None, None)))
 
 
 def plot_open_loop(a: TrialAnalysis, path: Path | None = None):

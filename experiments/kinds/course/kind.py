@@ -211,11 +211,10 @@ class CourseKind(TrialKind):
     def describe(self, d: dict) -> str:
         f = fmt_optional
 
-        def measure(name, fmt):
+        def measure(name, ci_name, fmt):
             """The value rounded to its interval (analysis.report.rounding), as the trial
             page and the study page print it; ``fmt`` without one."""
-            v, interval = d.get(name), d.get(name.replace("_deg", "_ci_deg")
-                                              .replace("_rad_s", "_ci_rad_s"))
+            v, interval = d.get(name), d.get(ci_name)
             if v is None or not interval or not math.isfinite(v):
                 return f(v, fmt)
             return interval_text(v, *interval)
@@ -227,9 +226,9 @@ class CourseKind(TrialKind):
         if d.get("withheld"):
             flags = f" | loop withheld: {d['withheld']['crossover_rad_s']}" + flags
         return (f"{d['key']}: {d['ship']} theta_c {f(d['theta_c_deg'], '.1f')} deg | "
-                f"crossover {measure('crossover_rad_s', '.3f')} rad/s, "
-                f"phase margin {measure('phase_margin_deg', '.1f')} deg, helmsman lead "
-                f"{measure('helmsman_lead_deg', '.1f')} deg | "
+                f"crossover {measure('crossover_rad_s', 'crossover_ci_rad_s', '.3f')} rad/s, "
+                f"phase margin {measure('phase_margin_deg', 'phase_margin_ci_deg', '.1f')} deg, helmsman lead "
+                f"{measure('helmsman_lead_deg', 'helmsman_lead_ci_deg', '.1f')} deg | "
                 f"rms heading error {f(d['rms_heading_deg'], '.2f')} deg, rudder "
                 f"{f(d['rms_rudder_deg'], '.2f')} deg | coherence {f(d['coherence_mean'], '.2f')}"
                 f"{flags}")
