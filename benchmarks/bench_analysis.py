@@ -1,9 +1,10 @@
 """Analysis speed: full analysis of a 20-minute, 20 Hz log (spectra, describing function,
-loop measures with intervals, scores, McRuer fit, linearity test; no plotting), and
-``analyze STUDY --report DIR`` from the command line (a fresh process: imports included)
-for studies of 20 and 50 ten-minute trials, each against ``analyze STUDY`` without
-reports in the same run. Targets: analysis under 0.2 s; the 20-trial study with reports
-<= 5 s (issue 21).
+loop measures with intervals, scores, McRuer fit, linearity and stationarity tests; no
+plotting), and ``analyze STUDY --report DIR`` from the command line (a fresh process:
+imports included) for studies of 20 and 50 ten-minute trials, each against
+``analyze STUDY`` without reports in the same run. Targets: analysis about 0.1 s
+(issue 32); the 20-trial study with reports <= 5 s (issue 21; dropped, still printed
+for the record).
 Baseline for the first figure: reading the same log from disk (what any analysis pays).
 
 For the 20-trial study it also measures matplotlib's floor: the CPU time of saving each
@@ -29,6 +30,8 @@ from shiphandling.experiments.protocol import load_protocol
 from shiphandling.experiments.trial_log import read_trial
 
 ROOT = Path(__file__).resolve().parents[1]
+ANALYSIS_TARGET_S = 0.1
+"""s: issue 32's "the analysis of one 20-minute trial stays about 0.1 s"; the earlier target was 0.2 s)."""
 
 
 def cli_seconds(*args) -> float:
@@ -127,8 +130,10 @@ def main():
         for _ in range(n):
             a = analyze_trial(log.frame, spec, log.meta)
         t_an = (time.perf_counter() - t0) / n
+        verdict = "meets" if t_an <= ANALYSIS_TARGET_S else "misses"
         print(f"20-min 20 Hz log ({len(log.frame)} samples): read {t_read:.3f} s (baseline), "
-              f"full analysis {t_an:.3f} s per trial (target < 0.2 s), "
+              f"full analysis {t_an:.3f} s per trial, {t_an / t_read:.1f}x the read "
+              f"({verdict} issue 32's about {ANALYSIS_TARGET_S:g} s), "
               f"crossover {a.loop.crossover_rad_s:.3f} rad/s")
         print("  of which " + ", ".join(f"{name} {seconds:.3f} s" for name, seconds
                                         in trust_tests_seconds(log.frame, spec)))
