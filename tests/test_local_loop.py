@@ -102,3 +102,10 @@ def test_a_record_too_short_for_the_window_is_refused():
     x = np.random.default_rng(0).standard_normal(n)
     assert local_loop(x, x, x, DT, SHIP, 0.15, 20.0) is None
     assert local_loop(*_open_loop_record(1.0), DT, SHIP, float("nan"), 20.0) is None
+
+
+def test_a_window_the_disturbance_never_reaches_gives_no_estimate_rather_than_an_error():
+    """A recorded disturbance of zero (calm water, or a channel not logged) leaves the
+    local model singular: no estimate, and no LinAlgError for the caller."""
+    _, e, d = _open_loop_record(4.0)
+    assert local_loop(np.zeros_like(e), e, d, DT, SHIP, 0.15, 30.0) is None

@@ -101,6 +101,8 @@ def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
     T = np.vander(r, leakage + 1, increasing=True)
     X = np.hstack([E[lo:hi, None] * P, T])
     Z = np.hstack([I[lo:hi, None] * P, T])
+    if np.linalg.matrix_rank(Z) < Z.shape[1]:
+        raise np.linalg.LinAlgError("the instruments are degenerate over the window")
     A = Z.conj().T @ X
     g = np.linalg.solve(A, Z.conj().T @ D[lo:hi])
     eta = D[lo:hi] - X @ g
@@ -165,7 +167,8 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
                lead_start_deg: float, confidence: float = 0.95) -> LocalLoop | None:
     """The local estimate around ``omega_start`` (the Welch crossover), the window
     re-centred on the crossing up to four times; None when the record is too short
-    for the window or the local model never crosses |L| = 1."""
+    for the window, the local model never crosses |L| = 1, or its window is singular
+    (no disturbance there to identify it by)."""
     n = min(len(i), len(e), len(d))
     if not np.isfinite(omega_start) or omega_start <= 0:
         return None
@@ -176,18 +179,21 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
     I, E, D = (np.fft.rfft(np.asarray(x[:n], float) - np.mean(x[:n])) for x in (i, e, d))
     kc = int(round(omega_start / dw))
     lead_ref = np.radians(lead_start_deg if np.isfinite(lead_start_deg) else 0.0)
-    for _ in range(4):
-        kc, g, C, dof = _iv_fit(I, E, D, kc, R)
-        m = _measures(g, kc, R, dw, ship, lead_ref)
-        if m is None:
-            return None
-        if abs(m[0]) <= 0.5:
-            break
-        kc = int(round(m[1] / dw))
-    base = np.array(m[1:])
-    wc, margin, lead, slope = (float(v) for v in base)
-    sd = _standard_errors(g, C, kc, R, dw, ship, base)
-    allowance = _model_allowance(I, E, D, kc, R, dw, ship, base)
+    try:
+        for _ in range(4):
+            kc, g, C, dof = _iv_fit(I, E, D, kc, R)
+            m = _measures(g, kc, R, dw, ship, lead_ref)
+            if m is None:
+                return None
+            if abs(m[0]) <= 0.5:
+                break
+            kc = int(round(m[1] / dw))
+        base = np.array(m[1:])
+        wc, margin, lead, slope = (float(v) for v in base)
+        sd = _standard_errors(g, C, kc, R, dw, ship, base)
+        allowance = _model_allowance(I, E, D, kc, R, dw, ship, base)
+    except np.linalg.LinAlgError:    # a singular window: the disturbance does not excite it
+        return None
     reason = ""
     if sd is None or allowance is None:
         reason = "a model within the estimate's uncertainty loses the crossing"
