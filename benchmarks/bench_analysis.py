@@ -31,7 +31,8 @@ from shiphandling.experiments.trial_log import read_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 ANALYSIS_TARGET_S = 0.1
-"""s: issue 32's "the analysis of one 20-minute trial stays about 0.1 s"; the earlier target was 0.2 s)."""
+"""s: issue 32's "the analysis of one 20-minute trial stays about 0.1 s" (the earlier
+target was 0.2 s)."""
 
 
 def cli_seconds(*args) -> float:

@@ -93,14 +93,20 @@ def _window(kc: int, n_lines: int, R: int) -> tuple[int, int, int]:
     return kc, kc - R, kc + R + 1
 
 
-def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
-    """(kc, g, covariance of g, real dof) of the local IV model (module docstring)."""
+def _design(I, E, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
+    """(kc, lo, hi, X, Z, T) of the local model on lines lo..hi-1 around ``kc`` (moved
+    in from the record's ends): regressors X = (E r^k, leakage terms), instruments
+    Z = (I r^k, leakage terms) and the leakage terms T (module docstring)."""
     kc, lo, hi = _window(kc, I.size, R)
     r = (np.arange(lo, hi) - kc) / R
     P = np.vander(r, order + 1, increasing=True)
     T = np.vander(r, leakage + 1, increasing=True)
-    X = np.hstack([E[lo:hi, None] * P, T])
-    Z = np.hstack([I[lo:hi, None] * P, T])
+    return kc, lo, hi, np.hstack([E[lo:hi, None] * P, T]), np.hstack([I[lo:hi, None] * P, T]), T
+
+
+def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
+    """(kc, g, covariance of g, real dof) of the local IV model (module docstring)."""
+    kc, lo, hi, X, Z, _ = _design(I, E, kc, R, order, leakage)
     if np.linalg.matrix_rank(Z) < Z.shape[1]:
         raise np.linalg.LinAlgError("the instruments are degenerate over the window")
     A = Z.conj().T @ X

@@ -43,41 +43,37 @@ from shiphandling.sim.human_operators import adapt  # noqa: E402
 BAD = {"nonlinear", "time_varying"}
 
 
-def _local_design(i, e, d, dt, omega, R=None):
-    """(DFT lines of i, e, d, kc, lo, hi, R, X, Z) of the local model around ``omega``."""
+def _lines(i, e, d, dt, omega, R=None):
+    """(DFT lines of i, e, d, line spacing, R) of the local estimate around ``omega``;
+    R as local_loop chooses it unless given."""
     n = min(len(i), len(e), len(d))
     dw = 2 * np.pi / (n * dt)
     R = R or max(LL.MIN_HALF_WIDTH_LINES, int(round(LL.HALF_WIDTH * omega / dw)))
     I, E, D = (np.fft.rfft(np.asarray(x[:n], float) - np.mean(x[:n])) for x in (i, e, d))
-    kc, lo, hi = LL._window(int(round(omega / dw)), I.size, R)
-    r = (np.arange(lo, hi) - kc) / R
-    P = np.vander(r, LL.G_ORDER + 1, increasing=True)
-    Tm = np.vander(r, LL.LEAKAGE_ORDER + 1, increasing=True)
-    X = np.hstack([E[lo:hi, None] * P, Tm])
-    Z = np.hstack([I[lo:hi, None] * P, Tm])
-    return I, E, D, kc, lo, hi, R, dw, X, Z, Tm
+    return I, E, D, dw, R
 
 
 def least_squares_margin(i, e, d, dt, ship, loc) -> float:
     """The margin of the local model fitted by ordinary least squares on the lines the
     local estimate ``loc`` ended on (NaN when it does not cross |L| = 1)."""
-    R = (loc.lines - 1) // 2
-    I, E, D, kc, lo, hi, R, dw, X, Z, Tm = _local_design(i, e, d, dt, loc.crossover_rad_s, R)
+    I, E, D, dw, R = _lines(i, e, d, dt, loc.crossover_rad_s, (loc.lines - 1) // 2)
+    kc, lo, hi, X, _, _ = LL._design(I, E, int(round(loc.crossover_rad_s / dw)), R)
     g = np.linalg.lstsq(X, D[lo:hi], rcond=None)[0][:LL.G_ORDER + 1]
     m = LL._measures(g, kc, R, dw, ship, np.radians(loc.helmsman_lead_deg))
     return float("nan") if m is None else float(m[2])
 
 
-def residual_ratio(i, e, d, dt, ship, omega_start, law) -> float:
+def residual_ratio(i, e, d, dt, omega_start, law) -> float:
     """s2 of the local fit at the Welch crossover's window over the planted remnant's."""
-    I, E, D, kc, lo, hi, R, dw, X, Z, Tm = _local_design(i, e, d, dt, omega_start)
+    I, E, D, dw, R = _lines(i, e, d, dt, omega_start)
+    kc, lo, hi, X, Z, T = LL._design(I, E, int(round(omega_start / dw)), R)
     full = np.linalg.solve(Z.conj().T @ X, Z.conj().T @ D[lo:hi])
     s2 = float(np.sum(np.abs(D[lo:hi] - X @ full) ** 2)) / (hi - lo - X.shape[1])
     G_true = np.array([complex(law.describing_function(w)) for w in dw * np.arange(lo, hi)])
-    Q, _ = np.linalg.qr(Tm)
+    Q, _ = np.linalg.qr(T)
     N = D[lo:hi] - G_true * E[lo:hi]
     N = N - Q @ (Q.conj().T @ N)
-    return s2 / (float(np.sum(np.abs(N) ** 2)) / (hi - lo - Tm.shape[1]))
+    return s2 / (float(np.sum(np.abs(N) ** 2)) / (hi - lo - T.shape[1]))
 
 
 def case(sea_name: str, family: str) -> str:
@@ -103,7 +99,8 @@ def case(sea_name: str, family: str) -> str:
             T.local_loop = orig
         law = adapt(c.traits, c.ship, c.dt)
         if seen:
-            ratios.append(residual_ratio(*seen[0][:6], law))
+            i, e, d, dt, _, omega_start = seen[0][:6]
+            ratios.append(residual_ratio(i, e, d, dt, omega_start, law))
         loc = a.local
         if loc is None or not loc.identified or BAD & set(a.flags):
             continue
