@@ -19,9 +19,10 @@ run: $(STAMP)
 
 # two pytest workers (pytest-xdist), a file's tests on one worker so module fixtures
 # run once (--dist loadgroup, tests dealt out alone, took 15.5 min against 9.7 on a
-# fresh clone and let pygame state of one file reach another's tests: README, Testing)
+# fresh clone and let pygame state of one file reach another's tests: README, Testing);
+# files in tests/conftest.py's order, longest first (xdist would order them by test count)
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadfile
+	$(PY) -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e '.[bench]'

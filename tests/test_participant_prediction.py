@@ -97,11 +97,8 @@ def test_relay_helmsmen_are_not_predictable_rather_than_predicted():
 
 
 @pytest.fixture(scope="module")
-def default_study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("default") / "runs" / "default"
-    p = run_cli("run", "--headless", "--out", out)
-    assert p.returncode == 0, p.stderr
-    return out
+def default_study(default_study_copy):
+    return default_study_copy[0]
 
 
 def test_study_predict_on_the_default_study_shows_the_cross_validation(default_study, tmp_path):

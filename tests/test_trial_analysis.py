@@ -20,12 +20,10 @@ REQUIRED = ("trial", "ship", "theta_c_deg", "omega_theta_c", "crossover_rad_s",
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("study")
-    p = run_cli("run", "--headless", "--out", out)
-    assert p.returncode == 0, p.stderr
-    assert "report:" in p.stdout
-    (out.parent / f"{out.name}-run-stdout.txt").write_text(p.stdout)
+def study(default_study_copy):
+    out, stdout = default_study_copy
+    assert "report:" in stdout
+    (out.parent / f"{out.name}-run-stdout.txt").write_text(stdout)
     return out
 
 
