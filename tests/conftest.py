@@ -31,7 +31,7 @@ def pytest_collection_modifyitems(session, config, items):
 
 
 @pytest.fixture(scope="session")
-def default_study_run(tmp_path_factory, worker_id):
+def default_study_run(tmp_path_factory, request):
     """(folder, stdout) of ``main.py run --headless``, the default study, run once for
     the whole session: the workers share it through their common temporary folder,
     the first to ask runs it while the other waits on a lock. Tests that change a
@@ -39,7 +39,8 @@ def default_study_run(tmp_path_factory, worker_id):
     from helpers import run_cli
 
     root = tmp_path_factory.getbasetemp()
-    root = root if worker_id == "master" else root.parent
+    if hasattr(request.config, "workerinput"):      # a pytest-xdist worker
+        root = root.parent
     folder, result = root / "default-study", root / "default-study.json"
     with open(root / "default-study.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
