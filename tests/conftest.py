@@ -1,4 +1,5 @@
-"""Shared fixtures: headless pygame, a temporary study folder."""
+"""Shared fixtures: headless pygame, the default study run once per session, and the order
+in which `make test` deals the files to its two workers (longest first)."""
 import os
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
