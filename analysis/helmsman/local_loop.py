@@ -88,6 +88,20 @@ class LocalLoop:
         return asdict(self)
 
 
+def _record_lines(i, e, d, dt: float, omega: float) -> tuple[int, float, int]:
+    """(samples n, DFT line spacing dw in rad/s, half-width R in lines) of the local
+    model of a record around ``omega``: R spans ``HALF_WIDTH`` of ``omega``, at least
+    ``MIN_HALF_WIDTH_LINES``."""
+    n = min(len(i), len(e), len(d))
+    dw = 2 * np.pi / (max(n, 1) * dt)
+    return n, dw, max(MIN_HALF_WIDTH_LINES, int(round(HALF_WIDTH * omega / dw)))
+
+
+def _record_spectra(i, e, d, n: int):
+    """The DFTs (I, E, D) of the first ``n`` samples of each signal, mean removed."""
+    return tuple(np.fft.rfft(np.asarray(x[:n], float) - np.mean(x[:n])) for x in (i, e, d))
+
+
 def _window(kc: int, n_lines: int, R: int) -> tuple[int, int, int]:
     kc = min(max(kc, R + 1), n_lines - R - 1)
     return kc, kc - R, kc + R + 1
@@ -175,14 +189,12 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
     re-centred on the crossing up to four times; None when the record is too short
     for the window, the local model never crosses |L| = 1, or its window is singular
     (no disturbance there to identify it by)."""
-    n = min(len(i), len(e), len(d))
     if not np.isfinite(omega_start) or omega_start <= 0:
         return None
-    dw = 2 * np.pi / (max(n, 1) * dt)
-    R = max(MIN_HALF_WIDTH_LINES, int(round(HALF_WIDTH * omega_start / dw)))
+    n, dw, R = _record_lines(i, e, d, dt, omega_start)
     if n // 2 < 2 * R + 3:
         return None
-    I, E, D = (np.fft.rfft(np.asarray(x[:n], float) - np.mean(x[:n])) for x in (i, e, d))
+    I, E, D = _record_spectra(i, e, d, n)
     kc = int(round(omega_start / dw))
     lead_ref = np.radians(lead_start_deg if np.isfinite(lead_start_deg) else 0.0)
     try:

@@ -46,11 +46,8 @@ BAD = {"nonlinear", "time_varying"}
 def _lines(i, e, d, dt, omega, R=None):
     """(DFT lines of i, e, d, line spacing, R) of the local estimate around ``omega``;
     R as local_loop chooses it unless given."""
-    n = min(len(i), len(e), len(d))
-    dw = 2 * np.pi / (n * dt)
-    R = R or max(LL.MIN_HALF_WIDTH_LINES, int(round(LL.HALF_WIDTH * omega / dw)))
-    I, E, D = (np.fft.rfft(np.asarray(x[:n], float) - np.mean(x[:n])) for x in (i, e, d))
-    return I, E, D, dw, R
+    n, dw, R_chosen = LL._record_lines(i, e, d, dt, omega)
+    return (*LL._record_spectra(i, e, d, n), dw, R or R_chosen)
 
 
 def least_squares_margin(i, e, d, dt, ship, loc) -> float:
