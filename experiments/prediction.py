@@ -8,7 +8,8 @@ realisation and remnant seed (experiments.limits.runner.run_cells, scores only).
 
 Per prediction, median and 95 % interval over the draws: the crossover, the phase margin
 and the lead the adapted operator puts at it (its describing function with the gear and
-ship model: what a perfect measurement of that trial would read), the rms heading error
+ship model: what a perfect measurement of that trial would read; the margin's and the
+lead's intervals widened in quadrature by the model's own error, MODEL_ERROR_SD_DEG), the rms heading error
 after the run-in and the probability of losing control (the share of draws lost, with a
 Wilson interval). Flags say where the prediction leaves what the person showed, or cannot be sharp:
 ``lead_beyond_shown`` (the lead the ship asks for exceeds the largest the person showed,
@@ -21,7 +22,7 @@ control: the rms heading error is a mixture of kept and lost trials, and its med
 says little; measured on planted participants, such medians were up to 6 times off) and
 ``remnant_uncertain`` (the model's remnant corner lies in the operator's band, where the
 residual also holds fit error: the rms may be too high), ``prediction_imprecise`` (the crossover's interval wider than +-20 % or the margin's or
-lead's than +-8 deg, 1.6 times issue 36's targets: the trials do not pin the model down).
+lead's than +-5 deg, issue 36's target: the trials do not pin the model down).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from scipy.stats import norm
 from shiphandling.analysis.helmsman.loss_of_control import LossCriterion
 from shiphandling.analysis.helmsman.flags import (IMPRECISE_HALF_WIDTH, NEED_EXTRAPOLATION_DEG,
                                                   PREDICTION_FLAGS, RMS_SPREAD_UNCERTAIN)
-from shiphandling.analysis.helmsman.participant_model import ParticipantModel
+from shiphandling.analysis.helmsman.participant_model import MODEL_ERROR_SD_DEG, ParticipantModel
 from shiphandling.sim.frequency import plant_phase, plant_response
 from shiphandling.sim.human_operators import adapt
 from shiphandling.sim.sea import SeaState
@@ -111,6 +112,17 @@ def _loop_of(law, ship: ShipParams) -> tuple[float, float, float]:
     return w, margin, law.lead_rad / DEG
 
 
+def _with_model_error(name: str, q) -> tuple[float, float, float]:
+    """(median, 2.5 %, 97.5 %) of a measure's draws; a margin's and a lead's interval
+    widened on each side, in quadrature, by the model's own error
+    (analysis.helmsman.participant_model.MODEL_ERROR_SD_DEG)."""
+    mid, lo, hi = (float(x) for x in q)
+    if name in ("phase_margin_deg", "helmsman_lead_deg"):
+        extra = float(norm.ppf(0.975)) * MODEL_ERROR_SD_DEG
+        lo, hi = mid - math.hypot(mid - lo, extra), mid + math.hypot(hi - mid, extra)
+    return mid, lo, hi
+
+
 def _imprecise(values: dict) -> bool:
     for name, limit in IMPRECISE_HALF_WIDTH.items():
         mid, lo, hi = values[name]
@@ -179,7 +191,7 @@ def predict(requests: list[tuple[ParticipantModel, Condition]], draws: int = DEF
         loops = np.array([_loop_of(laws[j], cond.ship) for j in mine])
         samples = {"crossover_rad_s": loops[:, 0], "phase_margin_deg": loops[:, 1],
                    "helmsman_lead_deg": loops[:, 2], "rms_heading_deg": rms[mine]}
-        values = {k: tuple(float(x) for x in np.percentile(v, [50, 2.5, 97.5]))
+        values = {k: _with_model_error(k, np.percentile(v, [50, 2.5, 97.5]))
                   for k, v in samples.items()}
         k_lost = int(lost[mine].sum())
         out.append(Prediction(model.participant, cond, draws, values,

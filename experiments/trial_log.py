@@ -534,7 +534,7 @@ def writer_may_live(folder: Path, meta: dict) -> str | None:
         if meta.get("boot_id") and _boot_id() and meta["boot_id"] != _boot_id():
             return None                          # written before a reboot
         if int(pid or -1) == os.getpid():
-            return (f"this process is writing it" if str(folder.resolve()) in _OPEN_HERE
+            return ("this process is writing it" if str(folder.resolve()) in _OPEN_HERE
                     else None)
         if not _pid_alive(pid):
             return None

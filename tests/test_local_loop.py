@@ -109,3 +109,37 @@ def test_a_window_the_disturbance_never_reaches_gives_no_estimate_rather_than_an
     local model singular: no estimate, and no LinAlgError for the caller."""
     _, e, d = _open_loop_record(4.0)
     assert local_loop(np.zeros_like(e), e, d, DT, SHIP, 0.15, 30.0) is None
+
+
+@pytest.mark.parametrize("instrument_share", [0.5, 3.0])
+def test_the_reported_variance_matches_the_estimates_spread_over_realisations(instrument_share):
+    """Issue 32 item 4: with the regressors fixed and a fresh remnant N each time, the
+    estimate's error is (Z^H X)^-1 Z^H N exactly, so its variance over 3000 realisations
+    is the reference. The covariance the interval reports (residual divided by its own
+    length, n - 2p + ||P||_F^2) matches it within 8 %; the n - p division it replaces
+    overstates it several times where the instrument is weak (E = 0.5 I + noise) and is
+    right only where it is strong."""
+    from shiphandling.analysis.helmsman.local_loop import _iv_fit
+
+    rng = np.random.default_rng(5)
+    n, kc, R = 200, 100, 6
+
+    def complex_normal(size):
+        return (rng.standard_normal(size) + 1j * rng.standard_normal(size)) / np.sqrt(2)
+
+    I = complex_normal(n)
+    E = instrument_share * I + complex_normal(n)
+    r = (np.arange(n) - kc) / R
+    D = ((1.0 + 0.5j) + 0.2 * r - 0.1j * r**2) * E + 0.3 + 0.1 * r
+    g0, var_n_p, var_own = [], [], []
+    for _ in range(3000):
+        _, g, C, _, shrink = _iv_fit(I, E, D + complex_normal(n), kc, R)
+        g0.append(g[0])
+        var_n_p.append(C[0, 0].real)
+        var_own.append(C[0, 0].real * shrink)
+    spread = np.var(g0)
+    assert np.mean(var_own) / spread == pytest.approx(1.0, abs=0.08)
+    if instrument_share < 1:
+        assert np.mean(var_n_p) / spread > 2.0
+    else:
+        assert np.mean(var_n_p) / spread == pytest.approx(1.0, abs=0.1)

@@ -73,6 +73,21 @@ def test_the_intervals_hold_the_truth_of_most_held_out_ships(held_out):
         assert sum(inside) >= 0.85 * len(inside), name
 
 
+def test_margin_and_lead_intervals_carry_the_model_s_own_error(held_out):
+    """However closely a participant's draws agree, a predicted margin's and lead's 95 %
+    interval is at least +-1.96 MODEL_ERROR_SD_DEG wide (the error pooling cannot
+    average away, docs/prediction.md), around its median."""
+    from scipy.stats import norm
+
+    from shiphandling.analysis.helmsman.participant_model import MODEL_ERROR_SD_DEG
+
+    floor = norm.ppf(0.975) * MODEL_ERROR_SD_DEG
+    for r in (r for r in held_out if r["predictable"]):
+        for name in ("phase_margin_deg", "helmsman_lead_deg"):
+            mid, lo, hi = r["prediction"][name]
+            assert lo < mid < hi and min(mid - lo, hi - mid) >= floor - 1e-9, (r["ship"], name)
+
+
 def test_extrapolation_beyond_the_fitted_ships_is_flagged(held_out):
     """Leaving out the easiest ship (6 deg; the next needs 14) asks the model for a need
     more than 5 deg outside what it was fitted on: every such prediction says so. Interior

@@ -35,13 +35,15 @@ NEED_EXTRAPOLATION_DEG = 5.0
 """deg: a prediction whose ship needs this much more (or less) lead than any ship the
 participant's model was fitted on is ``need_extrapolated``."""
 
-IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 8.0,
-                        "helmsman_lead_deg": 8.0}
+IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 5.0,
+                        "helmsman_lead_deg": 5.0}
 """Half-widths of a prediction's 95 % interval beyond which it is ``prediction_imprecise``
-(relative for the crossover). Chosen on docs/prediction.md's measurement: with +-10 deg,
-6 of 135 unflagged predictions missed issue 36's 5-deg target (inputs biased by poorly
-identified trials); with +-8 deg none of 123 did; checked on a held-out population and
-seas there."""
+(relative for the crossover). The margin's and lead's are issue 36's 5-deg target itself:
+an interval wider than the target cannot promise it. On docs/prediction.md's measurement,
+with the local estimate's intervals of issue 32 and the participant model's own error
+(MODEL_ERROR_SD_DEG), none of 115 unflagged predictions missed the target, nor any of 33
+on the held-out population and seas. (Until 2026-12-24 it was +-8 deg, set on trial
+intervals about twice as wide as the seed-to-seed spread.)"""
 
 RMS_SPREAD_UNCERTAIN = 5.0
 """A prediction whose rms heading error's 97.5 % point exceeds this multiple of its 2.5 %
@@ -65,7 +67,7 @@ PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
                          "residual also holds what the fit misses: the predicted rms heading "
                          "error may be too high",
     "prediction_imprecise": "the crossover's interval is wider than +-20 %, or the margin's or "
-                            "lead's than +-8 deg: the participant's trials do not pin the model "
+                            "lead's than +-5 deg: the participant's trials do not pin the model "
                             "down (few identified trials, wide intervals); read the interval, "
                             "not the median",
 }

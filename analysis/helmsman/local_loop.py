@@ -23,6 +23,17 @@ on the residual's real degrees of freedom), with the difference from a model one
 richer (cubic G_H, quadratic leakage) added in quadrature: what the polynomials'
 approximation may cost, which dominates when the remnant is small.
 
+Two sizes of that interval are formed. The withholding rules below are decided on the
+one they were set on: the residual variance over n - p and the whole difference from
+the richer model. The interval reported divides the residual by its own length
+||I - P||_F^2 = n - 2p + ||P||_F^2 (P = X (Z^H X)^-1 Z^H, the fit's oblique projection,
+which a weak instrument makes longer than an orthogonal one, so that n - p overstated
+the remnant 1.6-3.7 times in the median), and counts of the difference from the richer
+model only what exceeds the variance that model adds, sqrt(max(0, d^2 - (sd3^2 -
+sd2^2))) as in Hausman's test. With a 1 deg remnant the reported margin interval is
+1.9-2.1 seed-to-seed standard deviations in the median against 2.2-3.9 before, holding
+the truth in 98-99 % of trials (docs/analysis.md).
+
 Identifiability. Where the disturbance hardly excites the loop at the crossover and
 the helmsman's remnant drives the helm, any estimator, this one and Welch's alike,
 tends to -1/(G_G G_S): a loop of |L| = 1 at every frequency with no margin. Measured
@@ -119,7 +130,11 @@ def _design(I, E, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
 
 
 def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
-    """(kc, g, covariance of g, real dof) of the local IV model (module docstring)."""
+    """(kc, g, covariance of g, real dof, residual-length factor) of the local IV model
+    (module docstring). The covariance divides the residual by its n - p degrees of
+    freedom (what the withholding rules were set on); the factor (n - p) / ||I - P||_F^2,
+    with P = X (Z^H X)^-1 Z^H the fit's oblique projection, turns it into the division by
+    the residual's own length n - 2p + ||P||_F^2 that the reported interval uses."""
     kc, lo, hi, X, Z, _ = _design(I, E, kc, R, order, leakage)
     if np.linalg.matrix_rank(Z) < Z.shape[1]:
         raise np.linalg.LinAlgError("the instruments are degenerate over the window")
@@ -130,8 +145,10 @@ def _iv_fit(I, E, D, kc, R, order=G_ORDER, leakage=LEAKAGE_ORDER):
     s2 = float(np.sum(np.abs(eta) ** 2)) / dof
     Ai = np.linalg.inv(A)
     C = s2 * Ai @ (Z.conj().T @ Z) @ Ai.conj().T
+    projection = X @ Ai @ Z.conj().T
+    residual_length = (hi - lo) - 2 * X.shape[1] + float(np.sum(np.abs(projection) ** 2))
     k = order + 1
-    return kc, g[:k], C[:k, :k], 2 * dof
+    return kc, g[:k], C[:k, :k], 2 * dof, dof / residual_length
 
 
 def _measures(g, kc, R, dw, ship, lead_ref):
@@ -199,7 +216,7 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
     lead_ref = np.radians(lead_start_deg if np.isfinite(lead_start_deg) else 0.0)
     try:
         for _ in range(4):
-            kc, g, C, dof = _iv_fit(I, E, D, kc, R)
+            kc, g, C, dof, shrink = _iv_fit(I, E, D, kc, R)
             m = _measures(g, kc, R, dw, ship, lead_ref)
             if m is None:
                 return None
@@ -209,17 +226,18 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
         base = np.array(m[1:])
         wc, margin, lead, slope = (float(v) for v in base)
         sd = _standard_errors(g, C, kc, R, dw, ship, base)
-        allowance = _model_allowance(I, E, D, kc, R, dw, ship, base)
+        allowance = _model_allowance(I, E, D, kc, R, dw, ship, base,
+                                     None if sd is None else sd * np.sqrt(shrink))
     except np.linalg.LinAlgError:    # a singular window: the disturbance does not excite it
         return None
     reason = ""
     if sd is None or allowance is None:
         reason = "a model within the estimate's uncertainty loses the crossing"
-        ci = [None, None, None]
+        ci = reported = [None, None, None]
     else:
         q = float(student_t.ppf(0.5 + confidence / 2, dof))
-        half = np.hypot(q * sd, allowance)
-        ci = [(float(b - w), float(b + w)) for b, w in zip(base[:3], half[:3])]
+        ci = _intervals(base, np.hypot(q * sd, allowance[0]))
+        reported = _intervals(base, np.hypot(q * sd * np.sqrt(shrink), allowance[1]))
         if slope > MIN_LOOP_SLOPE:
             reason = (f"the measured |L| falls by only {-slope:.2f} decades per decade at the "
                       f"crossing (under {-MIN_LOOP_SLOPE:g}; the crossover model's is 1): the "
@@ -237,14 +255,32 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
             reason = (f"the crossover's interval ({ci[0][0]:.3f}-{ci[0][1]:.3f} rad/s) reaches "
                       f"beyond the {dw * (kc - R):.3f}-{dw * (kc + R):.3f} rad/s the local "
                       "model describes")
-    return LocalLoop(wc, margin, lead, *ci, slope, 2 * R + 1, int(dof), not reason, reason)
+    if reason:                       # the intervals the reason was decided on
+        reported = ci
+    return LocalLoop(wc, margin, lead, *reported, slope, 2 * R + 1, int(dof), not reason, reason)
 
 
-def _model_allowance(I, E, D, kc, R, dw, ship, base):
-    """|measures of the model one order richer (cubic G_H, quadratic leakage) - those
-    of the chosen one|: what the local polynomials' approximation may cost, added to
-    the interval in quadrature (it dominates when the remnant is small); None when the
-    richer model loses the crossing."""
-    _, g3, _, _ = _iv_fit(I, E, D, kc, R, order=G_ORDER + 1, leakage=LEAKAGE_ORDER + 1)
+def _intervals(base, half) -> list[tuple[float, float]]:
+    """[lo, hi] of crossover, margin and lead from their half-widths."""
+    return [(float(b - w), float(b + w)) for b, w in zip(base[:3], half[:3])]
+
+
+def _model_allowance(I, E, D, kc, R, dw, ship, base, sd_reported):
+    """What the local polynomials' approximation may cost, from the model one order
+    richer (cubic G_H, quadratic leakage), for the interval in quadrature (it dominates
+    when the remnant is small): (|difference of the measures|, for the withholding rules;
+    the difference less the variance the richer model adds, sqrt(max(0, d^2 - (sd3^2 -
+    sd2^2))) as in Hausman's test, for the reported interval, with both standard errors
+    on the residual's own length; |d| where the richer model's errors cannot be had).
+    None when the richer model loses the crossing."""
+    _, g3, C3, _, shrink3 = _iv_fit(I, E, D, kc, R, order=G_ORDER + 1, leakage=LEAKAGE_ORDER + 1)
     m3 = _measures(g3, kc, R, dw, ship, np.radians(base[2]))
-    return None if m3 is None else np.abs(np.array(m3[1:]) - base)
+    if m3 is None:
+        return None
+    diff = np.array(m3[1:]) - base
+    sd3 = None if sd_reported is None else _standard_errors(g3, C3 * shrink3, kc, R, dw, ship,
+                                                            np.array(m3[1:]))
+    if sd3 is None:
+        return np.abs(diff), np.abs(diff)
+    excess = diff ** 2 - np.maximum(sd3 ** 2 - sd_reported ** 2, 0.0)
+    return np.abs(diff), np.sqrt(np.maximum(excess, 0.0))

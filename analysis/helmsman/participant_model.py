@@ -51,7 +51,8 @@ from shiphandling.sim.units import DEG
 from .remnant_model import RemnantEstimate, remnant_estimate
 
 __all__ = ["TrialEvidence", "ParticipantModel", "fit_participant", "evidence_of",
-           "without_ship", "UNPREDICTABLE_FLAGS", "ASSUMED_TN_S", "MARGIN_BOX_DEG", "LEAD_BOX_DEG"]
+           "without_ship", "UNPREDICTABLE_FLAGS", "ASSUMED_TN_S", "MARGIN_BOX_DEG", "LEAD_BOX_DEG",
+           "MODEL_ERROR_SD_DEG"]
 
 UNPREDICTABLE_FLAGS = ("nonlinear", "time_varying")
 ASSUMED_TN_S = 0.15
@@ -60,6 +61,16 @@ only the total own lag is identified (module docstring)."""
 MARGIN_BOX_DEG = (0.0, 60.0)
 LEAD_BOX_DEG = (0.0, 60.0)
 _GRID_STEP_DEG = 0.25
+MODEL_ERROR_SD_DEG = 1.5
+"""deg: the model's own error in a predicted margin and lead, added in quadrature to the
+spread of the draws (experiments.prediction). Pooling a participant's trials averages
+their scatter but not what they share: the local estimate's approximation (up to 0.9
+deg without a remnant, issue 32 item 3) and the remnant's pull through a weak
+instrument (about -2 deg in the mean on the heavy sea, docs/analysis.md). Chosen on
+docs/prediction.md's measurement among 0, 0.5, 1 and 1.5 deg, and checked on its
+held-out population: the largest gave the unflagged margins and leads a coverage of
+1.00 and no miss of the 5-deg target with ``prediction_imprecise`` at the target
+itself."""
 REMNANT_CORNER_MIN_RADPS = 1.0
 """rad/s: a remnant whose fitted corner lies below this sits in the operator's own band,
 where the residual also holds what the McRuer fit misses (a narrow swell gave corners of
