@@ -25,7 +25,8 @@ from shiphandling.analysis.helmsman.trial import AnalysisOptions, TrialAnalysis
 
 from .analyze import analyze_folder, find_trials
 from .data_dictionary import MODELS_FILE
-from .prediction import DEFAULT_DRAWS, MEASURES, Condition, Prediction, predict, wilson
+from .prediction import (DEFAULT_DRAWS, MEASURES, Condition, Prediction, predict, wilson,
+                         with_model_error)
 from .trial_log import TrialLogError
 
 __all__ = ["StudyPrediction", "predict_study", "study_evidence", "cross_validate",
@@ -136,12 +137,13 @@ def _cv_summary(rows: list[dict]) -> list[dict]:
 
 def condition_mean(preds: list[Prediction]) -> dict:
     """The condition's mean over participants, per measure (median and 95 % interval
-    over the draws of the mean; draws are paired by index), and P(lost) over every
+    over the draws of the mean; draws are paired by index; margin and lead with the
+    model's own error, as each participant's), and P(lost) over every
     participant's draws with its Wilson interval."""
     out = {}
     for name in MEASURES:
         stack = np.vstack([p.samples[name] for p in preds]).mean(axis=0)
-        out[name] = tuple(float(x) for x in np.percentile(stack, [50, 2.5, 97.5]))
+        out[name] = with_model_error(name, np.percentile(stack, [50, 2.5, 97.5]))
     lost = np.concatenate([p.samples["lost"] for p in preds])
     out["p_lost"] = (float(lost.mean()), *wilson(int(lost.sum()), lost.size))
     return out

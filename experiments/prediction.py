@@ -47,7 +47,7 @@ from .limits.runner import Cell
 from .limits.study import chunk_cells, run_chunks
 
 __all__ = ["Condition", "Prediction", "predict", "PREDICTION_FLAGS", "DEFAULT_DRAWS",
-           "NEED_EXTRAPOLATION_DEG"]
+           "NEED_EXTRAPOLATION_DEG", "with_model_error"]
 
 DEFAULT_DRAWS = 40
 OUTCOME_UNCERTAIN = (0.05, 0.95)
@@ -112,10 +112,13 @@ def _loop_of(law, ship: ShipParams) -> tuple[float, float, float]:
     return w, margin, law.lead_rad / DEG
 
 
-def _with_model_error(name: str, q) -> tuple[float, float, float]:
+def with_model_error(name: str, q) -> tuple[float, float, float]:
     """(median, 2.5 %, 97.5 %) of a measure's draws; a margin's and a lead's interval
     widened on each side, in quadrature, by the model's own error
-    (analysis.helmsman.participant_model.MODEL_ERROR_SD_DEG)."""
+    (analysis.helmsman.participant_model.MODEL_ERROR_SD_DEG). The condition's mean over
+    participants (experiments.participant_study.condition_mean) is widened by the same
+    amount: the error is what the participants' trials share, so it does not average out
+    over them either."""
     mid, lo, hi = (float(x) for x in q)
     if name in ("phase_margin_deg", "helmsman_lead_deg"):
         extra = float(norm.ppf(0.975)) * MODEL_ERROR_SD_DEG
@@ -191,7 +194,7 @@ def predict(requests: list[tuple[ParticipantModel, Condition]], draws: int = DEF
         loops = np.array([_loop_of(laws[j], cond.ship) for j in mine])
         samples = {"crossover_rad_s": loops[:, 0], "phase_margin_deg": loops[:, 1],
                    "helmsman_lead_deg": loops[:, 2], "rms_heading_deg": rms[mine]}
-        values = {k: _with_model_error(k, np.percentile(v, [50, 2.5, 97.5]))
+        values = {k: with_model_error(k, np.percentile(v, [50, 2.5, 97.5]))
                   for k, v in samples.items()}
         k_lost = int(lost[mine].sum())
         out.append(Prediction(model.participant, cond, draws, values,

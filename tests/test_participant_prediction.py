@@ -135,6 +135,14 @@ def test_study_predict_on_the_default_study_shows_the_cross_validation(default_s
     for pred in d["predictions"]:
         lo, hi = pred["phase_margin_ci_deg"]
         assert lo <= pred["phase_margin_deg"] <= hi and 0.0 <= pred["p_lost"] <= 1.0
+    # the condition's mean carries the model's own error too: the participants share it
+    from scipy.stats import norm
+
+    from shiphandling.analysis.helmsman.participant_model import MODEL_ERROR_SD_DEG
+
+    for name in ("phase_margin_deg", "helmsman_lead_deg"):
+        mid, lo, hi = d["per_condition"][name]
+        assert min(mid - lo, hi - mid) >= norm.ppf(0.975) * MODEL_ERROR_SD_DEG - 1e-9, name
 
 
 def test_study_predict_json_carries_models_and_intervals(default_study, tmp_path):
