@@ -191,19 +191,15 @@ def test_loop_measures_with_remnant_unbiased_and_covered(trials, case):
 REMNANT_CASES = ("mcruer-remnant", "pid-remnant", "pid-broadband", "mcruer-broadband")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 32, open: the reported intervals (the residual over its own length) are 1.5-1.9 "
-    "seed sd wide, as asked, but still hold the truth in 74 of 74 of these trials (0.98-0.99 "
-    "pooled over the 287 remnant trials of docs/analysis.md's table)"))
 def test_intervals_with_remnant_are_neither_too_wide_nor_too_narrow(trials):
     """Issue 32 item 4 over the four remnant cases (two seas, two ships, two forms):
     the margin intervals hold the truth in 90-99 % of the reported trials pooled (a
     95 % interval; at 20 seeds one case alone can only read 0.90, 0.95 or 1.00), and
     their half-width is at most 2.6 times the seed-to-seed standard deviation in the
-    median case and 3 in any (1.96 for an exact 95 % interval; the cubic two-stage
-    estimate tried for issue 32 gave 2.3-2.7 and passed; the quadratic's intervals over
-    n - p held the truth in all 74 trials at 2.0-3.9, those over the residual's own length
-    at 1.5-1.9)."""
+    median case and 3 in any (1.96 for an exact 95 % interval). The quadratic's intervals
+    over n - p held the truth in all 74 trials at 2.0-3.9 seed sd, those over the
+    residual's own length in all 74 at 1.5-1.9; counting the richer model's difference
+    only where it passes Hausman's test, 73 of 74 at 1.4-1.9."""
     hits, reported, ratios = 0, 0, []
     for case in REMNANT_CASES:
         rs = trials[case]

@@ -41,7 +41,7 @@ IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 5.0,
 (relative for the crossover). The margin's and lead's are issue 36's 5-deg target itself:
 an interval wider than the target cannot promise it. On docs/prediction.md's measurement,
 with the local estimate's intervals of issue 32 and the participant model's own error
-(MODEL_ERROR_SD_DEG), none of 115 unflagged predictions missed the target, nor any of 33
+(MODEL_ERROR_SD_DEG), none of 116 unflagged predictions missed the target, nor any of 34
 on the held-out population and seas. (Until 2026-12-24 it was +-8 deg, set on trial
 intervals about twice as wide as the seed-to-seed spread.)"""
 
@@ -49,7 +49,9 @@ RMS_SPREAD_UNCERTAIN = 5.0
 """A prediction whose rms heading error's 97.5 % point exceeds this multiple of its 2.5 %
 point is ``outcome_uncertain``. Chosen on docs/prediction.md's measurement: the two
 unflagged rms predictions off by more than 20 % (52 % and 34 %) spanned factors of 23 and
-7, the 40 within 20 % at most 5; on the held-out run the one miss (49 %) spanned 13."""
+7, the 40 within 20 % at most 5; on the held-out run the one miss (49 %) spanned 13. With
+the trial intervals since late 2026-12-24 one miss (24.7 %, narrow swell) spans 3.5, and a
+prediction within 14 % spans 4.9: no factor separates them (docs/prediction.md)."""
 
 PREDICTION_FLAGS = {  # experiments.prediction raises these (docs/prediction.md)
     "lead_beyond_shown": "the ship asks for more lead than the participant ever showed and "

@@ -28,11 +28,14 @@ one they were set on: the residual variance over n - p and the whole difference 
 the richer model. The interval reported divides the residual by its own length
 ||I - P||_F^2 = n - 2p + ||P||_F^2 (P = X (Z^H X)^-1 Z^H, the fit's oblique projection,
 which a weak instrument makes longer than an orthogonal one, so that n - p overstated
-the remnant 1.6-3.7 times in the median), and counts of the difference from the richer
-model only what exceeds the variance that model adds, sqrt(max(0, d^2 - (sd3^2 -
-sd2^2))) as in Hausman's test. With a 1 deg remnant the reported margin interval is
-1.9-2.1 seed-to-seed standard deviations in the median against 2.2-3.9 before, holding
-the truth in 98-99 % of trials (docs/analysis.md).
+the remnant 1.6-3.7 times in the median). Of the difference d from the richer model it
+counts only a difference Hausman's test finds, |d| > 1.96 sqrt(sd3^2 - sd2^2), and of
+that only what exceeds the variance the richer model adds, sqrt(d^2 - (sd3^2 - sd2^2)).
+(sd3^2 - sd2^2 is the difference's variance only for an efficient estimator; the exact
+variance of the two IV fits' difference was measured too and cut the noiseless trials'
+coverage to 0.92.) With a 1 deg remnant the reported margin interval is 1.8 seed-to-seed
+standard deviations in the median, holding the truth in 97-98 % of trials pooled (2.2-3.9
+and 98-99 % over n - p with the whole difference; docs/analysis.md).
 
 Identifiability. Where the disturbance hardly excites the loop at the crossover and
 the helmsman's remnant drives the helm, any estimator, this one and Welch's alike,
@@ -56,7 +59,7 @@ from shiphandling.sim.frequency import plant_phase, plant_response
 from shiphandling.sim.ship import ShipParams
 
 __all__ = ["LocalLoop", "local_loop", "HALF_WIDTH", "MIN_HALF_WIDTH_LINES",
-           "MIN_LOOP_SLOPE"]
+           "MIN_LOOP_SLOPE", "MODEL_TEST_CRITICAL"]
 
 HALF_WIDTH = 0.45
 """Half-width of the local model's window relative to the crossover frequency: R = 6
@@ -72,6 +75,12 @@ G_ORDER, LEAKAGE_ORDER = 2, 1
 MIN_LOOP_SLOPE = -0.5
 """d log|L| / d log omega at the crossing above which (flatter than half the crossover
 model's -1) the loop is not identified (module docstring)."""
+
+MODEL_TEST_CRITICAL = 1.96
+"""The reported interval counts the richer model's difference only where it exceeds this
+many of its own standard deviations, sqrt(sd3^2 - sd2^2) (Hausman's test at 5 %, per
+measure); below that the difference is taken for the richer model's noise, not the
+quadratic's error. Without a remnant sd3^2 - sd2^2 is tiny and every difference counts."""
 
 _GRID = np.linspace(-1.0, 1.0, 401)
 
@@ -269,10 +278,11 @@ def _model_allowance(I, E, D, kc, R, dw, ship, base, sd_reported):
     """What the local polynomials' approximation may cost, from the model one order
     richer (cubic G_H, quadratic leakage), for the interval in quadrature (it dominates
     when the remnant is small): (|difference of the measures|, for the withholding rules;
-    the difference less the variance the richer model adds, sqrt(max(0, d^2 - (sd3^2 -
-    sd2^2))) as in Hausman's test, for the reported interval, with both standard errors
-    on the residual's own length; |d| where the richer model's errors cannot be had).
-    None when the richer model loses the crossing."""
+    for the reported interval, per measure, 0 where Hausman's test does not find the
+    difference (|d| <= MODEL_TEST_CRITICAL sqrt(sd3^2 - sd2^2)) and otherwise the
+    difference less the variance the richer model adds, sqrt(d^2 - (sd3^2 - sd2^2)), with
+    both standard errors on the residual's own length; |d| where the richer model's
+    errors cannot be had). None when the richer model loses the crossing."""
     _, g3, C3, _, shrink3 = _iv_fit(I, E, D, kc, R, order=G_ORDER + 1, leakage=LEAKAGE_ORDER + 1)
     m3 = _measures(g3, kc, R, dw, ship, np.radians(base[2]))
     if m3 is None:
@@ -282,5 +292,7 @@ def _model_allowance(I, E, D, kc, R, dw, ship, base, sd_reported):
                                                             np.array(m3[1:]))
     if sd3 is None:
         return np.abs(diff), np.abs(diff)
-    excess = diff ** 2 - np.maximum(sd3 ** 2 - sd_reported ** 2, 0.0)
-    return np.abs(diff), np.sqrt(np.maximum(excess, 0.0))
+    added_variance = np.maximum(sd3 ** 2 - sd_reported ** 2, 0.0)
+    found = diff ** 2 > MODEL_TEST_CRITICAL ** 2 * added_variance
+    excess = np.sqrt(np.maximum(diff ** 2 - added_variance, 0.0))
+    return np.abs(diff), np.where(found, excess, 0.0)
