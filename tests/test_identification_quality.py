@@ -150,19 +150,14 @@ def _loop_errors(case_trials):
     return np.array(errors), np.array(inside), truth
 
 
-OPEN_BIAS = pytest.mark.xfail(strict=True, reason=(
-    "issue 32, open: the quadratic local model leaves the noiseless PID form +0.9 deg on "
-    "heavy-120; a cubic removes it but its intervals broke issue 36's prediction targets "
-    "(docs/analysis.md, 'Tried for issue 32 items 3-4 and not kept')"))
-
-
 @pytest.mark.parametrize("case", ["mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-swell",
-                                  pytest.param("pid-broadband-noiseless", marks=OPEN_BIAS)])
+                                  "pid-broadband-noiseless"])
 def test_noiseless_loop_measures_unbiased_with_intervals_that_hold(trials, case):
     """Issue 32 item 3, noiseless operators on the heavy sea, on a resonant swell and on
     the broadband heavy-120 sea: mean margin and lead error under 0.5 deg and crossover
     error under 1 % over 20 seeds (the Welch bins gave up to -3 deg on E10-10 and +5 %;
-    a quadratic local G_H left the PID form +0.9 deg on heavy-120), every trial
+    the quadratic local G_H alone left the PID form +0.9 deg on heavy-120, which the
+    cubic, reported where its difference passes its test, removes), every trial
     reported, and the intervals hold the truth in at least 90 % of the seeds."""
     errors, inside, _ = _loop_errors(trials[case])
     assert len(errors) >= 19, case

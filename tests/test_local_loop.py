@@ -145,12 +145,12 @@ def test_the_reported_variance_matches_the_estimates_spread_over_realisations(in
         assert np.mean(var_n_p) / spread == pytest.approx(1.0, abs=0.1)
 
 
-def _local_loop_record(rng, n=10800, wc=0.15):
-    """(i, e, d, truth) of a record whose G_H is exactly quadratic in frequency around
-    ``wc``, where |G_H G_G G_S| = 1 with a 30 deg margin, so the local model holds with
-    no approximation: e = i + a part the remnant N drives (as in a closed loop, so that
-    only the instrument gives an unbiased fit), d = G_H e + N. truth = (omega_c, margin
-    deg, lead deg)."""
+def _local_loop_record(rng, cubic=0.0, remnant=0.15, n=10800, wc=0.15):
+    """(i, e, d, truth) of a record whose G_H is a polynomial in frequency around ``wc``,
+    where |G_H G_G G_S| = 1 with a 30 deg margin; exactly quadratic with ``cubic`` 0, so
+    that the local model holds with no approximation. e = i + a part the remnant N (rms
+    ``remnant`` of |G_H| at wc) drives, as in a closed loop, so that only the instrument
+    gives an unbiased fit; d = G_H e + N. truth = (omega_c, margin deg, lead deg)."""
     w = 2 * np.pi * np.fft.rfftfreq(n, DT)
 
     def complex_normal():
@@ -159,32 +159,53 @@ def _local_loop_record(rng, n=10800, wc=0.15):
     plant = plant_response(SHIP, wc)
     g0 = np.exp(1j * (np.radians(30.0 - 180.0) - np.angle(plant))) / abs(plant)
     x = (w - wc) / wc
-    G = g0 * (1 + (0.4 + 0.3j) * x - (0.2 - 0.1j) * x ** 2)
+    G = g0 * (1 + (0.4 + 0.3j) * x - (0.2 - 0.1j) * x ** 2 + cubic * x ** 3)
     i_f = complex_normal()
-    N = 0.15 * abs(g0) * complex_normal()
+    N = remnant * abs(g0) * complex_normal()
     e_f = i_f + 0.4 * N / abs(g0)
     i, e, d = (np.fft.irfft(z, n) for z in (i_f, e_f, G * e_f + N))
     return i, e, d, (wc, 30.0, np.degrees(np.angle(g0)))
+
+
+def _coverage_over_records(rng, records, **record):
+    """(coverage of crossover, margin and lead, margin errors, share of records reported
+    from the cubic) over ``records`` identified records of _local_loop_record."""
+    hits, errors, cubic = np.zeros(3), [], 0
+    for _ in range(records):
+        i, e, d, truth = _local_loop_record(rng, **record)
+        est = local_loop(i, e, d, DT, SHIP, truth[0] * 1.05, truth[2])
+        if est is None or not est.identified:
+            continue
+        cis = (est.crossover_ci_rad_s, est.phase_margin_ci_deg, est.helmsman_lead_ci_deg)
+        hits += [lo <= t <= hi for (lo, hi), t in zip(cis, truth)]
+        errors.append(est.phase_margin_deg - truth[1])
+        cubic += est.g_order == 3
+    return hits / len(errors), np.array(errors), cubic / len(errors)
 
 
 def test_where_the_local_model_is_exact_the_intervals_hold_the_truth_95_percent_of_the_time():
     """Issue 32 item 4 on the interval's own assumptions: G_H exactly quadratic over the
     window and a fresh remnant in each record. The reported 95 % intervals of crossover,
     margin and lead hold the truth in 93-97.5 % of 600 records, so neither the residual's
-    divisor nor the model-order allowance, which now counts only a difference that
-    passes Hausman's test (MODEL_TEST_CRITICAL), leaves them too narrow or too wide.
-    (The over-coverage on real trials came from that allowance, where the richer model
-    differs by far more than its own noise: test_identification_quality.py.)"""
-    rng = np.random.default_rng(11)
-    hits, reported = np.zeros(3), 0
-    for _ in range(600):
-        i, e, d, truth = _local_loop_record(rng)
-        est = local_loop(i, e, d, DT, SHIP, truth[0] * 1.05, truth[2])
-        if est is None or not est.identified:
-            continue
-        reported += 1
-        cis = (est.crossover_ci_rad_s, est.phase_margin_ci_deg, est.helmsman_lead_ci_deg)
-        hits += [lo <= t <= hi for (lo, hi), t in zip(cis, truth)]
-    assert reported >= 570, reported
-    coverage = hits / reported
+    divisor nor the model-order allowance, which counts only a difference that passes
+    Hausman's test (MODEL_TEST_CRITICAL), leaves them too narrow or too wide. The cubic,
+    which is right too but noisier, is reported in at most 10 % of them: its test is
+    one at 5 %. (The over-coverage on real trials came from that allowance, where the
+    richer model differs by far more than its own noise: test_identification_quality.py.)"""
+    coverage, errors, cubic = _coverage_over_records(np.random.default_rng(11), 600)
+    assert errors.size >= 570, errors.size
     assert np.all((coverage >= 0.93) & (coverage <= 0.975)), coverage
+    assert cubic <= 0.10, cubic
+
+
+def test_a_g_h_the_quadratic_misses_is_read_from_the_cubic():
+    """Issue 32 item 3: G_H with a cubic term and a remnant of 0.2 % of it, where the
+    quadratic's misfit is most of its residual (its margin errors have an rms of about
+    0.2 deg here). The cubic's difference passes the test in at least 85 % of 200
+    records and is reported (``g_order`` 3): the margin's rms error is under 0.1 deg, and
+    the intervals hold the truth in 90-99 % of the records."""
+    coverage, errors, cubic = _coverage_over_records(np.random.default_rng(12), 200,
+                                                     cubic=1.5, remnant=0.002)
+    assert cubic >= 0.85, cubic
+    assert np.sqrt(np.mean(errors ** 2)) < 0.1, errors
+    assert np.all((coverage >= 0.90) & (coverage <= 0.99)), coverage

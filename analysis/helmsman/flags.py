@@ -41,8 +41,8 @@ IMPRECISE_HALF_WIDTH = {"crossover_rad_s": 0.20, "phase_margin_deg": 5.0,
 (relative for the crossover). The margin's and lead's are issue 36's 5-deg target itself:
 an interval wider than the target cannot promise it. On docs/prediction.md's measurement,
 with the local estimate's intervals of issue 32 and the participant model's own error
-(MODEL_ERROR_SD_DEG), none of 116 unflagged predictions missed the target, nor any of 34
-on the held-out population and seas. (Until 2026-12-24 it was +-8 deg, set on trial
+(MODEL_ERROR_SD_DEG), one of 117 unflagged predictions missed the target (5.3 deg, its
+interval holding the truth), and none of 34 on the held-out population and seas. (Until 2026-12-24 it was +-8 deg, set on trial
 intervals about twice as wide as the seed-to-seed spread.)"""
 
 RMS_SPREAD_UNCERTAIN = 5.0

@@ -31,11 +31,22 @@ which a weak instrument makes longer than an orthogonal one, so that n - p overs
 the remnant 1.6-3.7 times in the median). Of the difference d from the richer model it
 counts only a difference Hausman's test finds, |d| > 1.96 sqrt(sd3^2 - sd2^2), and of
 that only what exceeds the variance the richer model adds, sqrt(d^2 - (sd3^2 - sd2^2)).
-(sd3^2 - sd2^2 is the difference's variance only for an efficient estimator; the exact
-variance of the two IV fits' difference was measured too and cut the noiseless trials'
-coverage to 0.92.) With a 1 deg remnant the reported margin interval is 1.8 seed-to-seed
-standard deviations in the median, holding the truth in 97-98 % of trials pooled (2.2-3.9
-and 98-99 % over n - p with the whole difference; docs/analysis.md).
+With a 1 deg remnant the reported margin interval is 1.5-1.8 seed-to-seed standard
+deviations in the median, holding the truth in 97-98 % of trials pooled (2.2-3.9 and
+98-99 % over n - p with the whole difference; docs/analysis.md).
+
+Which model is reported. sd3^2 - sd2^2 is the difference's variance only for an
+efficient estimator. Both fits are linear in the same D (g = (Z^H X)^-1 Z^H D), so the
+difference's exact variance follows from their joint covariance, with the richer model's
+residual, which holds only the remnant whichever model is right. Where the margin's
+difference exceeds ``MODEL_TEST_CRITICAL`` of that standard deviation, the quadratic
+misses something the record shows: the cubic's figures are reported instead
+(``g_order`` 3), with its own interval and, in quadrature, its difference from a quartic
+G_H with cubic leakage. Without a remnant this is 50-100 % of the trials per case (93 %
+in the median), and it removed the quadratic's approximation error (the PID form's
+integral term: +0.9 deg on the broadband sea); with a remnant it is 0-11 % (3 % in the
+median), which keeps the quadratic's lower variance. The withholding rules stay with the
+quadratic.
 
 Identifiability. Where the disturbance hardly excites the loop at the crossover and
 the helmsman's remnant drives the helm, any estimator, this one and Welch's alike,
@@ -59,7 +70,7 @@ from shiphandling.sim.frequency import plant_phase, plant_response
 from shiphandling.sim.ship import ShipParams
 
 __all__ = ["LocalLoop", "local_loop", "HALF_WIDTH", "MIN_HALF_WIDTH_LINES",
-           "MIN_LOOP_SLOPE", "MODEL_TEST_CRITICAL"]
+           "MIN_LOOP_SLOPE", "MODEL_TEST_CRITICAL", "RESOLUTION"]
 
 HALF_WIDTH = 0.45
 """Half-width of the local model's window relative to the crossover frequency: R = 6
@@ -82,15 +93,23 @@ many of its own standard deviations, sqrt(sd3^2 - sd2^2) (Hausman's test at 5 %,
 measure); below that the difference is taken for the richer model's noise, not the
 quadratic's error. Without a remnant sd3^2 - sd2^2 is tiny and every difference counts."""
 
+RESOLUTION = (1e-4, 0.01)
+"""The narrowest half-widths reported: 1e-4 of the crossover, 0.01 deg of margin and lead.
+Without a remnant the cubic's interval can shrink to 1e-5 of the crossover, and there what
+neither polynomial describes is as large: the record's transient, which the quadratic
+leakage term leaves at 2e-6 of the helm's spectrum, moved noiseless 20-minute McRuer
+trials by 6e-6 of the crossover and 0.0006 deg."""
+
 _GRID = np.linspace(-1.0, 1.0, 401)
 
 
 @dataclass(frozen=True)
 class LocalLoop:
     """The local estimate: measures, their [lo, hi] intervals (None when the Jacobian
-    loses the crossing), |L|'s log-log slope at the crossing, the window's DFT lines
-    and the residual's real degrees of freedom; ``identified`` False with ``reason``
-    when the measures cannot be trusted."""
+    loses the crossing), |L|'s log-log slope at the crossing (the quadratic's), the
+    window's DFT lines and the residual's real degrees of freedom; ``identified`` False
+    with ``reason`` when the measures cannot be trusted; ``g_order`` the order of the G_H
+    polynomial whose measures, interval and dof these are (module docstring)."""
 
     crossover_rad_s: float
     phase_margin_deg: float
@@ -103,6 +122,7 @@ class LocalLoop:
     dof: int
     identified: bool
     reason: str = ""
+    g_order: int = G_ORDER
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -194,9 +214,9 @@ def _real_covariance(C: np.ndarray) -> np.ndarray:
     return S
 
 
-def _standard_errors(g, C, kc, R, dw, ship, base):
-    """Delta-method standard errors of (omega_c, margin, lead, slope), or None when a
-    perturbed model loses the crossing."""
+def _jacobian(g, kc, R, dw, ship, base):
+    """d(omega_c, margin, lead, slope) / d(Re g0, Im g0, Re g1, ...) by forward
+    differences, or None when a perturbed model loses the crossing."""
     h = 1e-6 * max(float(np.abs(g).max()), 1e-12)
     J = np.zeros((base.size, 2 * g.size))
     for p in range(2 * g.size):
@@ -206,7 +226,23 @@ def _standard_errors(g, C, kc, R, dw, ship, base):
         if mp is None:
             return None
         J[:, p] = (np.array(mp[1:]) - base) / h
+    return J
+
+
+def _standard_errors(g, C, kc, R, dw, ship, base):
+    """Delta-method standard errors of (omega_c, margin, lead, slope), or None when a
+    perturbed model loses the crossing."""
+    J = _jacobian(g, kc, R, dw, ship, base)
+    if J is None:
+        return None
     return np.sqrt(np.maximum(np.diag(J @ _real_covariance(C) @ J.T), 0.0))
+
+
+def _estimate_map(I, E, kc, R, order, leakage) -> np.ndarray:
+    """The rows of (Z^H X)^-1 Z^H that turn the window's D into G_H's coefficients: each
+    fit is linear in the same D, so two fits' joint covariance is s2 M_a M_b^H."""
+    _, _, _, X, Z, _ = _design(I, E, kc, R, order, leakage)
+    return np.linalg.solve(Z.conj().T @ X, Z.conj().T)[:order + 1]
 
 
 def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
@@ -234,19 +270,21 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
             kc = int(round(m[1] / dw))
         base = np.array(m[1:])
         wc, margin, lead, slope = (float(v) for v in base)
-        sd = _standard_errors(g, C, kc, R, dw, ship, base)
-        allowance = _model_allowance(I, E, D, kc, R, dw, ship, base,
-                                     None if sd is None else sd * np.sqrt(shrink))
+        J = _jacobian(g, kc, R, dw, ship, base)
+        sd = None if J is None else np.sqrt(np.maximum(np.diag(J @ _real_covariance(C) @ J.T),
+                                                       0.0))
+        check = _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J)
     except np.linalg.LinAlgError:    # a singular window: the disturbance does not excite it
         return None
-    reason = ""
-    if sd is None or allowance is None:
+    reason, cubic = "", None
+    if sd is None or check is None:
         reason = "a model within the estimate's uncertainty loses the crossing"
         ci = reported = [None, None, None]
     else:
+        difference, allowance, cubic = check
         q = float(student_t.ppf(0.5 + confidence / 2, dof))
-        ci = _intervals(base, np.hypot(q * sd, allowance[0]))
-        reported = _intervals(base, np.hypot(q * sd * np.sqrt(shrink), allowance[1]))
+        ci = _intervals(base, np.hypot(q * sd, difference))
+        reported = _intervals(base, np.hypot(q * sd * np.sqrt(shrink), allowance))
         if slope > MIN_LOOP_SLOPE:
             reason = (f"the measured |L| falls by only {-slope:.2f} decades per decade at the "
                       f"crossing (under {-MIN_LOOP_SLOPE:g}; the crossover model's is 1): the "
@@ -264,35 +302,78 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
             reason = (f"the crossover's interval ({ci[0][0]:.3f}-{ci[0][1]:.3f} rad/s) reaches "
                       f"beyond the {dw * (kc - R):.3f}-{dw * (kc + R):.3f} rad/s the local "
                       "model describes")
+    order = G_ORDER
     if reason:                       # the intervals the reason was decided on
         reported = ci
-    return LocalLoop(wc, margin, lead, *reported, slope, 2 * R + 1, int(dof), not reason, reason)
+    elif cubic is not None:          # the richer model's point, its own interval
+        base3, sd3, dof, allowance3 = cubic
+        q3 = float(student_t.ppf(0.5 + confidence / 2, dof))
+        wc, margin, lead = (float(v) for v in base3[:3])
+        reported, order = _intervals(base3, np.hypot(q3 * sd3, allowance3)), G_ORDER + 1
+    return LocalLoop(wc, margin, lead, *reported, slope, 2 * R + 1, int(dof), not reason, reason,
+                     order)
 
 
 def _intervals(base, half) -> list[tuple[float, float]]:
-    """[lo, hi] of crossover, margin and lead from their half-widths."""
-    return [(float(b - w), float(b + w)) for b, w in zip(base[:3], half[:3])]
+    """[lo, hi] of crossover, margin and lead from their half-widths, at least
+    ``RESOLUTION``."""
+    floor = (RESOLUTION[0] * abs(base[0]), RESOLUTION[1], RESOLUTION[1])
+    return [(float(b - max(w, f)), float(b + max(w, f)))
+            for b, w, f in zip(base[:3], half[:3], floor)]
 
 
-def _model_allowance(I, E, D, kc, R, dw, ship, base, sd_reported):
-    """What the local polynomials' approximation may cost, from the model one order
-    richer (cubic G_H, quadratic leakage), for the interval in quadrature (it dominates
-    when the remnant is small): (|difference of the measures|, for the withholding rules;
-    for the reported interval, per measure, 0 where Hausman's test does not find the
-    difference (|d| <= MODEL_TEST_CRITICAL sqrt(sd3^2 - sd2^2)) and otherwise the
-    difference less the variance the richer model adds, sqrt(d^2 - (sd3^2 - sd2^2)), with
-    both standard errors on the residual's own length; |d| where the richer model's
-    errors cannot be had). None when the richer model loses the crossing."""
-    _, g3, C3, _, shrink3 = _iv_fit(I, E, D, kc, R, order=G_ORDER + 1, leakage=LEAKAGE_ORDER + 1)
+def _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J):
+    """The quadratic's fit against the model one order richer (cubic G_H, quadratic
+    leakage), the approximation's check (module docstring): None when the richer model
+    loses the crossing, else (|d|, the allowance, cubic) with d the measures' difference.
+    |d| is the allowance the withholding rules use. The reported interval's allowance is,
+    per measure, 0 where Hausman's test does not find d (|d| <= MODEL_TEST_CRITICAL
+    sqrt(sd3^2 - sd2^2)) and sqrt(d^2 - (sd3^2 - sd2^2)) where it does, with both
+    standard errors on the residual's own length; |d| where the richer model's errors
+    cannot be had. ``cubic`` is None unless the margin's d exceeds MODEL_TEST_CRITICAL of
+    its exact standard deviation with the richer model's residual; then it is (its
+    measures, their standard errors, its real dof, the allowance from the model one
+    order richer still), which ``local_loop`` reports instead."""
+    _, g3, C3, dof3, shrink3 = _iv_fit(I, E, D, kc, R, order=G_ORDER + 1,
+                                       leakage=LEAKAGE_ORDER + 1)
     m3 = _measures(g3, kc, R, dw, ship, np.radians(base[2]))
     if m3 is None:
         return None
-    diff = np.array(m3[1:]) - base
-    sd3 = None if sd_reported is None else _standard_errors(g3, C3 * shrink3, kc, R, dw, ship,
-                                                            np.array(m3[1:]))
-    if sd3 is None:
-        return np.abs(diff), np.abs(diff)
-    added_variance = np.maximum(sd3 ** 2 - sd_reported ** 2, 0.0)
-    found = diff ** 2 > MODEL_TEST_CRITICAL ** 2 * added_variance
-    excess = np.sqrt(np.maximum(diff ** 2 - added_variance, 0.0))
-    return np.abs(diff), np.where(found, excess, 0.0)
+    base3 = np.array(m3[1:])
+    diff = base3 - base
+    J3 = _jacobian(g3, kc, R, dw, ship, base3)
+    if J is None or J3 is None:
+        return np.abs(diff), np.abs(diff), None
+    sd2 = np.sqrt(np.maximum(np.diag(J @ _real_covariance(C * shrink) @ J.T), 0.0))
+    sd3 = np.sqrt(np.maximum(np.diag(J3 @ _real_covariance(C3 * shrink3) @ J3.T), 0.0))
+    added = np.maximum(sd3 ** 2 - sd2 ** 2, 0.0)
+    found = diff ** 2 > MODEL_TEST_CRITICAL ** 2 * added
+    allowance = np.where(found, np.sqrt(np.maximum(diff ** 2 - added, 0.0)), 0.0)
+    if diff[1] ** 2 <= MODEL_TEST_CRITICAL ** 2 * _difference_variance(
+            I, E, kc, R, J, J3, C3[0, 0].real * shrink3)[1]:
+        return np.abs(diff), allowance, None
+    return np.abs(diff), allowance, (base3, sd3, dof3,
+                                     _next_order_difference(I, E, D, kc, R, dw, ship, base3,
+                                                            np.abs(diff)))
+
+
+def _difference_variance(I, E, kc, R, J2, J3, c00_3) -> np.ndarray:
+    """The variance of the richer model's measures less the quadratic's, both linear in
+    the same D: joint covariance s2 M M^H with M the two fits' maps (_estimate_map) and
+    s2 the richer model's residual variance (c00_3 is its g0 variance)."""
+    M3 = _estimate_map(I, E, kc, R, G_ORDER + 1, LEAKAGE_ORDER + 1)
+    M = np.vstack([_estimate_map(I, E, kc, R, G_ORDER, LEAKAGE_ORDER), M3])
+    s2 = c00_3 / float(np.sum(np.abs(M3[0]) ** 2))
+    Jd = np.hstack([-J2, J3])
+    return np.maximum(np.diag(Jd @ _real_covariance(s2 * (M @ M.conj().T)) @ Jd.T), 0.0)
+
+
+def _next_order_difference(I, E, D, kc, R, dw, ship, base3, fallback) -> np.ndarray:
+    """|measures of a quartic G_H with cubic leakage - the cubic's|, the cubic's
+    allowance; ``fallback`` where that model is singular or loses the crossing."""
+    try:
+        _, g4, _, _, _ = _iv_fit(I, E, D, kc, R, order=G_ORDER + 2, leakage=LEAKAGE_ORDER + 2)
+    except np.linalg.LinAlgError:
+        return fallback
+    m4 = _measures(g4, kc, R, dw, ship, np.radians(base3[2]))
+    return fallback if m4 is None else np.abs(np.array(m4[1:]) - base3)

@@ -65,12 +65,14 @@ MODEL_ERROR_SD_DEG = 1.5
 """deg: the model's own error in a predicted margin and lead, added in quadrature to the
 spread of the draws (experiments.prediction). Pooling a participant's trials averages
 their scatter but not what they share: the local estimate's approximation (up to 0.9
-deg without a remnant, issue 32 item 3) and the remnant's pull through a weak
+deg without a remnant until the cubic was reported where it fits better, 0.35 since;
+issue 32 item 3) and the remnant's pull through a weak
 instrument (about -2 deg in the mean on the heavy sea, docs/analysis.md). Chosen on
 docs/prediction.md's measurement among 0, 0.5, 1 and 1.5 deg, and checked on its
 held-out population: the largest gave the unflagged margins and leads a coverage of
 1.00 and no miss of the 5-deg target with ``prediction_imprecise`` at the target
-itself."""
+itself (one miss, 5.3 deg, with the trial estimate since late 2026-12-24:
+docs/prediction.md)."""
 REMNANT_CORNER_MIN_RADPS = 1.0
 """rad/s: a remnant whose fitted corner lies below this sits in the operator's own band,
 where the residual also holds what the McRuer fit misses (a narrow swell gave corners of

@@ -63,7 +63,8 @@ def _estimator_table(d: dict) -> str:
                  f"errors and {_fmt(st.get('min_drift_db'))} dB)</td></tr>")
     local = d.get("local_loop") or {}
     if d.get("loop_estimator") or local:
-        how = ("local polynomial model at the crossover, " f"{local.get('lines')} DFT lines"
+        order = {2: "quadratic", 3: "cubic"}.get(local.get("g_order"), "polynomial")
+        how = (f"local {order} model of G_H at the crossover, {local.get('lines')} DFT lines"
                if d.get("loop_estimator") == "local" else "the describing function's bins")
         rows += (f"<tr><th class='l'>crossover, margin and lead from</th><td>{how}</td></tr>")
     if local:
