@@ -89,6 +89,9 @@ EXPORT_FIELDS: tuple[ExportField, ...] = (
        "DFT lines of the local model's window"),
     _s("local_loop_dof", "number", "", ("local_loop", "dof"),
        "real degrees of freedom of the local model's residual (its Student t)"),
+    _s("local_loop_g_order", "number", "", ("local_loop", "g_order"),
+       "order of the local G_H polynomial the reported figures come from: 2, or 3 where "
+       "the cubic's difference from the quadratic passes its test"),
     _s("local_loop_identified", "boolean", "", ("local_loop", "identified"),
        "the local estimate identifies the loop (false: loop_unidentified, withheld)"),
     _s("local_loop_reason", "string", "", ("local_loop", "reason"),
