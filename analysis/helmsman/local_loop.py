@@ -229,12 +229,9 @@ def _jacobian(g, kc, R, dw, ship, base):
     return J
 
 
-def _standard_errors(g, C, kc, R, dw, ship, base):
-    """Delta-method standard errors of (omega_c, margin, lead, slope), or None when a
-    perturbed model loses the crossing."""
-    J = _jacobian(g, kc, R, dw, ship, base)
-    if J is None:
-        return None
+def _delta_sd(J, C) -> np.ndarray:
+    """Delta-method standard errors of (omega_c, margin, lead, slope) from their
+    Jacobian and the complex covariance of g."""
     return np.sqrt(np.maximum(np.diag(J @ _real_covariance(C) @ J.T), 0.0))
 
 
@@ -271,8 +268,7 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
         base = np.array(m[1:])
         wc, margin, lead, slope = (float(v) for v in base)
         J = _jacobian(g, kc, R, dw, ship, base)
-        sd = None if J is None else np.sqrt(np.maximum(np.diag(J @ _real_covariance(C) @ J.T),
-                                                       0.0))
+        sd = None if J is None else _delta_sd(J, C)
         check = _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J)
     except np.linalg.LinAlgError:    # a singular window: the disturbance does not excite it
         return None
@@ -344,8 +340,7 @@ def _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J):
     J3 = _jacobian(g3, kc, R, dw, ship, base3)
     if J is None or J3 is None:
         return np.abs(diff), np.abs(diff), None
-    sd2 = np.sqrt(np.maximum(np.diag(J @ _real_covariance(C * shrink) @ J.T), 0.0))
-    sd3 = np.sqrt(np.maximum(np.diag(J3 @ _real_covariance(C3 * shrink3) @ J3.T), 0.0))
+    sd2, sd3 = _delta_sd(J, C * shrink), _delta_sd(J3, C3 * shrink3)
     added = np.maximum(sd3 ** 2 - sd2 ** 2, 0.0)
     found = diff ** 2 > MODEL_TEST_CRITICAL ** 2 * added
     allowance = np.where(found, np.sqrt(np.maximum(diff ** 2 - added, 0.0)), 0.0)
