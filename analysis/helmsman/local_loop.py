@@ -269,7 +269,8 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
         wc, margin, lead, slope = (float(v) for v in base)
         J = _jacobian(g, kc, R, dw, ship, base)
         sd = None if J is None else _delta_sd(J, C)
-        check = _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J)
+        check = _richer_model(I, E, D, kc, R, dw, ship, base, J,
+                              None if sd is None else sd * np.sqrt(shrink))
     except np.linalg.LinAlgError:    # a singular window: the disturbance does not excite it
         return None
     reason, cubic = "", None
@@ -318,7 +319,7 @@ def _intervals(base, half) -> list[tuple[float, float]]:
             for b, w, f in zip(base[:3], half[:3], floor)]
 
 
-def _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J):
+def _richer_model(I, E, D, kc, R, dw, ship, base, J, sd2):
     """The quadratic's fit against the model one order richer (cubic G_H, quadratic
     leakage), the approximation's check (module docstring): None when the richer model
     loses the crossing, else (|d|, the allowance, cubic) with d the measures' difference.
@@ -326,7 +327,8 @@ def _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J):
     per measure, 0 where Hausman's test does not find d (|d| <= MODEL_TEST_CRITICAL
     sqrt(sd3^2 - sd2^2)) and sqrt(d^2 - (sd3^2 - sd2^2)) where it does, with both
     standard errors on the residual's own length; |d| where the richer model's errors
-    cannot be had. ``cubic`` is None unless the margin's d exceeds MODEL_TEST_CRITICAL of
+    cannot be had. J is the quadratic's Jacobian, sd2 its standard errors on the
+    residual's own length (None with J). ``cubic`` is None unless the margin's d exceeds MODEL_TEST_CRITICAL of
     its exact standard deviation with the richer model's residual; then it is (its
     measures, their standard errors, its real dof, the allowance from the model one
     order richer still), which ``local_loop`` reports instead."""
@@ -340,7 +342,7 @@ def _richer_model(I, E, D, kc, R, dw, ship, base, g, C, shrink, J):
     J3 = _jacobian(g3, kc, R, dw, ship, base3)
     if J is None or J3 is None:
         return np.abs(diff), np.abs(diff), None
-    sd2, sd3 = _delta_sd(J, C * shrink), _delta_sd(J3, C3 * shrink3)
+    sd3 = _delta_sd(J3, C3 * shrink3)
     added = np.maximum(sd3 ** 2 - sd2 ** 2, 0.0)
     found = diff ** 2 > MODEL_TEST_CRITICAL ** 2 * added
     allowance = np.where(found, np.sqrt(np.maximum(diff ** 2 - added, 0.0)), 0.0)
