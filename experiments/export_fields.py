@@ -71,7 +71,8 @@ EXPORT_FIELDS: tuple[ExportField, ...] = (
     _s("crossover_position", "string", "", ("crossover_position",),
        "where the crossover lies in the analysed band (inside, below, above, edge)"),
     _s("crossover_resolved", "boolean", "", ("crossover_resolved",),
-       "the gain around the crossover is resolved to +-1 dB"),
+       "|L| around the crossover is known to +-1 dB (the local model's crossover interval "
+       "times the loop's slope, else the band's bins there)"),
     _s("loop_estimator", "string", "", ("loop_estimator",),
        "where crossover, margin, lead and their intervals come from: local (the local "
        "polynomial model at the crossover) or band (the describing function's bins)"),

@@ -222,6 +222,38 @@ def test_a_loop_the_remnant_drives_is_withheld_not_reported_as_a_margin(trials):
     assert inside.size == 0 or inside.all(), inside
 
 
+def _true_gain_db_at_reported_crossover(r):
+    w = np.array([r["analysis"].loop.crossover_rad_s])
+    return float(20 * np.log10(np.abs(r["truth"](w) * plant_response(r["ship"], w))[0]))
+
+
+def test_crossover_imprecise_says_whether_the_gain_there_is_known_to_1db(trials):
+    """``crossover_imprecise`` claims |L| around the crossover is not known to +-1 dB.
+    Read from the Welch bins, it was raised on 15 of 20 noiseless McRuer trials whose
+    local crossover interval is +-0.01 % (|L| within 0.01 dB of 1 there, against the
+    analytic operator). Now, where the local model gives the crossover: no noiseless
+    trial that reports one is flagged; where a trial with a remnant is not flagged, the true |L| at its
+    reported crossover is within 1 dB of 1 in at least 95 % of them; and the operator
+    whose remnant is as large as the rudder's rms is flagged on most trials it reports."""
+    for case in ("mcruer-10", "pid-10", "mcruer-20", "pid-20", "mcruer-swell"):
+        flagged = [r["analysis"].loop.crossover_rad_s for r in trials[case]
+                   if "crossover_imprecise" in r["analysis"].flags
+                   and np.isfinite(r["analysis"].loop.crossover_rad_s)]
+        assert not flagged, (case, flagged)
+    claims = [_true_gain_db_at_reported_crossover(r) for case in REMNANT_CASES
+              for r in trials[case] if np.isfinite(r["analysis"].loop.crossover_rad_s)
+              and r["analysis"].loop.estimator == "local"
+              and "crossover_imprecise" not in r["analysis"].flags]
+    assert len(claims) >= 50, len(claims)
+    assert np.mean(np.abs(claims) <= 1.0) >= 0.95, sorted(np.abs(claims))[-5:]
+    low_snr = [r["analysis"] for r in trials["mcruer-low-snr"]
+               if np.isfinite(r["analysis"].loop.crossover_rad_s)]
+    assert len(low_snr) >= 5
+    assert np.mean(["crossover_imprecise" in a.flags for a in low_snr]) >= 0.75
+    assert all(n.startswith("crossover_imprecise: the local model's crossover interval")
+               for a in low_snr for n in a.notes if n.startswith("crossover_imprecise"))
+
+
 @pytest.mark.parametrize("case", ["mcruer-remnant", "pid-remnant"])
 def test_band_covers_truth_with_remnant(trials, case):
     """A remnant of 25-30 % of the rudder's rms: the 95 % band holds the true G_H at

@@ -29,10 +29,15 @@ from shiphandling.sim.units import DEG
 from .describing_function import DescribingFunction
 
 __all__ = ["LoopMeasures", "loop_measures", "crossover", "MIN_LEAD_TOLERANCE_DEG", "LOCAL_BINS",
-           "with_local_estimate"]
+           "with_local_estimate", "gain_resolved_at_crossover"]
 
 LOCAL_BINS = 3
 """Bins either side of the crossing that the local quadratics are fitted to."""
+
+RESOLVED_LOG_GAIN = float(np.log(10) / 20)
+"""1 dB in ln|L|: the local model resolves the crossover when |L| across its interval
+stays within this of 1, the +-1 dB of the band's resolved bins
+(describing_function.PRECISE_RELATIVE_RADIUS)."""
 
 MIN_LEAD_TOLERANCE_DEG = 5.0
 """Crossover counts as 'at the minimum-lead frequency' when the ship's required lead
@@ -78,7 +83,8 @@ class LoopMeasures:
     """Loop measures and their confidence intervals ([lo, hi], None when no crossover);
     ``crossover_position``: "inside" the band, "below" it (|L| < 1 at its lowest
     bin), "above" it (|L| > 1 at its highest), or "edge" (within one bin of an end);
-    ``crossover_resolved``: the bins around the crossing are resolved (+-1 dB)."""
+    ``crossover_resolved``: |L| around the crossing is resolved to +-1 dB (the band's
+    bins there, or the local model's crossover interval: :func:`with_local_estimate`)."""
 
     crossover_rad_s: float
     phase_margin_deg: float
@@ -157,11 +163,30 @@ def _required_lead(ship: ShipParams, wc: float, theta_c_deg: float) -> tuple[flo
     return required, bool(required + theta_c_deg < MIN_LEAD_TOLERANCE_DEG)
 
 
+def gain_resolved_at_crossover(crossover_ci_rad_s, crossover_rad_s: float,
+                               loop_slope: float | None) -> bool | None:
+    """Is |L| at the crossover known to +-1 dB (``RESOLVED_LOG_GAIN``), read from the local
+    model's crossover interval? A crossing known to within d log omega on a loop of slope
+    s = d log|L| / d log omega puts |L| within s d log omega of 1 there, so the gain is
+    resolved when |s| times the interval's wider side in log omega is at most
+    ``RESOLVED_LOG_GAIN``; None without an interval or a slope."""
+    if crossover_ci_rad_s is None or loop_slope is None or not np.isfinite(loop_slope):
+        return None
+    lo, hi = crossover_ci_rad_s
+    if not (0 < lo <= crossover_rad_s <= hi):
+        return False
+    wider = max(np.log(hi / crossover_rad_s), np.log(crossover_rad_s / lo))
+    return bool(abs(loop_slope) * wider <= RESOLVED_LOG_GAIN)
+
+
 def with_local_estimate(loop: LoopMeasures, local, ship: ShipParams) -> LoopMeasures:
     """``loop`` with omega_c, margin, lead and their intervals from an identified
-    local estimate (analysis.helmsman.local_loop.LocalLoop); the band's position and
-    resolution stay."""
+    local estimate (analysis.helmsman.local_loop.LocalLoop), and ``crossover_resolved``
+    from its interval (:func:`gain_resolved_at_crossover`; the band's bins when the
+    local model gives none); the band's position stays."""
     req, at_min = _required_lead(ship, local.crossover_rad_s, loop.theta_c_deg)
+    resolved = gain_resolved_at_crossover(local.crossover_ci_rad_s, local.crossover_rad_s,
+                                          local.loop_slope)
     return replace(loop, crossover_rad_s=local.crossover_rad_s,
                    phase_margin_deg=local.phase_margin_deg,
                    helmsman_lead_deg=local.helmsman_lead_deg,
@@ -169,4 +194,5 @@ def with_local_estimate(loop: LoopMeasures, local, ship: ShipParams) -> LoopMeas
                    crossover_ci_rad_s=local.crossover_ci_rad_s,
                    phase_margin_ci_deg=local.phase_margin_ci_deg,
                    helmsman_lead_ci_deg=local.helmsman_lead_ci_deg,
-                   estimator="local", loop_slope=local.loop_slope)
+                   estimator="local", loop_slope=local.loop_slope,
+                   crossover_resolved=loop.crossover_resolved if resolved is None else resolved)

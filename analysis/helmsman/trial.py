@@ -12,8 +12,8 @@ Flags (codes in ``flags``, each with a sentence in ``notes``): ``low_coherence``
 (over half of delta* power not coherent with i), ``nonlinear`` (analysis.helmsman.
 linearity), ``crossover_below_band`` / ``crossover_above_band`` /
 ``crossover_at_band_edge``, ``time_varying`` (analysis.helmsman.stationarity: the
-gain changed between the halves of the trial), ``crossover_imprecise`` (the bins around it are not
-resolved to +-1 dB), ``trial_too_short`` (the ship's expected crossover,
+gain changed between the halves of the trial), ``crossover_imprecise`` (|L| around it is not
+resolved to +-1 dB: the band's bins there, or the local model's crossover interval), ``trial_too_short`` (the ship's expected crossover,
 omega_theta_c, is below what the trial resolves; the note gives the trial length
 needed).
 
@@ -480,6 +480,9 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
     elif where == "edge":
         out.flag("crossover_at_band_edge", f"the crossover ({loop.crossover_rad_s:.3f} rad/s) is "
                  "within one frequency of the band's edge: margin and lead are extrapolated")
-    if loop.crossover_resolved is False:
+    if loop.crossover_resolved is False and loop.estimator == "local":
+        out.flag("crossover_imprecise", "the local model's crossover interval leaves |L| "
+                 "there uncertain by more than +-1 dB (see the intervals)")
+    elif loop.crossover_resolved is False:
         out.flag("crossover_imprecise", "the estimate around the crossover is not resolved to "
                  "+-1 dB" + (" (see the intervals)" if loop.phase_margin_ci_deg else ""))
