@@ -158,12 +158,18 @@ def test_noiseless_loop_measures_unbiased_with_intervals_that_hold(trials, case)
     error under 1 % over 20 seeds (the Welch bins gave up to -3 deg on E10-10 and +5 %;
     the quadratic local G_H alone left the PID form +0.9 deg on heavy-120, which the
     cubic, reported where its difference passes its test, removes), every trial
-    reported, and the intervals hold the truth in at least 90 % of the seeds."""
+    reported, and the intervals hold the truth in at least 90 % of the seeds; and they
+    are intervals, not bounds: the margin's median half-width is at most 6 times its rms
+    error against the truth (0.8-4.3 here; with the 0.01 deg floor on half-widths used
+    before, 20-21 on the McRuer cases, whose margins are within 0.001 deg)."""
     errors, inside, _ = _loop_errors(trials[case])
     assert len(errors) >= 19, case
     assert abs(errors[:, 0].mean()) < 0.01, errors[:, 0]
     assert np.abs(errors[:, 1:].mean(axis=0)).max() < 0.5, errors[:, 1:]
     assert inside.mean(axis=0).min() >= 0.9, inside.mean(axis=0)
+    half = np.median([np.diff(r["analysis"].loop.phase_margin_ci_deg)[0] / 2
+                      for r in trials[case] if np.isfinite(r["analysis"].loop.phase_margin_deg)])
+    assert half <= 6 * np.sqrt(np.mean(errors[:, 1] ** 2)), (half, errors[:, 1])
 
 
 @pytest.mark.parametrize("case", ["mcruer-remnant", "pid-remnant", "pid-broadband",

@@ -93,12 +93,16 @@ many of its own standard deviations, sqrt(sd3^2 - sd2^2) (Hausman's test at 5 %,
 measure); below that the difference is taken for the richer model's noise, not the
 quadratic's error. Without a remnant sd3^2 - sd2^2 is tiny and every difference counts."""
 
-RESOLUTION = (1e-4, 0.01)
-"""The narrowest half-widths reported: 1e-4 of the crossover, 0.01 deg of margin and lead.
+RESOLUTION = (3e-5, 0.002)
+"""The narrowest half-widths reported: 3e-5 of the crossover, 0.002 deg of margin and lead.
 Without a remnant the cubic's interval can shrink to 1e-5 of the crossover, and there what
 neither polynomial describes is as large: the record's transient, which the quadratic
 leakage term leaves at 2e-6 of the helm's spectrum, moved noiseless 20-minute McRuer
-trials by 6e-6 of the crossover and 0.0006 deg."""
+trials by 6e-6 of the crossover and 0.0006 deg. The floor is five and three times that:
+at 1e-5 the crossover intervals of noiseless trials on the heavy sea held the truth in
+0.75-1.00 per case; at 3e-5 and 0.002 deg in all of them, as at the 1e-4 and 0.01 deg
+used before, which made those intervals 8 seed-to-seed sd wide in the median
+(docs/analysis.md)."""
 
 _GRID = np.linspace(-1.0, 1.0, 401)
 
