@@ -34,17 +34,29 @@ def planted_trials(people, ships, sea, duration_s=600.0, run_in_s=60.0, dt=0.05,
     return out
 
 
-def truth(traits, ship, sea, duration_s=600.0, run_in_s=60.0, dt=0.05, seeds=24, seed=99):
-    """The planted operator on ``ship``: its crossover, margin and lead (its describing
-    function with the ship model), and the median rms heading error (the statistic a
-    prediction gives) and the loss share of ``seeds`` trials."""
-    wc, pm, lead = _loop_of(adapt(traits, ship, dt), ship)
+TRUTH_BATCH = 400
+"""Truth trials run together per call of run_cells (each a column of one batch)."""
+
+
+def truths(cases, duration_s=600.0, run_in_s=60.0, dt=0.05, seeds=24, seed=99):
+    """The planted operator on each ship of ``cases`` ([(traits, ship)]): its crossover,
+    margin and lead (its describing function with the ship model), and the median rms
+    heading error (the statistic a prediction gives) and the loss share of ``seeds``
+    trials; the trials of every case run together, ``TRUTH_BATCH`` at a time."""
     cells = [Cell(ship, sea, "truth", 10_000 + k, traits, duration_s, run_in_s, dt, seed)
-             for k in range(seeds)]
-    res = run_cells(cells)
-    return {"crossover_rad_s": wc, "phase_margin_deg": pm, "helmsman_lead_deg": lead,
-            "rms_heading_deg": float(np.median(res.rms_heading_deg)),
-            "p_lost": float(np.mean(res.lost))}
+             for traits, ship, sea in cases for k in range(seeds)]
+    rms, lost = [], []
+    for start in range(0, len(cells), TRUTH_BATCH):
+        res = run_cells(cells[start:start + TRUTH_BATCH])
+        rms.append(res.rms_heading_deg)
+        lost.append(res.lost)
+    rms, lost = np.concatenate(rms).reshape(-1, seeds), np.concatenate(lost).reshape(-1, seeds)
+    out = []
+    for (traits, ship, _), r, gone in zip(cases, rms, lost):
+        wc, pm, lead = _loop_of(adapt(traits, ship, dt), ship)
+        out.append({"crossover_rad_s": wc, "phase_margin_deg": pm, "helmsman_lead_deg": lead,
+                    "rms_heading_deg": float(np.median(r)), "p_lost": float(np.mean(gone))})
+    return out
 
 
 def loso(evidence, people, sea, draws=40, truth_seeds=24):
@@ -59,16 +71,20 @@ def loso(evidence, people, sea, draws=40, truth_seeds=24):
             if model.predictable:
                 requests.append((model, Condition(t.ship, sea, t.duration_s, t.run_in_s, t.dt)))
     preds = iter(predict(requests, draws) if requests else [])
-    out = []
+    out, asked = [], []
     for p, t, model in keys:
         row = {"participant": p.id, "ship": t.ship.name, "predictable": model.predictable,
                "reason": model.reason}
         if model.predictable:
             pr = next(preds)
-            row.update(prediction=pr.values, p_lost=pr.p_lost, flags=pr.flags,
-                       truth=truth(p.traits, t.ship, sea, t.duration_s, t.run_in_s, t.dt,
-                                   truth_seeds))
+            row.update(prediction=pr.values, p_lost=pr.p_lost, flags=pr.flags)
+            asked.append((row, (p.traits, t.ship, sea), (t.duration_s, t.run_in_s, t.dt)))
         out.append(row)
+    for timing in {a[2] for a in asked}:           # run_cells needs one dt and duration
+        group = [a for a in asked if a[2] == timing]
+        for (row, _, _), true in zip(group, truths([a[1] for a in group], *timing,
+                                                   seeds=truth_seeds)):
+            row["truth"] = true
     return out
 
 
