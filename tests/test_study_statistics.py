@@ -199,6 +199,8 @@ def test_a_relay_helmsman_is_left_out_of_the_loop_statistics_and_said_so(tmp_pat
     assert "3 of 4" in html and "1 nonlinear left out" in html
     csv = pd.read_csv(tmp_path / "study_inclusion.csv")
     assert csv.loc[0, "excluded_nonlinear"] == 1 and csv.loc[0, "used"] == 3
+    used = [a for a in relay if "nonlinear" not in a.flags]
+    assert csv.loc[0, "used_imprecise"] == sum("crossover_imprecise" in a.flags for a in used)
     # let the flag in: the relay's margin as measured enters (four participants again)
     from shiphandling.analysis.helmsman.trial import AnalysisOptions
 

@@ -242,13 +242,19 @@ def test_run_ends_with_a_per_ship_summary_and_condensed_notes(study):
     table = {ln.split()[0]: ln for ln in lines[start + 2:start + 6]}
     assert list(table) == ["A10-4", "A10-10", "E10-10", "E10-20"]   # by the lead needed
     p = run_cli("analyze", study, "--json")
-    lost = {}
+    lost, imprecise = {}, {}
     for r in json.loads(p.stdout):
         if r["block"] == "main":
             lost[r["ship"]] = lost.get(r["ship"], 0) + bool(r["scores"]["lost_control"])
+            imprecise[r["ship"]] = imprecise.get(r["ship"], 0) + (
+                "crossover_imprecise" in r["flags"] and r["excluded_from_study"] is None)
     for ship, row in table.items():
         assert row.endswith(f"{lost[ship]} of 4"), row
+        # the trials the loop measures use that do not know |L| there to +-1 dB
+        assert (f", {imprecise[ship]} imprecise" in row) == (imprecise[ship] > 0), row
     assert lost["E10-20"] >= 1 and lost["A10-4"] == 0
+    assert sum(imprecise.values()) >= 1
+    assert any(ln.startswith("imprecise: trials used whose |L|") for ln in lines)
     v = run_cli("analyze", study)                            # analyze: every note, as before
     assert v.stdout.count("    note:") > len(noted) and "per ship" in v.stdout
 

@@ -226,6 +226,8 @@ def study_statistics_section(analyses, folder: Path) -> str:
                       html.escape(c.instruments.replace("+", " + ")),
                       f"{c.required_lead_deg:.1f}", n,
                       f"{counts['used']} of {counts['trials']}"
+                      + (f" <small>({counts['used_imprecise']} imprecise)</small>"
+                         if counts.get("used_imprecise") else "")
                       + (f" <small>({html.escape(left_out)} left out)</small>" if left_out else "")]
                      + [_mean_ci(by.get(m)) for m, _ in shown_measures])
     html_ = ("<h2>per condition, across participants (mean [95 % CI])</h2>"
@@ -236,7 +238,9 @@ def study_statistics_section(analyses, folder: Path) -> str:
                "identify: trials flagged nonlinear, time-varying, too short, with the "
                "crossover outside the band or without a bounded interval are left out of "
                "them (their scores still count); <code>analyze --include-flagged FLAG</code> "
-               "lets a flag in.</p>")
+               "lets a flag in. <em>Imprecise</em>: trials used whose |L| at the crossover "
+               "is not known to +-1 dB (crossover_imprecise); where the sea excites the loop "
+               "weakly such margins have read low (docs/analysis.md).</p>")
     shown = tests[tests["test"].notna()]
     if not shown.empty:
         html_ += ("<p>Conditions compared within participants (Friedman test; Wilcoxon "

@@ -43,7 +43,7 @@ __all__ = ["MEASURES", "CONDITION", "LOOP_MEASURES", "EXCLUDING_FLAGS", "trial_r
            "participant_means", "condition_table", "compare_conditions",
            "describing_function_by_condition", "learning_table", "inclusion_table",
            "exclusion_reason", "excluded_text", "counted", "condition_of", "summary",
-           "INCLUDABLE_FLAGS", "HUMAN_LEAD_LIMIT_DEG"]
+           "INCLUDABLE_FLAGS", "HUMAN_LEAD_LIMIT_DEG", "IMPRECISE_FLAG"]
 
 MEASURES = ("rms_heading_deg", "rms_rudder_deg", "crossover_rad_s", "phase_margin_deg",
             "helmsman_lead_deg", "tlx_weighted", "handling_rating")
@@ -106,16 +106,27 @@ def participant_means(rows: pd.DataFrame) -> pd.DataFrame:
     return rows.groupby(keys, as_index=False)[list(MEASURES)].mean()
 
 
+IMPRECISE_FLAG = "crossover_imprecise"
+"""The flag counted among the trials used (``used_imprecise``): |L| at the crossover not
+known to +-1 dB. Such trials stay in the loop measures; where the sea excites the loop
+weakly their margins have read low (docs/analysis.md, "Kept (2026-12-24, last)")."""
+
+
 def inclusion_table(rows: pd.DataFrame) -> pd.DataFrame:
-    """Per condition: trials, trials the loop measures use, and the trials left out by
-    each reason (columns ``excluded_<reason>``, 0 when none)."""
+    """Per condition: trials, trials the loop measures use (``used``; ``used_imprecise``
+    of them flagged IMPRECISE_FLAG), and the trials left out by each reason (columns
+    ``excluded_<reason>``, 0 when none)."""
     if rows.empty:
-        return pd.DataFrame(columns=[*CONDITION, "required_lead_deg", "trials", "used"])
+        return pd.DataFrame(columns=[*CONDITION, "required_lead_deg", "trials", "used",
+                                     "used_imprecise"])
     reasons = [r for r in (*EXCLUDING_FLAGS, NO_CROSSOVER) if (rows["excluded"] == r).any()]
     out = []
     for cond, g in rows.groupby([*CONDITION, "required_lead_deg"], sort=False):
+        used = g["excluded"] == ""
+        flags = g["flags"] if "flags" in g else pd.Series("", index=g.index)
+        imprecise = flags.map(lambda f: IMPRECISE_FLAG in str(f).split(";"))
         out.append({**dict(zip([*CONDITION, "required_lead_deg"], cond)), "trials": len(g),
-                    "used": int((g["excluded"] == "").sum()),
+                    "used": int(used.sum()), "used_imprecise": int((used & imprecise).sum()),
                     **{f"excluded_{r}": int((g["excluded"] == r).sum()) for r in reasons}})
     return pd.DataFrame(out).sort_values("required_lead_deg", kind="stable", ignore_index=True)
 

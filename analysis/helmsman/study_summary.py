@@ -19,7 +19,8 @@ SHOWN = (("rms_heading_deg", "rms heading error (deg)", 2), ("crossover_rad_s", 
 
 def ship_summary_rows(analyses) -> list[dict]:
     """One dict per condition, in order of the ship's required lead: trials, ``loop_used``
-    and the reasons the others were left out (``excluded``, analysis.helmsman.study_stats'
+    (``loop_imprecise`` of them flagged crossover_imprecise) and the reasons the others
+    were left out (``excluded``, analysis.helmsman.study_stats'
     inclusion rule), losses of control, participants, and per measure its summary."""
     rows = trial_rows(analyses)
     if rows.empty:
@@ -30,6 +31,7 @@ def ship_summary_rows(analyses) -> list[dict]:
     for cond, g in rows.groupby(keys, sort=False):
         counts = inclusion[cond]
         row = {**dict(zip(keys, cond)), "trials": len(g), "loop_used": counts["used"],
+               "loop_imprecise": counts["used_imprecise"],
                "excluded": {k[len("excluded_"):]: n for k, n in counts.items()
                             if k.startswith("excluded_") and n},
                "excluded_text": excluded_text(counts),
@@ -56,7 +58,9 @@ def ship_summary_text(analyses) -> str:
     head = ["ship", "sea", "need deg", "trials", "loop used", *(h for _, h, _ in SHOWN), "lost"]
     body = []
     for r in rows:
-        used = f"{r['loop_used']}" + (f" ({r['excluded_text']})" if r["excluded_text"] else "")
+        used = (f"{r['loop_used']}" + (f", {r['loop_imprecise']} imprecise" if r["loop_imprecise"]
+                                       else "")
+                + (f" ({r['excluded_text']})" if r["excluded_text"] else ""))
         body.append([r["ship"], r["sea"], rounded(r["required_lead_deg"], 0), str(r["trials"]),
                      used, *(_cell(r[m], d) for m, _, d in SHOWN),
                      f"{r['lost_control']} of {r['trials']}"])
@@ -69,4 +73,8 @@ def ship_summary_text(analyses) -> str:
     lines += [line(c.ljust(w) for c, w in zip(b, widths)) for b in body]
     lines.append("lost: control lost (running 60-s rms heading error over 15 deg). "
                  "need: the lead the ship needs, -theta_c.")
+    if any(r["loop_imprecise"] for r in rows):
+        lines.append("imprecise: trials used whose |L| at the crossover is not known to +-1 dB "
+                     "(crossover_imprecise); where the sea excites the loop weakly such "
+                     "margins have read low (docs/analysis.md).")
     return "\n".join(lines)
