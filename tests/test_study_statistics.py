@@ -238,6 +238,6 @@ def test_a_trial_without_a_crossover_is_counted_as_left_out_not_dropped_silently
         == "trial_too_short"
     rows = pd.DataFrame({"participant": ["P1", "P2"], "ship": "A", "sea": "s",
                          "instruments": "all", "required_lead_deg": 10.0,
-                         "excluded": ["", "no_crossover"]})
+                         "flags": "", "excluded": ["", "no_crossover"]})
     row = inclusion_table(rows).iloc[0]
     assert (row.trials, row.used) == (2, 1) and excluded_text(row) == "1 no crossover"

@@ -184,6 +184,7 @@ def study_statistics_section(analyses, folder: Path) -> str:
     from .study_figures import plot_condition_bode, plot_lead_against_need
     from .study_stats import (
         CONDITION,
+        IMPRECISE_MEANING,
         compare_conditions,
         condition_table,
         describing_function_by_condition,
@@ -238,9 +239,7 @@ def study_statistics_section(analyses, folder: Path) -> str:
                "identify: trials flagged nonlinear, time-varying, too short, with the "
                "crossover outside the band or without a bounded interval are left out of "
                "them (their scores still count); <code>analyze --include-flagged FLAG</code> "
-               "lets a flag in. <em>Imprecise</em>: trials used whose |L| at the crossover "
-               "is not known to +-1 dB (crossover_imprecise); where the sea excites the loop "
-               "weakly such margins have read low (docs/analysis.md).</p>")
+               f"lets a flag in. <em>Imprecise</em>: {html.escape(IMPRECISE_MEANING)}.</p>")
     shown = tests[tests["test"].notna()]
     if not shown.empty:
         html_ += ("<p>Conditions compared within participants (Friedman test; Wilcoxon "

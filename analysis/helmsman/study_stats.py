@@ -43,7 +43,7 @@ __all__ = ["MEASURES", "CONDITION", "LOOP_MEASURES", "EXCLUDING_FLAGS", "trial_r
            "participant_means", "condition_table", "compare_conditions",
            "describing_function_by_condition", "learning_table", "inclusion_table",
            "exclusion_reason", "excluded_text", "counted", "condition_of", "summary",
-           "INCLUDABLE_FLAGS", "HUMAN_LEAD_LIMIT_DEG", "IMPRECISE_FLAG"]
+           "INCLUDABLE_FLAGS", "HUMAN_LEAD_LIMIT_DEG", "IMPRECISE_FLAG", "IMPRECISE_MEANING"]
 
 MEASURES = ("rms_heading_deg", "rms_rudder_deg", "crossover_rad_s", "phase_margin_deg",
             "helmsman_lead_deg", "tlx_weighted", "handling_rating")
@@ -110,6 +110,10 @@ IMPRECISE_FLAG = "crossover_imprecise"
 """The flag counted among the trials used (``used_imprecise``): |L| at the crossover not
 known to +-1 dB. Such trials stay in the loop measures; where the sea excites the loop
 weakly their margins have read low (docs/analysis.md, "Kept (2026-12-24, last)")."""
+IMPRECISE_MEANING = ("trials used whose |L| at the crossover is not known to +-1 dB "
+                     f"({IMPRECISE_FLAG}); where the sea excites the loop weakly such margins "
+                     "have read low (docs/analysis.md)")
+"""What the per-ship summary and the study page say the imprecise count means."""
 
 
 def inclusion_table(rows: pd.DataFrame) -> pd.DataFrame:
@@ -123,8 +127,7 @@ def inclusion_table(rows: pd.DataFrame) -> pd.DataFrame:
     out = []
     for cond, g in rows.groupby([*CONDITION, "required_lead_deg"], sort=False):
         used = g["excluded"] == ""
-        flags = g["flags"] if "flags" in g else pd.Series("", index=g.index)
-        imprecise = flags.map(lambda f: IMPRECISE_FLAG in str(f).split(";"))
+        imprecise = g["flags"].map(lambda f: IMPRECISE_FLAG in f.split(";"))
         out.append({**dict(zip([*CONDITION, "required_lead_deg"], cond)), "trials": len(g),
                     "used": int(used.sum()), "used_imprecise": int((used & imprecise).sum()),
                     **{f"excluded_{r}": int((g["excluded"] == r).sum()) for r in reasons}})

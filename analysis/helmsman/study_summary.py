@@ -9,7 +9,14 @@ are rounded to their intervals (analysis.report.rounding)."""
 from __future__ import annotations
 
 from ..report.rounding import rounded, with_interval
-from .study_stats import CONDITION, excluded_text, inclusion_table, summary, trial_rows
+from .study_stats import (
+    CONDITION,
+    IMPRECISE_MEANING,
+    excluded_text,
+    inclusion_table,
+    summary,
+    trial_rows,
+)
 
 __all__ = ["ship_summary_rows", "ship_summary_text"]
 
@@ -74,7 +81,5 @@ def ship_summary_text(analyses) -> str:
     lines.append("lost: control lost (running 60-s rms heading error over 15 deg). "
                  "need: the lead the ship needs, -theta_c.")
     if any(r["loop_imprecise"] for r in rows):
-        lines.append("imprecise: trials used whose |L| at the crossover is not known to +-1 dB "
-                     "(crossover_imprecise); where the sea excites the loop weakly such "
-                     "margins have read low (docs/analysis.md).")
+        lines.append(f"imprecise: {IMPRECISE_MEANING}.")
     return "\n".join(lines)
