@@ -9,13 +9,20 @@ with a remnant of 35 % of the helm's rms they otherwise pull TI to 0.08 s and ta
 1.2 s against a true 1.0 and 0.3). The spread is the parameters' standard
 error from the Jacobian at the optimum (cov = s^2 (J^T J)^-1).
 
-The neuromuscular lag TN is not fixed: two models are fitted, TN free (five
-parameters) and TN = 0 (four; the delay then stands for both), and the one with the
-lower Akaike information criterion (N ln(RSS/N) + 2k over the N weighted residuals)
-is reported, with both criteria. Below about 1 rad/s a lag TN and a delay tau shift
-the phase alike (w TN against w tau), so they are separately determined only when the
-band reaches w ~ 1/TN; their sum, the effective delay tau_e = tau + TN, is always
-well determined and is reported with its standard error.
+The lags are not fixed. Four models are fitted: TI and TN free (five parameters), TN = 0
+(the delay then stands for both), TI = 0 (a pure lead, as the virtual participants of
+sim.human_operators steer) and TI = TN = 0, and the one with the lowest Akaike
+information criterion (N ln(RSS/N) + 2k over the N weighted residuals) is reported,
+with every criterion. Below about 1 rad/s a lag TN and a delay tau shift the phase
+alike (w TN against w tau), and so does a lag TI the lead TL outweighs: they are
+separately determined only when the band reaches w ~ 1/TN (or 1/TI). Measured on the
+default study (2026-12-24): with only TI and TN free or TN = 0 on offer, the fit put a
+lag TI of 0.26-0.62 s where the delay was, and read tau + TN = 0.000 (tau on its lower
+bound) in 8 of 16 main trials against a planted 0.36-0.51 s; with TI = 0 on offer, AIC
+chose it in all 16 (TI = TN = 0 in 15) and tau + TN read 0.12-0.62 s, within 1.8
+standard errors of the planted value in each. The effective delay tau_e = tau + TN is reported with its
+standard error, and the free parameters that end on a bound are named (``at_bound``:
+their standard error is not one).
 """
 
 from __future__ import annotations
@@ -29,13 +36,17 @@ from shiphandling.sim.units import wrap_arg
 
 from .describing_function import DescribingFunction
 
-__all__ = ["McRuerFit", "fit_mcruer", "mcruer_response"]
+__all__ = ["MODELS", "McRuerFit", "fit_mcruer", "mcruer_response"]
 
 FIT_MAX_RELATIVE_RADIUS = 0.3
 
 _NAMES = ("Kp", "TL", "TI", "tau", "TN")
 _LOWER = (1e-6, 0.0, 0.01, 0.0, 0.005)
 _UPPER = (1e4, 200.0, 50.0, 3.0, 2.0)
+
+ABSENT = 1e-9
+"""The value a lag left out of a model is fixed at (s): a first-order lag of 1 ns, no
+lag in the band, and still > 0 for the Tustin discretisation of the virtual helmsmen."""
 
 
 def mcruer_response(omega, Kp, TL, TI, tau, TN=0.2) -> np.ndarray:
@@ -46,8 +57,9 @@ def mcruer_response(omega, Kp, TL, TI, tau, TN=0.2) -> np.ndarray:
 @dataclass(frozen=True)
 class McRuerFit:
     """The chosen model's ``params`` (Kp rad/rad; TL, TI, tau, TN s) and their standard
-    errors ``std`` (0 for a fixed TN); ``model`` "TN free", "TN = 0" or "TN fixed";
-    ``aic`` per model tried; the effective delay tau + TN and its standard error."""
+    errors ``std`` (0 for a fixed lag); ``model`` one of :data:`MODELS` or "TN fixed";
+    ``aic`` per model tried; the effective delay tau + TN and its standard error; the
+    free parameters that ended on a bound of the search (``at_bound``)."""
 
     params: dict
     std: dict
@@ -58,50 +70,73 @@ class McRuerFit:
     aic: dict | None = None
     tau_effective: float = float("nan")
     tau_effective_std: float = float("nan")
+    at_bound: tuple = ()
 
     def response(self, omega) -> np.ndarray:
         p = {k: v for k, v in self.params.items() if k != "TN"}
         return mcruer_response(omega, **p, TN=self.TN)
 
+    def simulated(self, dt: float) -> dict:
+        """Kp, TL, TI, tau, TN (s) for a discrete simulation at step ``dt``. A model
+        without either lag (TI = TN = 0) is not proper: Tustin's rule would give it a pole
+        at z = -1, whose output grows at the Nyquist frequency. Its neuromuscular lag is
+        simulated as one step, taken off the delay (down to 0): a lag dt and a delay dt
+        differ by (w dt)^3 / 3 rad of phase and 0.01 dB at 1 rad/s for dt = 0.05 s."""
+        p = dict(self.params, TN=self.TN)
+        if p["TI"] <= ABSENT and p["TN"] <= ABSENT:
+            p["TN"], p["tau"] = dt, max(p["tau"] - dt, 0.0)
+        return p
+
     def to_dict(self) -> dict:
         return {"params": self.params, "std": self.std, "TN": self.TN, "model": self.model,
                 "aic": self.aic, "tau_effective_s": self.tau_effective,
-                "tau_effective_std_s": self.tau_effective_std,
+                "tau_effective_std_s": self.tau_effective_std, "at_bound": list(self.at_bound),
                 "rms_log_error": self.rms_log_error, "success": self.success}
 
 
-def _one_fit(w, G, weight, TN_fixed: float | None):
-    """least_squares over (Kp, TL, TI, tau[, TN]); returns (x5, std5, cov, rss, res)."""
-    free = 5 if TN_fixed is None else 4
+MODELS = {"TN free": {}, "TN = 0": {"TN": ABSENT}, "TI = 0": {"TI": ABSENT},
+          "TI = 0, TN = 0": {"TI": ABSENT, "TN": ABSENT}}
+"""The models compared by AIC: each fixes the named lags and fits the rest."""
+
+
+def _one_fit(w, G, weight, fixed: dict):
+    """least_squares over the parameters not in ``fixed`` (name -> value); returns
+    (x5, std5, cov5, rss, result, at_bound) with 0 standard errors for the fixed ones and
+    the free parameters that end on a bound (their standard error is not one)."""
+    free = [i for i, name in enumerate(_NAMES) if name not in fixed]
+    x_fixed = np.array([fixed.get(name, np.nan) for name in _NAMES])
+    start = np.array([float(np.median(np.abs(G))), 5.0, 1.0, 0.3, 0.2])
 
     def full(p):
-        return p if free == 5 else np.append(p, TN_fixed)
+        x = x_fixed.copy()
+        x[free] = p
+        return x
 
     def residual(p):
         d = np.log(mcruer_response(w, *full(p)) / G)
         d = d.real + 1j * wrap_arg(d.imag)
         return np.concatenate([weight * d.real, weight * d.imag])
 
-    x0 = [float(np.median(np.abs(G))), 5.0, 1.0, 0.3, 0.2][:free]
-    res = least_squares(residual, x0, bounds=(_LOWER[:free], _UPPER[:free]),
-                        x_scale=[x0[0], 5, 1, 0.3, 0.2][:free])
+    lower, upper = np.array(_LOWER)[free], np.array(_UPPER)[free]
+    res = least_squares(residual, start[free], bounds=(lower, upper), x_scale=start[free])
     rss = float(np.sum(res.fun**2))
-    s2 = rss / max(res.fun.size - free, 1)
+    s2 = rss / max(res.fun.size - len(free), 1)
     try:
-        cov = np.linalg.inv(res.jac.T @ res.jac) * s2
+        cov_free = np.linalg.inv(res.jac.T @ res.jac) * s2
     except np.linalg.LinAlgError:
-        cov = np.full((free, free), np.nan)
+        cov_free = np.full((len(free), len(free)), np.nan)
+    cov = np.zeros((5, 5))
+    cov[np.ix_(free, free)] = cov_free
     std = np.sqrt(np.maximum(np.diag(cov), 0))
-    if free == 4:
-        std, cov5 = np.append(std, 0.0), np.zeros((5, 5))
-        cov5[:4, :4] = cov
-        cov = cov5
-    return full(res.x), std, cov, rss, res
+    span = upper - lower
+    on_bound = (res.x - lower <= 1e-6 * span) | (upper - res.x <= 1e-6 * span)
+    at_bound = tuple(_NAMES[i] for i, b in zip(free, on_bound) if b)
+    return full(res.x), std, cov, rss, res, at_bound
 
 
 def fit_mcruer(df: DescribingFunction, TN: float | None = None) -> McRuerFit:
     """Least-squares McRuer fit over the describing function's band; ``TN`` (s) fixes
-    the neuromuscular lag, None chooses between TN free and TN = 0 by AIC."""
+    the neuromuscular lag (TI free), None chooses among :data:`MODELS` by AIC."""
     m = df.in_band() & np.isfinite(df.G) & (np.abs(df.G) > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         m &= df.radius / np.abs(df.G) <= FIT_MAX_RELATIVE_RADIUS
@@ -111,15 +146,15 @@ def fit_mcruer(df: DescribingFunction, TN: float | None = None) -> McRuerFit:
                          f"+-{100 * FIT_MAX_RELATIVE_RADIUS:.0f} %: too few to fit 5 parameters")
     rel = df.radius[m] / np.abs(G)
     weight = 1.0 / np.clip(rel, 0.02, 10.0)
-    fits = ({"TN fixed": _one_fit(w, G, weight, TN)} if TN is not None else
-            {"TN free": _one_fit(w, G, weight, None), "TN = 0": _one_fit(w, G, weight, 1e-9)})
+    models = {"TN fixed": {"TN": TN}} if TN is not None else MODELS
+    fits = {name: _one_fit(w, G, weight, fixed) for name, fixed in models.items()}
     n = 2 * w.size
-    aic = {name: float(n * np.log(f[3] / n) + 2 * (5 if name == "TN free" else 4))
-           for name, f in fits.items()}
+    aic = {name: float(n * np.log(fits[name][3] / n) + 2 * (5 - len(fixed)))
+           for name, fixed in models.items()}
     model = min(aic, key=aic.get)
-    x, std, cov, _, res = fits[model]
+    x, std, cov, _, res, at_bound = fits[model]
     raw = np.log(mcruer_response(w, *x) / G)
     tau_e_std = float(np.sqrt(max(cov[3, 3] + cov[4, 4] + 2 * cov[3, 4], 0.0)))
     return McRuerFit(dict(zip(_NAMES, map(float, x))), dict(zip(_NAMES, map(float, std))),
                      float(x[4]), float(np.sqrt(np.mean(np.abs(raw) ** 2))), bool(res.success),
-                     model, aic, float(x[3] + x[4]), tau_e_std)
+                     model, aic, float(x[3] + x[4]), tau_e_std, at_bound)

@@ -62,10 +62,11 @@ class RemnantEstimate:
 def fitted_operator_output(fit: McRuerFit, e: np.ndarray, dt: float) -> np.ndarray:
     """The fitted operator Kp (1 + TL s) / ((1 + TI s)(1 + TN s)) e^(-tau s) on the
     sequence ``e`` (rad), discretised by Tustin's rule (as the virtual helmsmen are)
-    with the delay in whole steps, from rest."""
-    p = fit.params
+    with the delay in whole steps, from rest (a model without lags as
+    :meth:`McRuerFit.simulated` says)."""
+    p = fit.simulated(dt)
     num = [p["Kp"] * p["TL"], p["Kp"]]
-    den = np.polymul([p["TI"], 1.0], [fit.TN, 1.0])
+    den = np.polymul([p["TI"], 1.0], [p["TN"], 1.0])
     b, a = bilinear(num, den, fs=1.0 / dt)
     n = int(round(p["tau"] / dt))
     seen = np.concatenate([np.zeros(min(n, e.size)), e[: max(e.size - n, 0)]])

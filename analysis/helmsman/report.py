@@ -16,6 +16,7 @@ from ..report.html import table
 from ..report.notes import notes_html
 from ..report.rounding import with_interval
 from .figures import plot_learning_curves, plot_ratings, plot_study_scores, trial_figures
+from .operator_fit import MODELS
 from .scores import learning_curves
 from .trial import TrialAnalysis
 
@@ -79,6 +80,29 @@ def _estimator_table(d: dict) -> str:
             f"<td>{html.escape(flags)}</td></tr></table>")
 
 
+def _fit_table(f: dict) -> str:
+    """The McRuer fit's table: each parameter with its standard error, a lag the chosen
+    model leaves out as "not in the model", one that ended on a bound of the search
+    said so, without the Jacobian's figure (which is not a standard error there)."""
+    fixed = MODELS.get(f["model"], {"TN": f["TN"]} if f["model"] == "TN fixed" else {})
+    bound = set(f.get("at_bound") or ())
+
+    def cell(k, v):
+        if k in fixed and f["model"] != "TN fixed":
+            return "0 (not in the model)"
+        if k in fixed:
+            return f"{_fmt(v)} (fixed)"
+        if k in bound:
+            return f"{_fmt(0.0 if abs(v) < 1e-9 else v)} (on a bound of the search: no standard error)"
+        return f"{_fmt(v)} &plusmn; {_fmt(f['std'][k])}"
+
+    return ("<h2>McRuer fit</h2><table>" + "".join(
+        f"<tr><th class='l'>{k}</th><td>{cell(k, v)}</td></tr>" for k, v in f["params"].items())
+        + f"<tr><th class='l'>tau + TN (effective delay)</th><td>{_fmt(f['tau_effective_s'])}"
+        f" &plusmn; {_fmt(f['tau_effective_std_s'])}</td></tr>"
+        f"<tr><th class='l'>model (by AIC)</th><td>{html.escape(f['model'])}</td></tr></table>")
+
+
 def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
     """``folder/index.html`` with the trial's numbers, notes and four figures."""
     folder = Path(folder)
@@ -90,16 +114,7 @@ def write_trial_report(a: TrialAnalysis, folder: Path) -> Path:
                    f"{_interval(d, ci[v]) if v in ci else ''}</td></tr>" for k, v in KEY_ROWS)
     sc = "".join(f"<tr><th class='l'>{html.escape(k)}</th><td>{_fmt(v)}</td></tr>"
                  for k, v in d["scores"].items())
-    fit = ""
-    if d.get("mcruer_fit"):
-        f = d["mcruer_fit"]
-        fit = "<h2>McRuer fit</h2><table>" + "".join(
-            f"<tr><th class='l'>{k}</th><td>{_fmt(v)} &plusmn; {_fmt(f['std'][k])}</td></tr>"
-            for k, v in f["params"].items()) + (
-            f"<tr><th class='l'>tau + TN (effective delay)</th><td>{_fmt(f['tau_effective_s'])}"
-            f" &plusmn; {_fmt(f['tau_effective_std_s'])}</td></tr>"
-            f"<tr><th class='l'>model (by AIC)</th><td>{html.escape(f['model'])}</td></tr>"
-            "</table>")
+    fit = _fit_table(d["mcruer_fit"]) if d.get("mcruer_fit") else ""
     notes = "".join(f"<li class='note'>{html.escape(n)}</li>" for n in d["notes"]) or "<li>none</li>"
     imgs = "".join(f"<h2>{html.escape(k)}</h2><img src='{p.name}' alt='{html.escape(k)}'>"
                    for k, p in figs.items())

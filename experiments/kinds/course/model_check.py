@@ -112,8 +112,8 @@ class ModelCheck:
 
 
 def _run(spec, fit, remnant: RemnantEstimate, dist, rng) -> pd.DataFrame:
-    p = fit.params
-    helm = McRuerHelmsman(p["Kp"], p["TL"], p["TI"], p["tau"], max(fit.TN, 1e-9), dt=spec.dt,
+    p = fit.simulated(spec.dt)
+    helm = McRuerHelmsman(p["Kp"], p["TL"], p["TI"], p["tau"], p["TN"], dt=spec.dt,
                           remnant_rms=remnant.rms_rad if rng is not None else 0.0,
                           remnant_omega=remnant.omega_radps)
     helm.reset(rng)
