@@ -203,6 +203,8 @@ def test_replay_model_checks_the_fit_closed_loop(default_study):
         d["measured"]["rms_heading_deg"], rel=0.3)
     text = run_cli("replay", trial, "--model", "--model-seeds", "2").stdout
     assert "VAF without remnant" in text and "rms heading error: recorded" in text
+    # the fit's line names its model and the lags it leaves out (it printed "TI 1e-09 s")
+    assert f"fit ({d['fit']['model']}):" in text and "1e-09" not in text
     _one_line_error(run_cli("replay", trial, "--model", "--ship", "A10-4"), "--model", "--ship")
 
 

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from shiphandling.analysis.helmsman.operator_fit import MODELS
 from shiphandling.analysis.helmsman.remnant_model import RemnantEstimate, remnant_estimate, vaf
 from shiphandling.sim.controllers import McRuerHelmsman
 from shiphandling.sim.units import DEG
@@ -87,12 +88,20 @@ class ModelCheck:
                 "runs": self.runs}
 
     def lines(self) -> list[str]:
-        p = self.fit["params"]
+        p, absent = self.fit["params"], MODELS.get(self.fit["model"], {})
+        bound = set(self.fit.get("at_bound") or ())
+
+        def term(k):
+            if k in absent:
+                return f"no {k}"
+            v = 0.0 if abs(p[k]) < 1e-9 else p[k]
+            return f"{k} {v:.3g}{'' if k == 'Kp' else ' s'}{' (on a bound)' if k in bound else ''}"
+
+        terms = ", ".join(term(k) for k in ("Kp", "TL", "TI", "tau", "TN"))
         out = [f"closed-loop check of the fitted operator of {self.log} (its recorded ship and "
                "disturbance; the fit steers)",
-               f"  fit: Kp {p['Kp']:.3g}, TL {p['TL']:.3g} s, TI {p['TI']:.3g} s, tau {p['tau']:.3g} s, "
-               f"TN {p['TN']:.3g} s; remnant {self.remnant.rms_rad / DEG:.2f} deg rms, corner "
-               f"{self.remnant.omega_radps:.2f} rad/s",
+               f"  fit ({self.fit['model']}): {terms}; remnant {self.remnant.rms_rad / DEG:.2f} deg "
+               f"rms, corner {self.remnant.omega_radps:.2f} rad/s",
                f"  VAF without remnant: helm {100 * self.vaf_helm:.1f} %, heading "
                f"{100 * self.vaf_heading:.1f} %; with remnant (median of {self.seeds} seeds): helm "
                f"{100 * self.vaf_helm_seeded:.1f} %, heading {100 * self.vaf_heading_seeded:.1f} %"]
