@@ -89,6 +89,16 @@ def test_analyze_estimator_options(study):
     assert bad.returncode == 2 and "--overlap" in bad.stderr and "Traceback" not in bad.stderr
 
 
+def test_a_note_points_to_intervals_only_where_they_are_shown(study):
+    """A withheld loop shows no interval: its crossover_imprecise note said "(see the
+    intervals)" anyway (virtual-3's E10-20, the band's interval -225 to 232 deg)."""
+    rows = json.loads(run_cli("analyze", study, "--json").stdout)
+    pointing = [r for r in rows if any("see the intervals" in n for n in r["notes"])]
+    assert pointing and any(r["withheld"] for r in rows)
+    for r in pointing:
+        assert not r["withheld"] and r["phase_margin_ci_deg"] is not None, (r["key"], r["notes"])
+
+
 def test_short_practice_trial_reports_what_is_missing(study):
     p = run_cli("analyze", study / "virtual-1" / "01-practice-practice", "--json")
     r = json.loads(p.stdout)[0]

@@ -143,7 +143,8 @@ def fit_mcruer(df: DescribingFunction, TN: float | None = None) -> McRuerFit:
     w, G = df.omega[m], df.G[m]
     if w.size < 6:
         raise ValueError(f"only {w.size} frequencies in the band are determined to "
-                         f"+-{100 * FIT_MAX_RELATIVE_RADIUS:.0f} %: too few to fit 5 parameters")
+                         f"+-{100 * FIT_MAX_RELATIVE_RADIUS:.0f} %: too few to compare the models (6 "
+                         "needed, for up to 5 parameters)")
     rel = df.radius[m] / np.abs(G)
     weight = 1.0 / np.clip(rel, 0.02, 10.0)
     models = {"TN fixed": {"TN": TN}} if TN is not None else MODELS

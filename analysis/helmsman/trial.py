@@ -293,6 +293,12 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
 _WITHHELD = ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg")
 
 
+def _will_withhold(out: TrialAnalysis) -> bool:
+    """Will :func:`_withhold_untrusted` withhold the loop for the local estimate's failure
+    or a nonlinear helmsman (then no interval is shown for a note to point to)?"""
+    return bool(out.local_failure) or "nonlinear" in out.flags
+
+
 def _withhold_untrusted(out: TrialAnalysis) -> None:
     """Withhold the loop measures that cannot be trusted (module docstring)."""
     loop = out.loop_as_measured = out.loop
@@ -485,4 +491,5 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
             "the local model's crossover interval leaves |L| there uncertain by more than "
             "+-1 dB (see the intervals)" if loop.estimator == "local" else
             "the estimate around the crossover is not resolved to +-1 dB"
-            + (" (see the intervals)" if loop.phase_margin_ci_deg else "")))
+            + (" (see the intervals)" if loop.phase_margin_ci_deg and not _will_withhold(out)
+               else "")))
