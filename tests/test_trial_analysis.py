@@ -156,6 +156,38 @@ def test_scores_against_hand_computed_values():
     assert s.rms_yaw_rate_degps == 1.0
 
 
+def _reversals_sample_by_sample(x, hysteresis_deg):
+    """The definition, one sample at a time, written as the list of confirmed extremes (a
+    rising or falling move ends at the extreme the rudder then leaves by more than the
+    hysteresis)."""
+    rising, extreme, extremes = None, x[0], []
+    for v in x:
+        if rising is None:
+            if abs(v - x[0]) > hysteresis_deg:
+                rising, extreme = v > x[0], v
+        elif (v > extreme) == rising and v != extreme:
+            extreme = v
+        elif abs(extreme - v) > hysteresis_deg:
+            extremes.append(extreme)
+            rising, extreme = not rising, v
+    return len(extremes)
+
+
+def test_rudder_reversals_over_turning_points_count_as_sample_by_sample():
+    """Random walks, with flat stretches (rounded to 0.1 or 1 deg) and hysteresis 0, 0.5
+    and 2 deg, and a rate-limited rudder: the same count as the definition."""
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        x = np.cumsum(rng.standard_normal(int(rng.integers(2, 80))) * rng.uniform(0.1, 3))
+        x = np.round(x, int(rng.integers(0, 2)))
+        h = float(rng.choice([0.0, 0.5, 2.0]))
+        assert rudder_reversals(x, h) == _reversals_sample_by_sample(x.tolist(), h), (x, h)
+    t = np.arange(12000) * 0.05
+    rudder = np.clip(np.cumsum(np.clip(np.diff(20 * np.sin(0.3 * t) * np.sin(0.05 * t),
+                                               prepend=0), -0.15, 0.15)), -35, 35)
+    assert rudder_reversals(rudder) == _reversals_sample_by_sample(rudder.tolist(), 0.5) > 10
+
+
 def test_chart_relation_and_contours():
     for w, k in zip((5, 10, 15, 20, 25), (-2.24, -1.30, -0.93, -0.73, -0.60)):
         assert k_nd_for_width(w) == pytest.approx(k)

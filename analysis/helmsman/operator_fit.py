@@ -100,7 +100,9 @@ MODELS = {"TN free": {}, "TN = 0": {"TN": ABSENT}, "TI = 0": {"TI": ABSENT},
 
 
 def _one_fit(w, G, weight, fixed: dict):
-    """least_squares over the parameters not in ``fixed`` (name -> value); returns
+    """least_squares over the parameters not in ``fixed`` (name -> value), with the
+    model's analytic Jacobian (d log G / d p: 1/Kp, s/(1 + TL s), -s/(1 + TI s), -s,
+    -s/(1 + TN s); the phase's wrap does not change it); returns
     (x5, std5, cov5, rss, result, at_bound) with 0 standard errors for the fixed ones and
     the free parameters that end on a bound (their standard error is not one)."""
     free = [i for i, name in enumerate(_NAMES) if name not in fixed]
@@ -117,8 +119,17 @@ def _one_fit(w, G, weight, fixed: dict):
         d = d.real + 1j * wrap_arg(d.imag)
         return np.concatenate([weight * d.real, weight * d.imag])
 
+    s = 1j * w
+
+    def jacobian(p):
+        Kp, TL, TI, tau, TN = full(p)
+        dlog = np.array([np.full_like(s, 1.0 / Kp), s / (1 + TL * s), -s / (1 + TI * s),
+                         -s, -s / (1 + TN * s)])[free].T            # d log G(jw) / d p
+        return np.concatenate([weight[:, None] * dlog.real, weight[:, None] * dlog.imag])
+
     lower, upper = np.array(_LOWER)[free], np.array(_UPPER)[free]
-    res = least_squares(residual, start[free], bounds=(lower, upper), x_scale=start[free])
+    res = least_squares(residual, start[free], jac=jacobian, bounds=(lower, upper),
+                        x_scale=start[free])
     rss = float(np.sum(res.fun**2))
     s2 = rss / max(res.fun.size - len(free), 1)
     try:

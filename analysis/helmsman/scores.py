@@ -43,12 +43,21 @@ class Scores:
 
 def rudder_reversals(rudder_deg: np.ndarray, hysteresis_deg: float = 0.5) -> int:
     """Number of reversals of the rudder's direction of motion; a reversal counts only
-    once the rudder has come back more than ``hysteresis_deg`` from its last extreme."""
+    once the rudder has come back more than ``hysteresis_deg`` from its last extreme.
+
+    Only the record's turning points (and its ends) can start or end a reversal, since
+    between two of them the rudder moves one way; the count runs over those (numpy finds
+    them), which gives the sample-by-sample count exactly in a fraction of its time
+    (tests/test_trial_analysis.py checks the two against each other)."""
     x = np.asarray(rudder_deg, float)
     if x.size < 2:
         return 0
-    count, direction, extreme = 0, 0, x[0]
-    for v in x[1:]:
+    step = np.diff(x)
+    moving = np.flatnonzero(step != 0)                 # flat stretches cannot turn
+    turns = moving[:-1][np.sign(step[moving[:-1]]) != np.sign(step[moving[1:]])] + 1
+    values = np.concatenate([x[:1], x[turns], x[-1:]]).tolist()
+    count, direction, extreme = 0, 0, values[0]
+    for v in values[1:]:
         if direction == 0:
             if abs(v - extreme) > hysteresis_deg:
                 direction, extreme = (1 if v > extreme else -1), v
