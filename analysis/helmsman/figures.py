@@ -13,6 +13,7 @@ from shiphandling.sim.frequency import plant_phase, plant_response
 from ..report.notes import mark_notes
 from ..report.plotting import page_figure, pyplot, save_figure
 from ..report.rounding import interval_text
+from .operator_fit import MODELS
 from .trial import TrialAnalysis
 
 __all__ = ["plot_time_histories", "plot_spectra", "plot_describing_function",
@@ -116,7 +117,8 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
     if a.fit is not None:
         G = a.fit.response(wf)
         p = a.fit.params
-        lab = (f"McRuer fit ({a.fit.model}) Kp={p['Kp']:.2f} TL={p['TL']:.1f} TI={p['TI']:.2f} "
+        lag = "" if "TI" in MODELS.get(a.fit.model, {}) else f" TI={p['TI']:.2f}"
+        lab = (f"McRuer fit ({a.fit.model}) Kp={p['Kp']:.2f} TL={p['TL']:.1f}{lag} "
                f"tau+TN={a.fit.tau_effective:.2f} s")
         ax[0].semilogx(wf, 20 * np.log10(np.abs(G)), color="tab:red", lw=1, label=lab)
         ax[1].semilogx(wf, np.degrees(np.unwrap(np.angle(G))), color="tab:red", lw=1)
