@@ -143,13 +143,20 @@ EXPORT_FIELDS: tuple[ExportField, ...] = (
     *_mcruer("tau", "_s", "s", "reaction delay tau"),
     *_mcruer("TN", "_s", "s", "neuromuscular lag TN"),
     _s("mcruer_model", "string", "", ("mcruer_fit", "model"),
-       "the McRuer model chosen by AIC: 'TN free' (TI and TN free), 'TN = 0', 'TI = 0', "
-       "'TI = 0, TN = 0' or 'TN fixed'; a lag the model leaves out reads 1e-9 s, std 0"),
+       "the McRuer model chosen by AIC: 'TN free' (TI and TN free), 'TN = 0' (one lag, TI), "
+       "'TI = 0, TN = 0' (a pure lead) or 'TN fixed'; a lag the model leaves out reads 1e-9 s, "
+       "std 0"),
+    _s("mcruer_total_lag_s", "number", "s", ("mcruer_fit", "total_lag_s"),
+       "total lag tau + TI + TN of the fit: what the band determines, whichever of the delay "
+       "and the two lags holds it"),
+    _s("mcruer_total_lag_std_s", "number", "s", ("mcruer_fit", "total_lag_std_s"),
+       "standard error of mcruer_total_lag_s"),
     _s("mcruer_at_bound", "string", "", ("mcruer_fit", "at_bound"),
        "the fitted parameters that ended on a bound of the search (' | '-separated; empty "
        "when none): their standard errors are not ones"),
     _s("mcruer_tau_effective_s", "number", "s", ("mcruer_fit", "tau_effective_s"),
-       "effective delay tau + TN of the fit (well determined below 1 rad/s)"),
+       "effective delay tau + TN of the fit, leaving out a lag TI it finds; NaN (withheld) "
+       "when tau or TN ends on a bound, where a lag TI holds the delay (read mcruer_total_lag_s)"),
     _s("mcruer_tau_effective_std_s", "number", "s", ("mcruer_fit", "tau_effective_std_s"),
        "standard error of mcruer_tau_effective_s"),
     _s("mcruer_rms_log_error", "number", "", ("mcruer_fit", "rms_log_error"),

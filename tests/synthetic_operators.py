@@ -189,6 +189,9 @@ def operator_for(name: str, ship, remnant_deg: float = 0.0, duration_s: float = 
         return pid_helmsman(Kp=m.Kp, TI_int=30.0, TD=m.TL, TF=m.TI, tau=0.5, **kw)
     if name == "nonlinear":
         return NonlinearHelmsman(mcruer)
+    if name == "mcruer-small-lag":      # a lag TI of 0.3 s, of the delay's size
+        s = McRuerParams(TI_s=0.3).build(ship)
+        return mcruer_linear(s.Kp, s.TL, s.TI, s.TN, s.tau, **kw)
     if name == "mcruer-low-gain":       # crosses over well below omega_theta_c
         return mcruer_linear(m.Kp * 0.3, m.TL, m.TI, m.TN, m.tau, **kw)
     if name == "drifting":

@@ -15,6 +15,7 @@ from shiphandling.analysis.helmsman.report import write_trial_report
 from shiphandling.analysis.helmsman.trial import analyze_trial
 from shiphandling.experiments.limits.runner import Cell, cell_spec, run_cells
 from shiphandling.experiments.limits.study import history_frame
+from shiphandling.shipdata.ships import load_ship
 from shiphandling.sim.units import DEG
 
 DT = 0.05
@@ -34,35 +35,40 @@ def fitted():
             for j, c in enumerate(cells)]
 
 
-def test_effective_delay_of_planted_participants_is_recovered_within_its_error(fitted):
-    """tau + TN within 0.08 s of the planted value in the median trial, within 2
-    standard errors of it in 85 % of the trials and 4.5 in all; at most one reads under
-    0.05 s against a planted 0.36-0.52 s (the old fit read 0.000 in 15 of these 30
-    trials, tau on its lower bound). Measured: median error -0.03 s, 27 of 30 within 2
-    standard errors, the largest 3.8."""
+def test_total_lag_of_planted_participants_is_recovered_within_its_error(fitted):
+    """The planted operator has a delay and a neuromuscular lag and no lag TI, so the
+    fit's total lag tau + TI + TN should read the planted tau + TN: within 0.08 s in the
+    median trial, within 2 standard errors in 85 % of the trials and 4.5 in all, and at
+    most one under 0.05 s against a planted 0.36-0.52 s (the old fit's tau + TN read 0.000
+    in 15 of these 30 trials, tau on its lower bound). Where a pure lead is chosen, tau +
+    TN is that same figure. Measured: median error -0.03 s, 27 of 30 within 2 standard
+    errors, the largest 3.8."""
     z, err = [], []
     fits = [(traits, a) for traits, a in fitted if a.fit is not None]
     assert len(fits) >= 0.75 * len(fitted)       # the rest: under 6 frequencies to +-30 %
     for traits, a in fits:
         true = traits.tau_s + traits.TN_s
         f = a.fit
-        assert np.isfinite(f.tau_effective_std) and f.tau_effective_std > 0, (a.key, f)
-        err.append(f.tau_effective - true)
-        z.append(err[-1] / f.tau_effective_std)
+        assert np.isfinite(f.total_lag_std) and f.total_lag_std > 0, (a.key, f)
+        assert f.total_lag == pytest.approx(f.params["tau"] + f.params["TI"] + f.TN)
+        if f.model == "TI = 0, TN = 0":
+            assert f.tau_effective == pytest.approx(f.total_lag, abs=1e-8)
+        err.append(f.total_lag - true)
+        z.append(err[-1] / f.total_lag_std)
     z = np.abs(z)
     assert abs(np.median(err)) <= 0.08, np.round(err, 3)
     assert np.mean(z <= 2.0) >= 0.85 and z.max() <= 4.5, np.round(z, 2)
-    assert sum(a.fit.tau_effective < 0.05 for _, a in fits) <= 1
+    assert sum(a.fit.total_lag < 0.05 for _, a in fits) <= 1
 
 
 def test_aic_chooses_a_pure_lead_for_a_pure_lead_operator(fitted):
-    """The planted operator has no lag TI: a TI = 0 model is chosen in at least 90 % of
-    the trials, and its TI is reported as left out (1e-9 s, standard error 0), not as a
-    fitted value."""
+    """The planted operator has no lag TI: the pure lead (TI = TN = 0) is chosen in at
+    least 75 % of the trials (measured 25 of 30), and its lags are reported as left out
+    (1e-9 s, standard error 0), not as fitted values."""
     fits = [a for _, a in fitted if a.fit is not None]
     chosen = [a.fit.model for a in fits]
-    pure = [m for m in chosen if "TI" in MODELS[m]]
-    assert len(pure) >= 0.9 * len(chosen), chosen
+    pure = [m for m in chosen if m == "TI = 0, TN = 0"]
+    assert len(pure) >= 0.75 * len(chosen), chosen
     for a in fits:
         if "TI" in MODELS[a.fit.model]:
             assert a.fit.params["TI"] == MODELS[a.fit.model]["TI"] and a.fit.std["TI"] == 0
@@ -81,6 +87,20 @@ def test_trial_page_says_which_lags_the_model_leaves_out(fitted, tmp_path):
     for name in a.fit.at_bound:
         assert f"<th class='l'>{name}</th>" in fit_table
     assert fit_table.count("on a bound of the search: no standard error") == len(a.fit.at_bound)
+    assert "tau + TI + TN (total lag)" in fit_table
+
+
+def test_a_delay_on_its_bound_is_withheld_and_the_total_lag_kept(fitted, tmp_path):
+    """A one-lag fit can put the whole delay into TI, leaving tau on its lower bound: tau
+    + TN read 0.000 +- 0.2 s there. It is withheld (NaN, and said so on the page); the
+    total lag, which the band determines, is kept."""
+    bound = [a for _, a in fitted if a.fit is not None and {"tau", "TN"} & set(a.fit.at_bound)]
+    assert bound                                  # measured: 5 of the 30
+    for a in bound:
+        assert np.isnan(a.fit.tau_effective) and np.isnan(a.fit.tau_effective_std)
+        assert np.isfinite(a.fit.total_lag) and a.fit.total_lag > 0.2
+    html = write_trial_report(bound[0], tmp_path).read_text(encoding="utf-8")
+    assert "withheld (the delay is on a bound of the search: see the total lag)" in html
 
 
 def test_a_model_without_lags_simulates_as_the_helm_it_was_fitted_to(fitted):
@@ -98,3 +118,34 @@ def test_a_model_without_lags_simulates_as_the_helm_it_was_fitted_to(fitted):
         residual = np.std(d - fitted_operator_output(a.fit, e, DT)) / np.std(d)
         r = remnant_estimate(a.fit, e, d, DT)
         assert residual < 2.0 and r.rms_rad < np.std(d), (a.key, residual, r)
+
+
+def test_a_lag_of_the_delay_s_size_is_told_apart_or_the_delay_withheld():
+    """A McRuer operator with a lag TI of 0.3 s beside tau 0.3 s and TN 0.2 s. Without a
+    remnant (A10-10, `heavy`) the one-lag model holds TI and tau + TN reads within 0.06 s
+    of 0.5 (measured over 12 seeds: 0.45-0.51, TI 0.28-0.35). With a 1 deg remnant
+    (E10-10) the band cannot tell the lag from the delay: the total lag reads within 0.12
+    s of 0.8 (measured 0.79-0.89), and tau + TN, where it is not withheld for a delay on
+    its bound (8 of 12), says little, so only the total lag is held to the truth there.
+    With two one-lag models on offer (TI free, or TN free) the choice between the two
+    names was a tie, and 4 of the 12 noiseless trials read tau + TN 0.79 +- 0.005 s.
+    8 seeds here."""
+    from synthetic_operators import simulate_many
+
+    from shiphandling.sim.operator_params import McRuerParams
+
+    ship = load_ship("A10-10")
+    true = McRuerParams(TI_s=0.3).build(ship)
+    clean = [r["analysis"].fit for r in simulate_many("mcruer-small-lag", "A10-10", 600.0,
+                                                      range(8), 0.0, "heavy")]
+    assert all(f is not None and f.model != "TI = 0, TN = 0" for f in clean)
+    for f in clean:
+        assert f.tau_effective == pytest.approx(true.tau + true.TN, abs=0.06), f
+        assert f.params["TI"] == pytest.approx(true.TI, abs=0.06)
+    noisy = [r["analysis"].fit for r in simulate_many("mcruer-small-lag", "E10-10", 600.0,
+                                                      range(8), 1.0, "heavy")]
+    noisy = [f for f in noisy if f is not None]
+    assert len(noisy) >= 7
+    for f in noisy:
+        assert f.total_lag == pytest.approx(true.tau + true.TI + true.TN, abs=0.12), f
+        assert np.isnan(f.tau_effective) == bool({"tau", "TN"} & set(f.at_bound))

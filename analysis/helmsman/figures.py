@@ -119,7 +119,8 @@ def plot_describing_function(a: TrialAnalysis, path: Path | None = None, truth=N
         p = a.fit.params
         lag = "" if "TI" in MODELS.get(a.fit.model, {}) else f" TI={p['TI']:.2f}"
         lab = (f"McRuer fit ({a.fit.model}) Kp={p['Kp']:.2f} TL={p['TL']:.1f}{lag} "
-               f"tau+TN={a.fit.tau_effective:.2f} s")
+               + (f"tau+TN={a.fit.tau_effective:.2f} s" if np.isfinite(a.fit.tau_effective) else
+                  f"tau+TI+TN={a.fit.total_lag:.2f} s"))
         ax[0].semilogx(wf, 20 * np.log10(np.abs(G)), color="tab:red", lw=1, label=lab)
         ax[1].semilogx(wf, np.degrees(np.unwrap(np.angle(G))), color="tab:red", lw=1)
     if truth is not None:

@@ -9,20 +9,24 @@ with a remnant of 35 % of the helm's rms they otherwise pull TI to 0.08 s and ta
 1.2 s against a true 1.0 and 0.3). The spread is the parameters' standard
 error from the Jacobian at the optimum (cov = s^2 (J^T J)^-1).
 
-The lags are not fixed. Four models are fitted: TI and TN free (five parameters), TN = 0
-(the delay then stands for both), TI = 0 (a pure lead, as the virtual participants of
-sim.human_operators steer) and TI = TN = 0, and the one with the lowest Akaike
-information criterion (N ln(RSS/N) + 2k over the N weighted residuals) is reported,
-with every criterion. Below about 1 rad/s a lag TN and a delay tau shift the phase
-alike (w TN against w tau), and so does a lag TI the lead TL outweighs: they are
-separately determined only when the band reaches w ~ 1/TN (or 1/TI). Measured on the
-default study (2026-12-24): with only TI and TN free or TN = 0 on offer, the fit put a
-lag TI of 0.26-0.62 s where the delay was, and read tau + TN = 0.000 (tau on its lower
-bound) in 8 of 16 main trials against a planted 0.36-0.51 s; with TI = 0 on offer, AIC
-chose it in all 16 (TI = TN = 0 in 15) and tau + TN read 0.12-0.62 s, within 1.8
-standard errors of the planted value in each. The effective delay tau_e = tau + TN is reported with its
-standard error, and the free parameters that end on a bound are named (``at_bound``:
-their standard error is not one).
+The lags are not fixed. Three models are fitted: TI and TN free (five parameters), TN = 0
+(one lag, TI; the delay then stands for the neuromuscular lag) and TI = TN = 0 (a pure
+lead, as the virtual participants of sim.human_operators steer), and the one with the
+lowest Akaike information criterion (N ln(RSS/N) + 2k over the N weighted residuals) is
+reported, with every criterion. The two lags enter the model alike, so a model with one
+lag free and the other's name would be the same model: its one lag is always called TI.
+Below about 1 rad/s a lag and a delay shift the phase alike (w T against w tau), so tau,
+TI and TN are separately determined only when the band reaches w ~ 1/T. Two sums are
+reported with their standard errors: the effective delay tau_e = tau + TN, which
+excludes a lag TI the fit finds (NaN, withheld, when tau or TN ends on a bound: a lag TI
+has then taken the delay's place, and the Jacobian's figure is no standard error), and the
+total lag tau + TI + TN, which is what the band determines whichever of them holds it. Measured on the default study (2026-12-24): with
+only TI and TN free or TN = 0 on offer, the fit put a lag TI of 0.26-0.62 s where the
+delay was and read tau + TN = 0.000 s (tau on its lower bound) in 8 of 16 main trials,
+against a planted 0.36-0.51 s; with the pure lead on offer AIC chose it in 15 of the
+16, and the total lag read 0.12-0.62 s, within 1.8 standard errors of the planted tau +
+TN in each. The free parameters that end on a bound are named (``at_bound``: their
+standard error is not one).
 """
 
 from __future__ import annotations
@@ -58,8 +62,9 @@ def mcruer_response(omega, Kp, TL, TI, tau, TN=0.2) -> np.ndarray:
 class McRuerFit:
     """The chosen model's ``params`` (Kp rad/rad; TL, TI, tau, TN s) and their standard
     errors ``std`` (0 for a fixed lag); ``model`` one of :data:`MODELS` or "TN fixed";
-    ``aic`` per model tried; the effective delay tau + TN and its standard error; the
-    free parameters that ended on a bound of the search (``at_bound``)."""
+    ``aic`` per model tried; the effective delay tau + TN and the total lag tau + TI + TN,
+    each with its standard error; the free parameters that ended on a bound of the search
+    (``at_bound``)."""
 
     params: dict
     std: dict
@@ -71,6 +76,8 @@ class McRuerFit:
     tau_effective: float = float("nan")
     tau_effective_std: float = float("nan")
     at_bound: tuple = ()
+    total_lag: float = float("nan")
+    total_lag_std: float = float("nan")
 
     def response(self, omega) -> np.ndarray:
         p = {k: v for k, v in self.params.items() if k != "TN"}
@@ -90,12 +97,12 @@ class McRuerFit:
     def to_dict(self) -> dict:
         return {"params": self.params, "std": self.std, "TN": self.TN, "model": self.model,
                 "aic": self.aic, "tau_effective_s": self.tau_effective,
-                "tau_effective_std_s": self.tau_effective_std, "at_bound": list(self.at_bound),
+                "tau_effective_std_s": self.tau_effective_std, "total_lag_s": self.total_lag,
+                "total_lag_std_s": self.total_lag_std, "at_bound": list(self.at_bound),
                 "rms_log_error": self.rms_log_error, "success": self.success}
 
 
-MODELS = {"TN free": {}, "TN = 0": {"TN": ABSENT}, "TI = 0": {"TI": ABSENT},
-          "TI = 0, TN = 0": {"TI": ABSENT, "TN": ABSENT}}
+MODELS = {"TN free": {}, "TN = 0": {"TN": ABSENT}, "TI = 0, TN = 0": {"TI": ABSENT, "TN": ABSENT}}
 """The models compared by AIC: each fixes the named lags and fits the rest."""
 
 
@@ -166,7 +173,15 @@ def fit_mcruer(df: DescribingFunction, TN: float | None = None) -> McRuerFit:
     model = min(aic, key=aic.get)
     x, std, cov, _, res, at_bound = fits[model]
     raw = np.log(mcruer_response(w, *x) / G)
-    tau_e_std = float(np.sqrt(max(cov[3, 3] + cov[4, 4] + 2 * cov[3, 4], 0.0)))
+    delay_known = not {"tau", "TN"} & set(at_bound)
+    nan = float("nan")
     return McRuerFit(dict(zip(_NAMES, map(float, x))), dict(zip(_NAMES, map(float, std))),
                      float(x[4]), float(np.sqrt(np.mean(np.abs(raw) ** 2))), bool(res.success),
-                     model, aic, float(x[3] + x[4]), tau_e_std, at_bound)
+                     model, aic, float(x[3] + x[4]) if delay_known else nan,
+                     _sum_std(cov, [3, 4]) if delay_known else nan, at_bound,
+                     float(x[2] + x[3] + x[4]), _sum_std(cov, [2, 3, 4]))
+
+
+def _sum_std(cov: np.ndarray, index: list[int]) -> float:
+    """Standard error of the sum of the parameters ``index`` from their covariance."""
+    return float(np.sqrt(max(cov[np.ix_(index, index)].sum(), 0.0)))

@@ -86,6 +86,9 @@ def _fit_table(f: dict) -> str:
     said so, without the Jacobian's figure (which is not a standard error there)."""
     fixed = MODELS.get(f["model"], {"TN": f["TN"]} if f["model"] == "TN fixed" else {})
     bound = set(f.get("at_bound") or ())
+    delay = (f"{_fmt(f['tau_effective_s'])} &plusmn; {_fmt(f['tau_effective_std_s'])}"
+             if f["tau_effective_s"] is not None and math.isfinite(f["tau_effective_s"]) else
+             "withheld (the delay is on a bound of the search: see the total lag)")
 
     def cell(k, v):
         if k in fixed and f["model"] != "TN fixed":
@@ -98,8 +101,9 @@ def _fit_table(f: dict) -> str:
 
     return ("<h2>McRuer fit</h2><table>" + "".join(
         f"<tr><th class='l'>{k}</th><td>{cell(k, v)}</td></tr>" for k, v in f["params"].items())
-        + f"<tr><th class='l'>tau + TN (effective delay)</th><td>{_fmt(f['tau_effective_s'])}"
-        f" &plusmn; {_fmt(f['tau_effective_std_s'])}</td></tr>"
+        + f"<tr><th class='l'>tau + TN (effective delay)</th><td>{delay}</td></tr>"
+        f"<tr><th class='l'>tau + TI + TN (total lag)</th><td>{_fmt(f['total_lag_s'])}"
+        f" &plusmn; {_fmt(f['total_lag_std_s'])}</td></tr>"
         f"<tr><th class='l'>model (by AIC)</th><td>{html.escape(f['model'])}</td></tr></table>")
 
 
