@@ -56,6 +56,13 @@ def _mcruer(param: str, suffix: str, unit: str, what: str) -> list[ExportField]:
                f"standard error of mcruer_{param}{suffix} (Jacobian at the optimum; 0 when fixed)")]
 
 
+def _fit_sum(key: str, what: str) -> list[ExportField]:
+    """A sum of the McRuer fit's time constants (s) and its standard error."""
+    return [_s(f"mcruer_{key}_s", "number", "s", ("mcruer_fit", f"{key}_s"), what),
+            _s(f"mcruer_{key}_std_s", "number", "s", ("mcruer_fit", f"{key}_std_s"),
+               f"standard error of mcruer_{key}_s")]
+
+
 EXPORT_FIELDS: tuple[ExportField, ...] = (
     # the loop (course keeping; analysis.helmsman.trial)
     _s("L_over_V_s", "number", "s", ("L_over_V",), "ship length over speed, L/V"),
@@ -146,19 +153,14 @@ EXPORT_FIELDS: tuple[ExportField, ...] = (
        "the McRuer model chosen by AIC: 'TN free' (TI and TN free), 'TN = 0' (one lag, TI), "
        "'TI = 0, TN = 0' (a pure lead) or 'TN fixed'; a lag the model leaves out reads 1e-9 s, "
        "std 0"),
-    _s("mcruer_total_lag_s", "number", "s", ("mcruer_fit", "total_lag_s"),
-       "total lag tau + TI + TN of the fit: what the band determines, whichever of the delay "
-       "and the two lags holds it"),
-    _s("mcruer_total_lag_std_s", "number", "s", ("mcruer_fit", "total_lag_std_s"),
-       "standard error of mcruer_total_lag_s"),
+    *_fit_sum("total_lag", "total lag tau + TI + TN of the fit: what the band determines, "
+              "whichever of the delay and the two lags holds it"),
     _s("mcruer_at_bound", "string", "", ("mcruer_fit", "at_bound"),
        "the fitted parameters that ended on a bound of the search (' | '-separated; empty "
        "when none): their standard errors are not ones"),
-    _s("mcruer_tau_effective_s", "number", "s", ("mcruer_fit", "tau_effective_s"),
-       "effective delay tau + TN of the fit, leaving out a lag TI it finds; NaN (withheld) "
-       "when tau or TN ends on a bound, where a lag TI holds the delay (read mcruer_total_lag_s)"),
-    _s("mcruer_tau_effective_std_s", "number", "s", ("mcruer_fit", "tau_effective_std_s"),
-       "standard error of mcruer_tau_effective_s"),
+    *_fit_sum("tau_effective", "effective delay tau + TN of the fit, leaving out a lag TI it "
+              "finds; NaN (withheld) when tau or TN ends on a bound, where a lag TI holds the "
+              "delay (read mcruer_total_lag_s)"),
     _s("mcruer_rms_log_error", "number", "", ("mcruer_fit", "rms_log_error"),
        "rms of the fit's weighted complex-log residuals"),
     _s("mcruer_success", "boolean", "", ("mcruer_fit", "success"), "the fit converged"),

@@ -293,36 +293,44 @@ def analyze_trial(frame: pd.DataFrame, spec: TrialSpec, meta: dict | None = None
 _WITHHELD = ("crossover_rad_s", "phase_margin_deg", "helmsman_lead_deg")
 
 
-def _will_withhold(out: TrialAnalysis) -> bool:
-    """Will :func:`_withhold_untrusted` withhold the loop for the local estimate's failure
-    or a nonlinear helmsman (then no interval is shown for a note to point to)?"""
-    return bool(out.local_failure) or "nonlinear" in out.flags
+def _withhold_reasons(out: TrialAnalysis) -> dict:
+    """Why the loop measures cannot be trusted: {flag: (reason, the flag's note, or None
+    for a flag already raised)}, empty when they can (module docstring)."""
+    loop = out.loop
+    reasons = {}
+    if loop is None or not np.isfinite(loop.crossover_rad_s):
+        return reasons
+    if "nonlinear" in out.flags:
+        reasons["nonlinear"] = ("the helmsman is not linear", None)
+    if out.local_failure:
+        reasons["loop_unidentified"] = ("the local estimate does not identify the loop",
+                                        out.local_failure)
+    if loop.phase_margin_ci_deg is None:
+        reasons["interval_unbounded"] = ("no interval bounds them", "the confidence band is "
+                                         "too wide to bound the crossover (some G_H inside it "
+                                         "never cross |L| = 1 in the band)")
+    if abs(loop.phase_margin_deg) > 180 or abs(loop.helmsman_lead_deg) > 180:
+        reasons["implausible_loop"] = ("a margin or lead beyond +-180 deg", f"the measured "
+                                       f"margin ({loop.phase_margin_deg:.0f} deg) or lead "
+                                       f"({loop.helmsman_lead_deg:.0f} deg) lies beyond +-180 deg")
+    lo, hi = out.df.band
+    if not lo <= loop.crossover_rad_s <= hi:
+        note = (f"the crossover ({loop.crossover_rad_s:.3f} rad/s) lies outside the analysed "
+                f"band ({lo:.3f}-{hi:.3f} rad/s)")
+        first = reasons.get("implausible_loop")             # a flag keeps its first note
+        reasons["implausible_loop"] = ("a crossover outside the analysed band",
+                                       first[1] if first else note)
+    return reasons
 
 
 def _withhold_untrusted(out: TrialAnalysis) -> None:
-    """Withhold the loop measures that cannot be trusted (module docstring)."""
+    """Withhold the loop measures that cannot be trusted (:func:`_withhold_reasons`)."""
     loop = out.loop_as_measured = out.loop
-    if loop is None or not np.isfinite(loop.crossover_rad_s):
-        return
-    reasons = {}
-    if "nonlinear" in out.flags:
-        reasons["nonlinear"] = "the helmsman is not linear"
-    if out.local_failure:
-        reasons["loop_unidentified"] = "the local estimate does not identify the loop"
-        out.flag("loop_unidentified", out.local_failure)
-    if loop.phase_margin_ci_deg is None:
-        reasons["interval_unbounded"] = "no interval bounds them"
-        out.flag("interval_unbounded", "the confidence band is too wide to bound the "
-                 "crossover (some G_H inside it never cross |L| = 1 in the band)")
-    if abs(loop.phase_margin_deg) > 180 or abs(loop.helmsman_lead_deg) > 180:
-        reasons["implausible_loop"] = "a margin or lead beyond +-180 deg"
-        out.flag("implausible_loop", f"the measured margin ({loop.phase_margin_deg:.0f} deg) or "
-                 f"lead ({loop.helmsman_lead_deg:.0f} deg) lies beyond +-180 deg")
-    lo, hi = out.df.band
-    if not lo <= loop.crossover_rad_s <= hi:
-        reasons["implausible_loop"] = "a crossover outside the analysed band"
-        out.flag("implausible_loop", f"the crossover ({loop.crossover_rad_s:.3f} rad/s) lies "
-                 f"outside the analysed band ({lo:.3f}-{hi:.3f} rad/s)")
+    found = _withhold_reasons(out)
+    for code, (_, note) in found.items():
+        if note is not None:
+            out.flag(code, note)
+    reasons = {code: why for code, (why, _) in found.items()}
     if not reasons:
         return
     nan = float("nan")
@@ -491,5 +499,5 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
             "the local model's crossover interval leaves |L| there uncertain by more than "
             "+-1 dB (see the intervals)" if loop.estimator == "local" else
             "the estimate around the crossover is not resolved to +-1 dB"
-            + (" (see the intervals)" if loop.phase_margin_ci_deg and not _will_withhold(out)
+            + (" (see the intervals)" if loop.phase_margin_ci_deg and not _withhold_reasons(out)
                else "")))
