@@ -306,10 +306,11 @@ def test_linear_operators_are_not_flagged_nonlinear(trials):
 def test_a_loop_number_is_never_printed_without_its_interval_or_beyond_180_deg(trials):
     """Issue 32 item 4: over every trial of the module, a crossover, margin or lead in
     the JSON has its interval, and margins and leads lie within +-180 deg; the rest
-    are withheld with a flag. The low signal-to-noise operator (remnant about the
-    rudder's rms), which printed a bare margin in 19 of 20 trials, 14 of them more than
-    5 deg off, either withholds a margin or gives one whose interval holds the truth
-    (in at least 85 % of those given)."""
+    are withheld with a flag, and no note of a withheld loop points to its intervals
+    (a relay's local-model crossover_imprecise note did). The low signal-to-noise
+    operator (remnant about the rudder's rms), which printed a bare margin in 19 of 20
+    trials, 14 of them more than 5 deg off, either withholds a margin or gives one whose
+    interval holds the truth (in at least 85 % of those given)."""
     for case, rs in trials.items():
         for r in rs:
             d = r["analysis"].to_dict(arrays=False)
@@ -324,6 +325,7 @@ def test_a_loop_number_is_never_printed_without_its_interval_or_beyond_180_deg(t
             if d["withheld"]:
                 assert {"nonlinear", "interval_unbounded", "loop_unidentified",
                         "implausible_loop"} & set(d["flags"])
+                assert not [n for n in d["notes"] if "see the intervals" in n], (case, d["notes"])
     share = np.mean([5.0 / r["rudder_rms_deg"] for r in trials["mcruer-low-snr"]])
     assert 0.7 < share < 1.3, share
     _, inside, _ = _loop_errors(trials["mcruer-low-snr"])

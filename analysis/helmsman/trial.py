@@ -495,9 +495,9 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
         out.flag("crossover_at_band_edge", f"the crossover ({loop.crossover_rad_s:.3f} rad/s) is "
                  "within one frequency of the band's edge: margin and lead are extrapolated")
     if loop.crossover_resolved is False:
+        shown = loop.phase_margin_ci_deg and not _withhold_reasons(out)
         out.flag("crossover_imprecise", (
             "the local model's crossover interval leaves |L| there uncertain by more than "
-            "+-1 dB (see the intervals)" if loop.estimator == "local" else
-            "the estimate around the crossover is not resolved to +-1 dB"
-            + (" (see the intervals)" if loop.phase_margin_ci_deg and not _withhold_reasons(out)
-               else "")))
+            "+-1 dB" if loop.estimator == "local" else
+            "the estimate around the crossover is not resolved to +-1 dB")
+            + (" (see the intervals)" if shown else ""))
