@@ -80,12 +80,17 @@ def test_a_dp_replay_on_the_same_machine_is_bit_exact(tmp_path):
 
 def test_a_log_from_another_environment_is_within_tolerance_and_says_why(course_log, tmp_path):
     """A log whose last bits differ (as another CPU kernel gives) and whose sidecar names
-    another numpy and OPENBLAS_CORETYPE: the check passes within tolerance and names both."""
+    another numpy and OPENBLAS_CORETYPE: the check passes within tolerance and names both.
+    The other values are chosen unlike this machine's (one sets OPENBLAS_CORETYPE=Haswell
+    in its environment, and the difference the test looked for was then none)."""
+    import os
     import shutil
     other = tmp_path / "other" / course_log.parent.name / course_log.name     # same key
     shutil.copytree(course_log, other)
     meta = json.loads((other / SIDECAR).read_text())
-    meta["environment"].update(numpy="1.26.4", openblas_coretype="Haswell")
+    numpy_there = "1.26.4" if np.__version__ != "1.26.4" else "1.25.2"
+    kernel_there = "SkylakeX" if os.environ.get("OPENBLAS_CORETYPE") == "Haswell" else "Haswell"
+    meta["environment"].update(numpy=numpy_there, openblas_coretype=kernel_there)
     (other / SIDECAR).write_text(json.dumps(meta))
     lines = (other / SAMPLES).read_text().split("\n")
     col = lines[0].split(",").index("heading_rad")
@@ -99,8 +104,8 @@ def test_a_log_from_another_environment_is_within_tolerance_and_says_why(course_
     r = run_cli("replay", other, "--check")
     assert r.returncode == 0, r.stderr
     assert "replay within tolerance" in r.stdout
-    assert f"numpy 1.26.4 -> {np.__version__}" in r.stdout
-    assert "openblas_coretype Haswell -> " in r.stdout
+    assert f"numpy {numpy_there} -> {np.__version__}" in r.stdout
+    assert f"openblas_coretype {kernel_there} -> " in r.stdout
     e = json.loads(run_cli("replay", other, "--check", "--json").stdout)["exactness"]
     assert e["verdict"] == "within_tolerance" and 0 < e["max_difference"] <= e["tolerance"]
 
