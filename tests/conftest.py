@@ -17,7 +17,7 @@ FILE_SECONDS = {
     "test_study_integrity.py": 85, "test_maneuvers.py": 75, "test_report_cache.py": 75,
     "test_weather_adjust.py": 70, "test_limits_study.py": 55, "test_trials.py": 50,
     "test_trial_analysis.py": 50, "test_study_statistics.py": 25,
-    "test_report_figures.py": 20, "test_autopilot.py": 20,
+    "test_report_figures.py": 20, "test_autopilot.py": 20, "test_foreign_simulator.py": 35,
 }
 """Seconds each of the longest files took on 2 idle cores (``--durations``), a
 scheduling hint only: ``make test`` deals whole files to two workers
