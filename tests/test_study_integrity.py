@@ -164,7 +164,6 @@ def test_a_worker_whose_parent_died_while_it_started_ends(tmp_path, start):
 
 
 # --------------------------------------------------------------- kills, resume
-@pytest.mark.slow
 def _ran_for_cpu(p: subprocess.Popen, cpu_s: float, timeout_s: float = 300.0) -> bool:
     """Wait until ``p`` has used ``cpu_s`` s of CPU (True) or has ended (False)."""
     psutil = pytest.importorskip("psutil")
@@ -180,28 +179,38 @@ def _ran_for_cpu(p: subprocess.Popen, cpu_s: float, timeout_s: float = 300.0) ->
     return p.poll() is None
 
 
+@pytest.mark.slow
 def test_kill_9_loop_then_resume_matches_an_uninterrupted_run(tmp_path):
-    # ten trials, five groups: a whole run takes about 8 s of CPU, so runs killed at
-    # 0.7-2.2 s of theirs leave work for the next often enough for three kills (with six
-    # trials a run took 4.9 s, and a fast machine finished the study after two kills)
+    # ten trials, five groups. Each run is killed at 9-27 % of the CPU time a whole run
+    # takes on this machine (measured on the reference run, imports included), so that
+    # killed runs leave work for the next often enough for three kills. At a fixed
+    # 0.7-2.2 s (about that share of 8 s), a machine that ran the study in 3 s of CPU
+    # finished it after two kills.
+    import resource
     names = tuple("abcdefghij")
     proto = protocol(tmp_path, names=names, ships=("A10-10", "E10-10") * 5, duration=600.0)
     ref, study = tmp_path / "ref", tmp_path / "s"
-    assert run_cli("simulate", "--protocol", proto, "--participant", "P1", "--out", ref).returncode == 0
+
+    def command(out):
+        return [sys.executable, "main.py", "simulate", "--protocol", str(proto),
+                "--participant", "P1", "--out", str(out), "--group-size", "2"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert subprocess.run(command(ref), cwd=ROOT, capture_output=True).returncode == 0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    run_cpu_s = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
     rng = random.Random(5)
-    cmd = [sys.executable, "main.py", "simulate", "--protocol", str(proto), "--participant", "P1",
-           "--out", str(study), "--group-size", "2"]      # groups of two: kills land in all phases
+    cmd = command(study)                                  # groups of two: kills land in all phases
     kills = 0
     for _ in range(12):     # a fixed number of runs: once the study is complete a run is
         p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,   # quick and seldom killed
                              stderr=subprocess.DEVNULL)
         # the moment of the kill in the child's own CPU time, not in wall time: on a busy
         # machine a wall-clock moment lands before the child has even imported its code
-        if _ran_for_cpu(p, rng.uniform(0.7, 2.2)):
+        if _ran_for_cpu(p, rng.uniform(0.09, 0.27) * run_cpu_s):
             p.send_signal(signal.SIGKILL)
             kills += 1
         p.wait(120)
-    assert kills >= 3 and list(study.glob("P1/*.incomplete-*"))   # killed mid-trial
+    assert kills >= 3 and list(study.glob("P1/*.incomplete-*")), (kills, run_cpu_s)  # mid-trial
     final = run_cli("simulate", "--protocol", proto, "--participant", "P1", "--out", study)
     assert final.returncode == 0, final.stderr
     for f in current_trials(ref):
