@@ -55,7 +55,8 @@ def case(args):
                     "wc": d.get("crossover_rad_s"), "pm": d.get("phase_margin_deg"),
                     "lead": d.get("helmsman_lead_deg"), "wc_ci": d.get("crossover_ci_rad_s"),
                     "pm_ci": d.get("phase_margin_ci_deg"), "lead_ci": d.get("helmsman_lead_ci_deg"),
-                    "segment_s": (a.df.to_dict().get("segment_s") if a.df else None)})
+                    "segment_s": (a.df.to_dict().get("segment_s") if a.df else None),
+                    "slope": d.get("loop_slope")})
     return {"case": args[:6], "seeds": [seeds.start, seeds.stop - 1], "truth": (wc, pm, lead),
             "trials": out}
 
