@@ -209,3 +209,36 @@ def test_a_g_h_the_quadratic_misses_is_read_from_the_cubic():
     assert cubic >= 0.85, cubic
     assert np.sqrt(np.mean(errors ** 2)) < 0.1, errors
     assert np.all((coverage >= 0.90) & (coverage <= 0.99)), coverage
+
+
+def test_a_crossing_that_keeps_moving_is_measured_on_the_window_it_was_fitted_on(monkeypatch):
+    """The window is re-centred on the crossing up to four times. When the fourth fit's
+    crossing still lies off its centre, the Jacobian, the richer model and the band-edge
+    check must use the centre that fit was made on, not the next one proposed (they did,
+    and on this weak-sea trial, seed 7 of E25-10 with a 1 deg remnant, the proposed
+    window reached below 0 rad/s and numpy warned of a division by zero)."""
+    import warnings
+
+    from synthetic_operators import simulate_many
+
+    import shiphandling.analysis.helmsman.local_loop as ll
+    fitted, measured_on = [], []
+    fit, jacobian = ll._iv_fit, ll._jacobian
+
+    def spy_fit(I, E, D, kc, R, **kw):
+        out = fit(I, E, D, kc, R, **kw)
+        if not kw:
+            fitted.append(out[0])
+        return out
+
+    def spy_jacobian(g, kc, *args):
+        measured_on.append(kc)
+        return jacobian(g, kc, *args)
+    monkeypatch.setattr(ll, "_iv_fit", spy_fit)
+    monkeypatch.setattr(ll, "_jacobian", spy_jacobian)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        simulate_many("mcruer", "E25-10", 600.0, range(7, 8), 1.0, "standard")
+    assert len(fitted) == 4, ("this trial no longer takes four fits; choose another seed",
+                              fitted)
+    assert measured_on and set(measured_on) == {fitted[-1]}, (fitted, measured_on)

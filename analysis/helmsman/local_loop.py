@@ -261,14 +261,15 @@ def local_loop(i, e, d, dt: float, ship: ShipParams, omega_start: float,
     kc = int(round(omega_start / dw))
     lead_ref = np.radians(lead_start_deg if np.isfinite(lead_start_deg) else 0.0)
     try:
-        for _ in range(4):
-            kc, g, C, dof, shrink = _iv_fit(I, E, D, kc, R)
+        centre = kc
+        for _ in range(4):      # kc stays the centre g was fitted on, also when the
+            kc, g, C, dof, shrink = _iv_fit(I, E, D, centre, R)   # fourth fit ends off it
             m = _measures(g, kc, R, dw, ship, lead_ref)
             if m is None:
                 return None
             if abs(m[0]) <= 0.5:
                 break
-            kc = int(round(m[1] / dw))
+            centre = int(round(m[1] / dw))
         base = np.array(m[1:])
         wc, margin, lead, slope = (float(v) for v in base)
         J = _jacobian(g, kc, R, dw, ship, base)
