@@ -11,7 +11,10 @@ comma-separated remnant rms in deg (default ``0``); optional SEAS and SHIPS afte
 comma-separated (default ``SEAS``, ``SHIPS``), then SEEDS as ``FIRST-LAST`` (default
 ``0-19``; the cases of one seed share its disturbance and remnant, so a bias repeated
 across a row's cases is weaker evidence than its standard errors say, and another seed
-range is the check: docs/analysis.md, "The second held-out set over 100 seeds"). About
+range is the check: docs/analysis.md, "The second held-out set over 100 seeds"). Each
+trial also records what the estimator measured whether or not the trial was withheld
+(``wc_measured``, ``pm_measured``: ``loop_as_measured`` of a withheld one), which
+``identification_as_measured.py OUT.json`` sets against the truth. About
 4 CPU-min per variant and remnant at 20 seeds. The third spectrum is
 ``measurements/resonant_sea.toml``, a narrow swell;
 heavy-120 is broadband in the helmsman's band."""
@@ -51,12 +54,15 @@ def case(args):
             a = analyze_trial(r["frame"], spec, {"status": "complete"},
                               options=AnalysisOptions(**VARIANTS[variant]))
         d = a.loop.to_dict() if a.loop else {}
+        measured = a.loop_as_measured if a.withheld else a.loop      # withheld or not
+        m = measured.to_dict() if measured else {}
         out.append({"flags": list(a.flags), "withheld": bool(a.withheld),
                     "wc": d.get("crossover_rad_s"), "pm": d.get("phase_margin_deg"),
                     "lead": d.get("helmsman_lead_deg"), "wc_ci": d.get("crossover_ci_rad_s"),
                     "pm_ci": d.get("phase_margin_ci_deg"), "lead_ci": d.get("helmsman_lead_ci_deg"),
                     "segment_s": (a.df.to_dict().get("segment_s") if a.df else None),
-                    "slope": d.get("loop_slope")})
+                    "slope": d.get("loop_slope"), "wc_measured": m.get("crossover_rad_s"),
+                    "pm_measured": m.get("phase_margin_deg")})
     return {"case": args[:6], "seeds": [seeds.start, seeds.stop - 1], "truth": (wc, pm, lead),
             "trials": out}
 
