@@ -97,6 +97,14 @@ def test_a_note_points_to_intervals_only_where_they_are_shown(study):
     assert pointing and any(r["withheld"] for r in rows)
     for r in pointing:
         assert not r["withheld"] and r["phase_margin_ci_deg"] is not None, (r["key"], r["notes"])
+    # the local model's imprecise margins, where they are shown, carry the weak-sea caveat
+    # (docs/analysis.md, "The second held-out set over 100 seeds"); withheld ones do not
+    caveat = "outside their intervals more often than 5 %"
+    for r in rows:
+        imprecise = [n for n in r["notes"] if n.startswith("crossover_imprecise")]
+        expected = r["loop_estimator"] == "local" and r in pointing
+        assert all((caveat in n) == expected for n in imprecise), (r["key"], imprecise)
+    assert any(caveat in n for r in pointing for n in r["notes"])
 
 
 def test_short_practice_trial_reports_what_is_missing(study):

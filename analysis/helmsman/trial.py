@@ -496,8 +496,10 @@ def _raise_flags(out: TrialAnalysis, spec: TrialSpec) -> None:
                  "within one frequency of the band's edge: margin and lead are extrapolated")
     if loop.crossover_resolved is False:
         shown = loop.phase_margin_ci_deg and not _withhold_reasons(out)
+        local = loop.estimator == "local"
         out.flag("crossover_imprecise", (
             "the local model's crossover interval leaves |L| there uncertain by more than "
-            "+-1 dB" if loop.estimator == "local" else
-            "the estimate around the crossover is not resolved to +-1 dB")
-            + (" (see the intervals)" if shown else ""))
+            "+-1 dB" if local else "the estimate around the crossover is not resolved to +-1 dB")
+            + (" (see the intervals)" if shown else "")
+            + ("; where the sea excites the loop weakly such margins have read low, outside "
+               "their intervals more often than 5 % (docs/analysis.md)" if local and shown else ""))
