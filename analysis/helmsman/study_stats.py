@@ -112,8 +112,8 @@ known to +-1 dB. Such trials stay in the loop measures; where the sea excites th
 weakly their margins have read low (docs/analysis.md, "Kept (2026-12-24, last)")."""
 IMPRECISE_MEANING = ("trials used whose |L| at the crossover is not known to +-1 dB "
                      f"({IMPRECISE_FLAG}); where the sea excites the loop weakly such margins "
-                     "have read 3-15 deg low on average, outside their intervals in 13-33 % "
-                     "of trials (docs/analysis.md)")
+                     "have read up to 15 deg low on average, outside their intervals in up "
+                     "to a third of trials (docs/analysis.md)")
 """What the per-ship summary and the study page say the imprecise count means."""
 
 
