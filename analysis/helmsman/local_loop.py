@@ -56,7 +56,11 @@ loop is flat around the crossing, where the crossover model (ch. 2.3.2; |L| clos
 omega_c / omega) falls by a decade per decade; so a crossing whose local |L| falls by
 less than ``MIN_LOOP_SLOPE`` decades per decade is reported as not identified. So is
 a crossing within R lines of zero frequency, one whose interval leaves the window the
-local model describes, and a margin whose interval reaches beyond +-180 deg.
+local model describes, and a margin whose interval reaches beyond +-180 deg. Short of
+that limit the pull remains: in the standard sea, where it hardly excites D5-5 and E25-10
+at the crossover, a 1 deg remnant leaves the margins of all trials, withheld or not, 3 deg
+(D5-5, 10 minutes) to 15 deg (E25-10, 20 minutes) low in the median, growing with the
+remnant, while the crossover holds (docs/analysis.md, "The bias is the estimator's").
 """
 
 from __future__ import annotations
