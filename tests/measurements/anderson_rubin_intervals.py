@@ -46,16 +46,6 @@ DURS = [600.0, 1200.0]
 SAMPLES = 600
 
 
-def _real_form(H):
-    """The real symmetric matrix of the Hermitian form g^H H g in (Re g0, Im g0, ...)."""
-    n = H.shape[0]
-    S = np.zeros((2 * n, 2 * n))
-    S[0::2, 0::2] = S[1::2, 1::2] = H.real
-    S[0::2, 1::2] = -H.imag
-    S[1::2, 0::2] = H.imag
-    return S
-
-
 def margin_ranges(I, E, D, kc, R, dw, ship, g, base, levels):
     """{level: (lo, hi) or None (unbounded)} of the margin over the AR set of the local
     quadratic on the window at ``kc`` (``g`` its IV estimate, ``base`` its measures)."""
@@ -77,7 +67,7 @@ def margin_ranges(I, E, D, kc, R, dw, ship, g, base, levels):
         H = X1.conj().T @ A @ X1
         b = X1.conj().T @ A @ D1
         d = float((D1.conj() @ A @ D1).real)
-        Hr = _real_form((H + H.conj().T) / 2)
+        Hr = 2 * ll._real_covariance((H + H.conj().T) / 2)    # g^H H g in (Re, Im)
         if np.linalg.eigvalsh(Hr).min() <= 0:
             out[name] = None
             continue
